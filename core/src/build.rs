@@ -1,0 +1,130 @@
+//! Building physics objects from their configs, and the errors that name the key at fault.
+//!
+//! A plugin config (deserialized from a case-file table) turns into its physics object in
+//! `build(&self, ctx)`. The [`BuildCtx`] knows the dotted key path of the table being built
+//! (`collisions.model`), so a plugin reports a bad parameter as
+//! `ctx.error("restitution", "must lie in [0, 1]; got 1.5")` and the loader turns the path
+//! into the file's line. Plugins never see TOML.
+
+use crate::math::Aabb;
+use crate::species::SpeciesTable;
+use std::fmt;
+use std::path::Path;
+
+/// A parameter that cannot be used: its full dotted key path and what is wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// Dotted key path from the top of the case file (`collisions.model.restitution`).
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "key `{}`: {}", self.key, self.message)
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// What is known about the scene when a plugin is built.
+#[derive(Clone, Debug)]
+pub struct SceneInfo {
+    /// Time step (s).
+    pub dt: f64,
+    /// Number of steps.
+    pub steps: u64,
+    /// The species table.
+    pub species: SpeciesTable,
+    /// The domain's bounding box (m), once the domain is built.
+    pub bounds: Option<Aabb>,
+    /// Whether the scene has a gas.
+    pub has_gas: bool,
+    /// Whether the scene has an obstacle.
+    pub has_obstacle: bool,
+}
+
+/// Context handed to `build`: where in the case file the config sits, and the scene so far.
+#[derive(Clone, Debug)]
+pub struct BuildCtx<'a> {
+    path: String,
+    /// The folder of the case file: relative file names in parameters are relative to it.
+    pub case_dir: &'a Path,
+    /// The scene so far.
+    pub scene: &'a SceneInfo,
+    /// True for `dusty check`: validate everything, build nothing heavy (no mesh loading,
+    /// no flow solution).
+    pub check_only: bool,
+}
+
+impl<'a> BuildCtx<'a> {
+    /// A context for the table at dotted path `path`.
+    pub fn new(path: &str, case_dir: &'a Path, scene: &'a SceneInfo, check_only: bool) -> Self {
+        Self {
+            path: path.to_string(),
+            case_dir,
+            scene,
+            check_only,
+        }
+    }
+
+    /// The dotted path of the table being built.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The full path of `key` in this table.
+    pub fn key(&self, key: &str) -> String {
+        if self.path.is_empty() {
+            key.to_string()
+        } else if key.is_empty() {
+            self.path.clone()
+        } else {
+            format!("{}.{}", self.path, key)
+        }
+    }
+
+    /// The context of the nested table `key`.
+    pub fn child(&self, key: &str) -> BuildCtx<'a> {
+        BuildCtx {
+            path: self.key(key),
+            ..self.clone()
+        }
+    }
+
+    /// An error about `key` of this table.
+    pub fn error(&self, key: &str, message: impl Into<String>) -> ParamError {
+        ParamError {
+            key: self.key(key),
+            message: message.into(),
+        }
+    }
+
+    /// `v > 0`, else an error naming `key` and `what` (its unit, say).
+    pub fn positive(&self, key: &str, v: f64) -> Result<f64, ParamError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(key, format!("must be positive; got {v}")))
+        }
+    }
+
+    /// `v >= 0`.
+    pub fn non_negative(&self, key: &str, v: f64) -> Result<f64, ParamError> {
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(key, format!("must not be negative; got {v}")))
+        }
+    }
+
+    /// `lo <= v <= hi`.
+    pub fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.error(key, format!("must lie in [{lo}, {hi}]; got {v}")))
+        }
+    }
+}

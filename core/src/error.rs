@@ -1,0 +1,77 @@
+//! Errors of dusty: bad input (exit code 2) and failures of a run (exit code 1).
+
+use std::fmt;
+
+/// A run that cannot go on: what happened and what to change.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunError {
+    /// The message, for the user.
+    pub message: String,
+}
+
+impl RunError {
+    /// A run error with a message.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Any error of dusty.
+#[derive(Debug)]
+pub enum Error {
+    /// The case file (or a file it names) is not usable: it says where and why.
+    Input(crate::input::InputError),
+    /// The run failed.
+    Run(RunError),
+    /// Reading or writing a file failed.
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// The process exit code for this error: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Input(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Input(e) => write!(f, "{e}"),
+            Error::Run(e) => write!(f, "{e}"),
+            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+impl From<crate::input::InputError> for Error {
+    fn from(e: crate::input::InputError) -> Self {
+        Error::Input(e)
+    }
+}
+
+impl From<RunError> for Error {
+    fn from(e: RunError) -> Self {
+        Error::Run(e)
+    }
+}

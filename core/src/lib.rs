@@ -1,0 +1,48 @@
+//! dusty-core: the core of dusty, a simulator of the particles of a supersonic dusty gas
+//! flow around an obstacle (Vinnikov, Reviznikov, Sposobin; see `shared/paper`).
+//!
+//! What lives here (one module each):
+//!
+//! - [`math`], [`units`], [`rng`]: vectors and sums, quantities with units in case files,
+//!   keyed random streams;
+//! - [`particles`], [`species`]: the structure-of-arrays particle store and the species
+//!   table;
+//! - [`plugin`]: the traits every model implements (domain, gas, drag, heat, integrator,
+//!   collision detector, normal sampler, collision model, restitution law, obstacle, wall
+//!   model, diagnostic), each with its typetag config trait;
+//! - [`registry`]: names of plugins, their lookup and listing;
+//! - [`input`], [`build`]: case files and building physics objects from them;
+//! - [`scene`], [`fill`], [`sim`], [`events`], [`work`]: the scene, the initial fill, the
+//!   step loop, the event log and the work counters;
+//! - [`output`], [`runner`]: atomic output files and a whole run;
+//! - [`air`]: the standard atmosphere and perfect-gas relations;
+//! - [`error`]: error types.
+//!
+//! The models themselves are in the crate `dusty-plugins`; a binary must link it (name it
+//! in code) for the registry to hold them.
+
+#![warn(missing_docs)]
+
+pub mod air;
+pub mod build;
+pub mod error;
+pub mod events;
+pub mod fill;
+pub mod input;
+pub mod math;
+pub mod output;
+pub mod particles;
+pub mod plugin;
+pub mod registry;
+pub mod rng;
+pub mod runner;
+pub mod scene;
+pub mod sim;
+pub mod species;
+pub mod units;
+pub mod work;
+
+pub use inventory;
+pub use math::Vec3;
+pub use serde;
+pub use typetag;

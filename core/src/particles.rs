@@ -1,0 +1,375 @@
+//! The particle store: structure of arrays, one `Vec` per field.
+//!
+//! | field     | type    | unit  | present                                   |
+//! |-----------|---------|-------|-------------------------------------------|
+//! | `pos`     | Vec3    | m     | always                                    |
+//! | `vel`     | Vec3    | m/s   | always                                    |
+//! | `omega`   | Vec3    | rad/s | only if the scene tracks rotation         |
+//! | `temp`    | f64     | K     | only if the scene tracks particle heating |
+//! | `species` | u16     | -     | always (radius, mass: [`SpeciesTable`])   |
+//! | `id`      | u64     | -     | always, unique over the run               |
+//!
+//! The weight F (real particles per computational particle) is one number for the whole
+//! store, [`Particles::weight`]: the probe factor of `dem_probe`, the `factor` of
+//! `dsmc_ntc`, 1 for full-scale DEM.
+//!
+//! A field that the scene does not need has length 0, so a collisionless run in vacuum
+//! costs 58 bytes per particle. Parallel stages split the store into [`BatchMut`] views of
+//! at most [`crate::math::CHUNK`] particles.
+
+use crate::math::{NeumaierSum, NeumaierSum3, Vec3};
+use crate::species::SpeciesTable;
+
+/// The state of one particle, for pushing and for small per-event work.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleState {
+    /// Position (m).
+    pub pos: Vec3,
+    /// Velocity (m/s).
+    pub vel: Vec3,
+    /// Angular velocity (rad/s); ignored if the store does not track rotation.
+    pub omega: Vec3,
+    /// Temperature (K); ignored if the store does not track temperature.
+    pub temp: f64,
+    /// Species index.
+    pub species: u16,
+}
+
+/// Structure-of-arrays particle storage. See the module docs for the fields.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    /// Positions (m).
+    pub pos: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub vel: Vec<Vec3>,
+    /// Angular velocities (rad/s); empty unless rotation is tracked.
+    pub omega: Vec<Vec3>,
+    /// Temperatures (K); empty unless heating is tracked.
+    pub temp: Vec<f64>,
+    /// Species indices.
+    pub species: Vec<u16>,
+    /// Unique ids, in order of creation.
+    pub id: Vec<u64>,
+    /// Real particles per computational particle, F >= 1.
+    pub weight: f64,
+    track_rotation: bool,
+    track_temperature: bool,
+    next_id: u64,
+}
+
+impl Particles {
+    /// An empty store with weight `weight`; `rotation` and `temperature` say which optional
+    /// fields exist.
+    pub fn new(weight: f64, rotation: bool, temperature: bool) -> Self {
+        Self {
+            weight,
+            track_rotation: rotation,
+            track_temperature: temperature,
+            ..Default::default()
+        }
+    }
+
+    /// Number of particles.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether the store is empty.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Whether angular velocities are stored.
+    pub fn tracks_rotation(&self) -> bool {
+        self.track_rotation
+    }
+
+    /// Whether temperatures are stored.
+    pub fn tracks_temperature(&self) -> bool {
+        self.track_temperature
+    }
+
+    /// The id the next pushed particle gets.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// Sets the id of the next particle (restart from a checkpoint).
+    pub fn set_next_id(&mut self, id: u64) {
+        self.next_id = id;
+    }
+
+    /// Reserves room for `n` more particles.
+    pub fn reserve(&mut self, n: usize) {
+        self.pos.reserve(n);
+        self.vel.reserve(n);
+        self.species.reserve(n);
+        self.id.reserve(n);
+        if self.track_rotation {
+            self.omega.reserve(n);
+        }
+        if self.track_temperature {
+            self.temp.reserve(n);
+        }
+    }
+
+    /// Appends a particle with a fresh id and returns its index.
+    pub fn push(&mut self, s: ParticleState) -> usize {
+        self.pos.push(s.pos);
+        self.vel.push(s.vel);
+        self.species.push(s.species);
+        self.id.push(self.next_id);
+        self.next_id += 1;
+        if self.track_rotation {
+            self.omega.push(s.omega);
+        }
+        if self.track_temperature {
+            self.temp.push(s.temp);
+        }
+        self.len() - 1
+    }
+
+    /// The state of particle `i` (zero spin and temperature where not tracked).
+    pub fn state(&self, i: usize) -> ParticleState {
+        ParticleState {
+            pos: self.pos[i],
+            vel: self.vel[i],
+            omega: if self.track_rotation {
+                self.omega[i]
+            } else {
+                Vec3::zeros()
+            },
+            temp: if self.track_temperature {
+                self.temp[i]
+            } else {
+                0.0
+            },
+            species: self.species[i],
+        }
+    }
+
+    /// Writes the dynamic state of particle `i` (species is kept).
+    pub fn set_state(&mut self, i: usize, s: &ParticleState) {
+        self.pos[i] = s.pos;
+        self.vel[i] = s.vel;
+        if self.track_rotation {
+            self.omega[i] = s.omega;
+        }
+        if self.track_temperature {
+            self.temp[i] = s.temp;
+        }
+    }
+
+    /// Keeps the particles for which `keep[i]` is true, in their order (a stable
+    /// compaction, so that the result does not depend on how `keep` was computed).
+    pub fn retain(&mut self, keep: &[bool]) -> usize {
+        assert_eq!(keep.len(), self.len());
+        fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            if v.is_empty() {
+                return;
+            }
+            let mut w = 0;
+            for r in 0..v.len() {
+                if keep[r] {
+                    v[w] = v[r];
+                    w += 1;
+                }
+            }
+            v.truncate(w);
+        }
+        let before = self.len();
+        compact(&mut self.pos, keep);
+        compact(&mut self.vel, keep);
+        compact(&mut self.omega, keep);
+        compact(&mut self.temp, keep);
+        compact(&mut self.species, keep);
+        compact(&mut self.id, keep);
+        before - self.len()
+    }
+
+    /// A mutable view of all particles.
+    pub fn batch_mut(&mut self) -> BatchMut<'_> {
+        BatchMut {
+            offset: 0,
+            pos: &mut self.pos,
+            vel: &mut self.vel,
+            omega: &mut self.omega,
+            temp: &mut self.temp,
+            species: &self.species,
+        }
+    }
+
+    /// Mutable views of consecutive chunks of at most `chunk` particles, for parallel
+    /// stages (`rayon::iter::IntoParallelIterator` on the result).
+    pub fn chunks_mut(&mut self, chunk: usize) -> Vec<BatchMut<'_>> {
+        let mut out = Vec::with_capacity(self.len().div_ceil(chunk.max(1)));
+        let mut rest = self.batch_mut();
+        while rest.len() > chunk {
+            let (a, b) = rest.split_at(chunk);
+            out.push(a);
+            rest = b;
+        }
+        if !rest.is_empty() {
+            out.push(rest);
+        }
+        out
+    }
+
+    /// Totals over the store: kinetic energy (translational plus rotational, J) and linear
+    /// momentum (kg m/s) of the real particles (times the weight F), by compensated sums
+    /// over fixed chunks, so the result does not depend on the thread count.
+    pub fn totals(&self, species: &SpeciesTable) -> Totals {
+        use rayon::prelude::*;
+        let n = self.len();
+        let parts: Vec<(NeumaierSum, NeumaierSum3)> = (0..n.div_ceil(crate::math::CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let lo = c * crate::math::CHUNK;
+                let hi = (lo + crate::math::CHUNK).min(n);
+                let mut e = NeumaierSum::default();
+                let mut p = NeumaierSum3::default();
+                for i in lo..hi {
+                    let s = species.get(self.species[i]);
+                    let v = &self.vel[i];
+                    e.add(0.5 * s.mass * v.norm_squared());
+                    if self.track_rotation {
+                        e.add(0.5 * s.inertia * self.omega[i].norm_squared());
+                    }
+                    p.add(&(s.mass * v));
+                }
+                (e, p)
+            })
+            .collect();
+        let mut e = NeumaierSum::default();
+        let mut p = NeumaierSum3::default();
+        for (a, b) in &parts {
+            e.merge(a);
+            p.merge(b);
+        }
+        Totals {
+            kinetic_energy: self.weight * e.value(),
+            momentum: self.weight * p.value(),
+        }
+    }
+}
+
+/// Kinetic energy and momentum of the real particles in a store.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Totals {
+    /// Kinetic energy, translational plus rotational (J).
+    pub kinetic_energy: f64,
+    /// Linear momentum (kg m/s).
+    pub momentum: Vec3,
+}
+
+/// A mutable view of consecutive particles `offset .. offset + len` of a store.
+#[derive(Debug)]
+pub struct BatchMut<'a> {
+    /// Index of the first particle of the view in the store.
+    pub offset: usize,
+    /// Positions (m).
+    pub pos: &'a mut [Vec3],
+    /// Velocities (m/s).
+    pub vel: &'a mut [Vec3],
+    /// Angular velocities (rad/s); empty unless rotation is tracked.
+    pub omega: &'a mut [Vec3],
+    /// Temperatures (K); empty unless heating is tracked.
+    pub temp: &'a mut [f64],
+    /// Species indices.
+    pub species: &'a [u16],
+}
+
+impl<'a> BatchMut<'a> {
+    /// Number of particles in the view.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether the view is empty.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Splits the view after `k` particles.
+    pub fn split_at(self, k: usize) -> (BatchMut<'a>, BatchMut<'a>) {
+        fn split<T>(s: &mut [T], k: usize) -> (&mut [T], &mut [T]) {
+            if s.is_empty() {
+                (Default::default(), Default::default())
+            } else {
+                s.split_at_mut(k)
+            }
+        }
+        let (p0, p1) = self.pos.split_at_mut(k);
+        let (v0, v1) = self.vel.split_at_mut(k);
+        let (w0, w1) = split(self.omega, k);
+        let (t0, t1) = split(self.temp, k);
+        let (s0, s1) = self.species.split_at(k);
+        (
+            BatchMut {
+                offset: self.offset,
+                pos: p0,
+                vel: v0,
+                omega: w0,
+                temp: t0,
+                species: s0,
+            },
+            BatchMut {
+                offset: self.offset + k,
+                pos: p1,
+                vel: v1,
+                omega: w1,
+                temp: t1,
+                species: s1,
+            },
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(x: f64) -> ParticleState {
+        ParticleState {
+            pos: Vec3::new(x, 0.0, 0.0),
+            vel: Vec3::new(0.0, x, 0.0),
+            omega: Vec3::zeros(),
+            temp: 300.0 + x,
+            species: 0,
+        }
+    }
+
+    #[test]
+    fn retain_is_stable_and_keeps_fields_aligned() {
+        let mut p = Particles::new(1.0, false, true);
+        for i in 0..10 {
+            p.push(state(i as f64));
+        }
+        let keep: Vec<bool> = (0..10).map(|i| i % 3 != 0).collect();
+        assert_eq!(p.retain(&keep), 4);
+        assert_eq!(p.id, vec![1, 2, 4, 5, 7, 8]);
+        for i in 0..p.len() {
+            let x = p.id[i] as f64;
+            assert_eq!(p.pos[i].x, x);
+            assert_eq!(p.vel[i].y, x);
+            assert_eq!(p.temp[i], 300.0 + x);
+        }
+        assert!(p.omega.is_empty());
+    }
+
+    #[test]
+    fn chunks_cover_the_store_in_order() {
+        let mut p = Particles::new(1.0, true, false);
+        for i in 0..10 {
+            p.push(state(i as f64));
+        }
+        let chunks = p.chunks_mut(4);
+        let lens: Vec<(usize, usize)> = chunks.iter().map(|c| (c.offset, c.len())).collect();
+        assert_eq!(lens, vec![(0, 4), (4, 4), (8, 2)]);
+        assert_eq!(chunks[2].pos[1].x, 9.0);
+        assert_eq!(chunks[2].omega.len(), 2);
+        assert!(chunks[2].temp.is_empty());
+    }
+}

@@ -1,0 +1,76 @@
+//! Post-collision state of a pair of hard spheres (or of a sphere on a wall).
+
+use crate::build::{BuildCtx, ParamError};
+use crate::math::Vec3;
+use std::fmt;
+
+/// One impact of sphere 1 on sphere 2 (physics.md section 6), filled in by the detector and
+/// updated in place by the model.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Impact {
+    /// Unit normal from the centre of 1 to the centre of 2 (into the wall for a wall);
+    /// the pair approaches when n.(v1 - v2) > 0.
+    pub n: Vec3,
+    /// Velocity of 1 (m/s).
+    pub v1: Vec3,
+    /// Velocity of 2 (m/s).
+    pub v2: Vec3,
+    /// Angular velocity of 1 (rad/s).
+    pub w1: Vec3,
+    /// Angular velocity of 2 (rad/s).
+    pub w2: Vec3,
+    /// Mass of 1 (kg).
+    pub m1: f64,
+    /// Mass of 2 (kg); `f64::INFINITY` for a wall at rest.
+    pub m2: f64,
+    /// Radius of 1 (m).
+    pub a1: f64,
+    /// Radius of 2 (m); 0 for a wall.
+    pub a2: f64,
+    /// Output: kinetic energy lost in the impact (J), for one real pair.
+    pub dissipated: f64,
+}
+
+impl Impact {
+    /// The mass fractions (m2/M, m1/M), M = m1 + m2; (1, 0) for a wall.
+    #[inline]
+    pub fn mass_fractions(&self) -> (f64, f64) {
+        if self.m2.is_infinite() {
+            (1.0, 0.0)
+        } else {
+            let m = self.m1 + self.m2;
+            (self.m2 / m, self.m1 / m)
+        }
+    }
+
+    /// Reduced mass mu* = m1 m2 / M (kg); m1 for a wall.
+    #[inline]
+    pub fn reduced_mass(&self) -> f64 {
+        if self.m2.is_infinite() {
+            self.m1
+        } else {
+            self.m1 * self.m2 / (self.m1 + self.m2)
+        }
+    }
+}
+
+/// A collision model: updates velocities and spins of a batch of impacts.
+pub trait CollisionModel: Send + Sync + fmt::Debug {
+    /// Applies the model to every impact in place, setting `dissipated`. An impact whose
+    /// pair does not approach (n.(v1 - v2) <= 0) is left unchanged.
+    fn collide(&self, impacts: &mut [Impact]);
+
+    /// Whether the model changes or reads angular velocities (friction): the scene then
+    /// tracks particle rotation.
+    fn uses_spin(&self) -> bool {
+        false
+    }
+}
+
+/// Config of a [`CollisionModel`] (`[collisions] model`).
+#[typetag::serde(tag = "type")]
+pub trait CollisionModelConfig: fmt::Debug + Send + Sync {
+    /// Builds the model.
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionModel>, ParamError>;
+}
+super::plugin_kind!(CollisionModelConfig, CollisionModel);

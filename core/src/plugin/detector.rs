@@ -1,0 +1,82 @@
+//! Collision detection over a step: which pairs collide, when, in what order.
+
+use crate::build::{BuildCtx, ParamError};
+use crate::error::RunError;
+use crate::events::EventLog;
+use crate::particles::Particles;
+use crate::plugin::{Domain, ForceEnv, Obstacle, ParticleIntegrator, Segment, WallModel};
+use std::fmt;
+
+/// Everything a detector may use during one step.
+pub struct StepCtx<'a> {
+    /// Step number n (the step runs from t_n to t_n + dt).
+    pub step: u64,
+    /// t_n (s).
+    pub time: f64,
+    /// The step dt (s).
+    pub dt: f64,
+    /// The run's seed (random streams are keyed by it).
+    pub seed: u64,
+    /// The domain.
+    pub domain: &'a dyn Domain,
+    /// The obstacle, if any.
+    pub obstacle: Option<&'a dyn Obstacle>,
+    /// The obstacle's wall model, if there is an obstacle.
+    pub wall: Option<&'a dyn WallModel>,
+    /// The integrator, for re-integrating particles after a collision.
+    pub integrator: &'a dyn ParticleIntegrator,
+    /// The forces, for the integrator.
+    pub env: ForceEnv<'a>,
+    /// Where events are recorded.
+    pub log: &'a mut EventLog,
+}
+
+/// A collision detector. The core has already advanced every particle to the step end
+/// when `resolve` is called; if [`CollisionDetector::needs_segments`] is true it also
+/// passes each particle's path over the step, so that the detector can find contacts in
+/// time and rewrite the paths of the particles that collide.
+pub trait CollisionDetector: Send + fmt::Debug {
+    /// Whether `resolve` needs the particles' paths over the step (event-driven methods).
+    fn needs_segments(&self) -> bool {
+        false
+    }
+
+    /// Whether the detector puts wall hits in its own event queue. If false and the scene
+    /// has an obstacle, the core handles wall hits during advection, before `resolve`.
+    fn handles_walls(&self) -> bool {
+        false
+    }
+
+    /// Real particles per computational particle, F (1 for full-scale methods).
+    fn weight(&self) -> f64 {
+        1.0
+    }
+
+    /// Factor on the particle radius for the collision distance and for the no-overlap
+    /// rule of initial fills: sqrt(F) for probe particles, 1 otherwise.
+    fn contact_scale(&self) -> f64 {
+        1.0
+    }
+
+    /// Finds and applies the collisions of the step.
+    fn resolve(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        particles: &mut Particles,
+        segments: &mut [Segment],
+    ) -> Result<(), RunError>;
+}
+
+/// Config of a [`CollisionDetector`] (`[collisions]`).
+#[typetag::serde(tag = "type")]
+pub trait CollisionDetectorConfig: fmt::Debug + Send + Sync {
+    /// Builds the detector.
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError>;
+
+    /// Real particles per computational particle, F, known before building (the initial
+    /// fill needs it).
+    fn weight(&self) -> f64 {
+        1.0
+    }
+}
+super::plugin_kind!(CollisionDetectorConfig, CollisionDetector);

@@ -1,0 +1,81 @@
+//! What is measured during a run and written at its end.
+
+use crate::build::{BuildCtx, ParamError};
+use crate::events::{EventLog, RunCounts};
+use crate::output::OutputDir;
+use crate::particles::{Particles, Totals};
+use crate::plugin::Obstacle;
+use crate::species::SpeciesTable;
+use std::fmt;
+
+/// What a diagnostic needs the core to keep or compute (the LAMMPS `setmask` idea: the
+/// core does no work that no diagnostic asked for).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Needs {
+    /// Keep every pair collision event of a step.
+    pub pair_events: bool,
+    /// Keep every wall hit event of a step.
+    pub wall_events: bool,
+    /// Compute kinetic energy and momentum at output times.
+    pub totals: bool,
+}
+
+impl Needs {
+    /// The union of two sets of needs.
+    pub fn or(self, o: Needs) -> Needs {
+        Needs {
+            pair_events: self.pair_events || o.pair_events,
+            wall_events: self.wall_events || o.wall_events,
+            totals: self.totals || o.totals,
+        }
+    }
+}
+
+/// The state of the run after a step (or at t = 0, with an empty log).
+pub struct Frame<'a> {
+    /// Steps done.
+    pub step: u64,
+    /// Time (s).
+    pub time: f64,
+    /// The time step (s).
+    pub dt: f64,
+    /// Whether this is an output time (every `[output] every` steps, and the last step).
+    pub output_due: bool,
+    /// The particles.
+    pub particles: &'a Particles,
+    /// The species table.
+    pub species: &'a SpeciesTable,
+    /// The events of the step just done.
+    pub log: &'a EventLog,
+    /// Totals since the start of the run.
+    pub counts: &'a RunCounts,
+    /// Kinetic energy and momentum now, at output times if some diagnostic needs them.
+    pub totals: Option<Totals>,
+    /// The obstacle, if any.
+    pub obstacle: Option<&'a dyn Obstacle>,
+}
+
+/// A diagnostic: records frames and writes its files.
+pub trait Diagnostic: Send + fmt::Debug {
+    /// What it needs.
+    fn needs(&self) -> Needs;
+
+    /// Records a frame: at t = 0 and after every step.
+    fn record(&mut self, frame: &Frame<'_>);
+
+    /// Writes its files (atomically, through `out`).
+    fn write(&self, out: &OutputDir) -> std::io::Result<()>;
+
+    /// Adds its entries to `summary.json`.
+    fn summary(&self, summary: &mut serde_json::Map<String, serde_json::Value>) {
+        let _ = summary;
+    }
+}
+
+/// Config of a [`Diagnostic`] (`[[diagnostics]]`).
+#[typetag::serde(tag = "type")]
+pub trait DiagnosticConfig: fmt::Debug + Send + Sync {
+    /// Builds the diagnostic.
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn Diagnostic>, ParamError>;
+}
+super::plugin_kind!(DiagnosticConfig, Diagnostic);

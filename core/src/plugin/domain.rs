@@ -1,0 +1,78 @@
+//! The simulation domain: its box and the boundary condition on each face.
+
+use crate::build::{BuildCtx, ParamError};
+use crate::math::{Aabb, Vec3};
+use crate::particles::Particles;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// What happens to a particle at a face of the domain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Boundary {
+    /// It re-enters through the opposite face (both faces of the axis must be periodic).
+    Periodic,
+    /// It leaves the run.
+    Outflow,
+    /// It is reflected specularly (the velocity component normal to the face flips).
+    Reflect,
+    /// Particles of a species with `inflow` enter here; one that reaches it from inside
+    /// leaves the run, as at an outflow face.
+    Inflow,
+}
+
+/// What [`Domain::apply`] did in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BoundaryReport {
+    /// Particles that left through outflow or inflow faces.
+    pub removed: usize,
+    /// Particles wrapped through periodic faces.
+    pub wrapped: usize,
+    /// Particles reflected at reflecting faces.
+    pub reflected: usize,
+}
+
+/// The domain: a region of space and its boundary conditions.
+pub trait Domain: Send + Sync + fmt::Debug {
+    /// Bounding box (m).
+    fn bounds(&self) -> Aabb;
+
+    /// Volume open to particles (m^3), before an obstacle is taken out.
+    fn volume(&self) -> f64 {
+        self.bounds().volume()
+    }
+
+    /// The boundary on the face of `axis` (0 = x, 1 = y, 2 = z) at its upper end (`upper`)
+    /// or lower end.
+    fn boundary(&self, axis: usize, upper: bool) -> Boundary;
+
+    /// The period along each axis (m): `Some(L)` where both faces are periodic.
+    fn periods(&self) -> [Option<f64>; 3] {
+        let s = self.bounds().size();
+        std::array::from_fn(|k| (self.boundary(k, false) == Boundary::Periodic).then_some(s[k]))
+    }
+
+    /// The separation equal to `d` modulo the periods with the smallest components
+    /// (minimum image), for pair separations.
+    fn minimum_image(&self, mut d: Vec3) -> Vec3 {
+        for (k, p) in self.periods().iter().enumerate() {
+            if let Some(l) = p {
+                d[k] -= l * (d[k] / l).round();
+            }
+        }
+        d
+    }
+
+    /// Applies the boundary conditions at the end of a step: wraps, reflects, and sets
+    /// `keep[i] = false` for each particle that left (`keep` has one entry per particle,
+    /// all true on entry). The caller removes the particles.
+    fn apply(&self, particles: &mut Particles, keep: &mut [bool]) -> BoundaryReport;
+}
+
+/// Config of a [`Domain`] (`[domain]` of a case file).
+#[typetag::serde(tag = "type")]
+pub trait DomainConfig: fmt::Debug + Send + Sync {
+    /// Builds the domain.
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn Domain>, ParamError>;
+}
+super::plugin_kind!(DomainConfig, Domain);

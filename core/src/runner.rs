@@ -1,0 +1,159 @@
+//! Running a case end to end: resolve, build, simulate, write the outputs.
+//!
+//! Outputs of `dusty run` (all written atomically, CSVs with a header row):
+//! `case.toml` (the resolved case, written before the first step), the diagnostics' files
+//! (`energy.csv`, `collision_angles.csv`, ...), and `summary.json` last.
+
+use crate::error::Error;
+use crate::input::{Case, LoadedCase};
+use crate::output::OutputDir;
+use crate::scene::Scene;
+use crate::sim::Simulation;
+use serde_json::{Map, Value, json};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The version of dusty, written into every summary.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Options of a run that are not in the case file.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output folder instead of `[output] dir`.
+    pub out: Option<PathBuf>,
+    /// Seed instead of `[run] seed`.
+    pub seed: Option<u64>,
+}
+
+/// A case ready to run: resolved and built.
+#[derive(Debug)]
+pub struct Prepared {
+    /// The resolved case.
+    pub case: Case,
+    /// The built scene.
+    pub scene: Scene,
+    /// The text of the resolved case (`case.toml`).
+    pub resolved_toml: String,
+}
+
+/// Resolves a loaded case (every default filled in, `opts` applied) and builds its scene.
+/// With `check_only`, nothing heavy is built (`dusty check`).
+pub fn prepare(
+    mut loaded: LoadedCase,
+    opts: &RunOptions,
+    check_only: bool,
+) -> Result<Prepared, Error> {
+    crate::registry::check().map_err(crate::error::RunError::new)?;
+    if let Some(s) = opts.seed {
+        loaded.case.run.seed = s;
+    }
+    let stem = loaded.stem();
+    loaded.case.resolve(&stem).map_err(|e| loaded.locate(&e))?;
+    if let Some(out) = &opts.out {
+        loaded.case.output.dir = Some(out.display().to_string());
+    }
+    let scene =
+        Scene::build(&loaded.case, loaded.dir(), check_only).map_err(|e| loaded.locate(&e))?;
+    let resolved_toml = resolved_text(&loaded.case, &loaded.label());
+    Ok(Prepared {
+        case: loaded.case,
+        scene,
+        resolved_toml,
+    })
+}
+
+/// The resolved case as TOML, with a header comment.
+pub fn resolved_text(case: &Case, source: &str) -> String {
+    let body = toml::to_string(case)
+        .unwrap_or_else(|e| format!("# the resolved case could not be written: {e}\n"));
+    format!(
+        "# Resolved by dusty {VERSION} from {source}: every default filled in, numbers in SI.\n\
+         # Running this file again gives the same results.\n\n{body}"
+    )
+}
+
+/// What a finished run reports.
+#[derive(Debug)]
+pub struct RunReport {
+    /// The output folder.
+    pub out_dir: PathBuf,
+    /// The contents of `summary.json`.
+    pub summary: Value,
+}
+
+/// Runs a prepared case to its end and writes every output. `progress(step, steps)` is
+/// called after each step.
+pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<RunReport, Error> {
+    let started = Instant::now();
+    let Prepared {
+        scene,
+        resolved_toml,
+        case,
+    } = prepared;
+    let out_dir = scene.output_dir.clone();
+    let io = |e: std::io::Error, path: &PathBuf| Error::Io {
+        path: path.clone(),
+        source: e,
+    };
+    let out = OutputDir::create(&out_dir).map_err(|e| io(e, &out_dir))?;
+    out.write("case.toml", resolved_toml.as_bytes())
+        .map_err(|e| io(e, &out_dir.join("case.toml")))?;
+
+    let mut sim = Simulation::new(scene)?;
+    let steps = sim.scene.steps;
+    while !sim.done() {
+        sim.step()?;
+        progress(sim.step, steps);
+    }
+    for d in &sim.scene.diagnostics {
+        d.write(&out).map_err(|e| io(e, &out_dir))?;
+    }
+    let summary = summary(&sim, &case, started.elapsed().as_secs_f64());
+    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
+    out.write("summary.json", text.as_bytes())
+        .map_err(|e| io(e, &out_dir.join("summary.json")))?;
+    Ok(RunReport { out_dir, summary })
+}
+
+/// The contents of `summary.json`.
+fn summary(sim: &Simulation, case: &Case, wall_time: f64) -> Value {
+    let fin = sim.particles.totals(&sim.scene.species);
+    let v3 = |v: &crate::math::Vec3| json!([v.x, v.y, v.z]);
+    let c = &sim.counts;
+    let mut m = Map::new();
+    m.insert("dusty_version".into(), json!(VERSION));
+    m.insert("seed".into(), json!(case.run.seed));
+    m.insert("threads".into(), json!(rayon::current_num_threads()));
+    m.insert("steps".into(), json!(sim.step));
+    m.insert("dt".into(), json!(sim.scene.dt));
+    m.insert("time".into(), json!(sim.time()));
+    m.insert("weight".into(), json!(sim.particles.weight));
+    m.insert("particles_initial".into(), json!(sim.initial_count));
+    m.insert("particles".into(), json!(sim.particles.len()));
+    m.insert("injected".into(), json!(c.injected));
+    m.insert("removed".into(), json!(c.removed));
+    m.insert("pair_collisions".into(), json!(c.pair_collisions));
+    m.insert(
+        "pair_collisions_real".into(),
+        json!(c.pair_collisions as f64 * sim.particles.weight),
+    );
+    m.insert("wall_collisions".into(), json!(c.wall_collisions));
+    m.insert("dissipated_pairs".into(), json!(c.dissipated_pairs));
+    m.insert("dissipated_walls".into(), json!(c.dissipated_walls));
+    m.insert(
+        "kinetic_energy_initial".into(),
+        json!(sim.initial.kinetic_energy),
+    );
+    m.insert("kinetic_energy_final".into(), json!(fin.kinetic_energy));
+    m.insert("momentum_initial".into(), v3(&sim.initial.momentum));
+    m.insert("momentum_final".into(), v3(&fin.momentum));
+    m.insert("wall_time_s".into(), json!(wall_time));
+    m.insert(
+        "work".into(),
+        serde_json::to_value(sim.work.counts()).expect("counts serialize"),
+    );
+    for d in &sim.scene.diagnostics {
+        d.summary(&mut m);
+    }
+    Value::Object(m)
+}

@@ -1,0 +1,355 @@
+//! The scene: every physics object of a run, built from a resolved [`Case`].
+//!
+//! Only what the case contains is built: no gas means no gas field and no drag law; no
+//! `[obstacle]` means no obstacle; the step loop then skips those stages entirely.
+
+use crate::build::{BuildCtx, ParamError, SceneInfo};
+use crate::fill::RANDOM_CLOSE_PACKING;
+use crate::input::{Case, SpeciesConfig};
+use crate::math::Vec3;
+use crate::plugin::{
+    CollisionDetector, Diagnostic, Domain, DragLaw, ForceEnv, GasField, HeatLaw, ObstacleParts,
+    ParticleIntegrator, Radiation,
+};
+use crate::species::{Material, Species, SpeciesTable};
+use crate::work::Work;
+use std::path::{Path, PathBuf};
+
+/// Default particle temperature without gas (K).
+pub const DEFAULT_TEMPERATURE: f64 = 293.15;
+
+/// Initial fill of one species.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FillSpec {
+    /// Volume fraction of real particles.
+    pub volume_fraction: f64,
+    /// Speed (m/s).
+    pub speed: f64,
+    /// Drift velocity (m/s).
+    pub drift: Vec3,
+}
+
+/// Inflow of one species.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InflowSpec {
+    /// Volume fraction C_V0 of real particles in the stream.
+    pub volume_fraction: f64,
+    /// Velocity of incoming particles (m/s).
+    pub velocity: Vec3,
+}
+
+/// Where the particles of one species come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Source {
+    /// Species index.
+    pub species: u16,
+    /// Initial temperature (K).
+    pub temperature: f64,
+    /// Initial fill, if any.
+    pub fill: Option<FillSpec>,
+    /// Inflow, if any.
+    pub inflow: Option<InflowSpec>,
+}
+
+/// A built scene.
+#[derive(Debug)]
+pub struct Scene {
+    /// Time step (s).
+    pub dt: f64,
+    /// Number of steps.
+    pub steps: u64,
+    /// Seed of all random streams.
+    pub seed: u64,
+    /// Steps between time-series rows.
+    pub output_every: u64,
+    /// Output folder.
+    pub output_dir: PathBuf,
+    /// Species.
+    pub species: SpeciesTable,
+    /// Where particles come from, per species.
+    pub sources: Vec<Source>,
+    /// The domain.
+    pub domain: Box<dyn Domain>,
+    /// The gas, if any.
+    pub gas: Option<Box<dyn GasField>>,
+    /// The drag law (with a gas).
+    pub drag: Option<Box<dyn DragLaw>>,
+    /// The heat law (if temperatures are tracked).
+    pub heat: Option<Box<dyn HeatLaw>>,
+    /// Radiative exchange.
+    pub radiation: Option<Radiation>,
+    /// Body acceleration (m/s^2).
+    pub gravity: Vec3,
+    /// Whether rotation is tracked.
+    pub rotation: bool,
+    /// The integrator.
+    pub integrator: Box<dyn ParticleIntegrator>,
+    /// The collision detector.
+    pub detector: Box<dyn CollisionDetector>,
+    /// The obstacle and its wall model.
+    pub obstacle: Option<ObstacleParts>,
+    /// The diagnostics.
+    pub diagnostics: Vec<Box<dyn Diagnostic>>,
+}
+
+impl Scene {
+    /// Builds the scene of a resolved case ([`Case::resolve`] first). `case_dir` is the
+    /// case file's folder; `check_only` builds nothing heavy.
+    pub fn build(case: &Case, case_dir: &Path, check_only: bool) -> Result<Scene, ParamError> {
+        let top = SceneInfo {
+            dt: 0.0,
+            steps: 0,
+            species: SpeciesTable::default(),
+            bounds: None,
+            has_gas: false,
+            has_obstacle: case.obstacle.is_some(),
+        };
+        let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
+        let run = ctx0.child("run");
+        let dt = run.positive("dt", case.run.dt.si())?;
+        if case.run.steps == 0 {
+            return Err(run.error("steps", "must be at least 1; got 0"));
+        }
+        let every = case.output.every.unwrap_or(1);
+        if every == 0 {
+            return Err(ctx0
+                .child("output")
+                .error("every", "must be at least 1; got 0"));
+        }
+        let gas_cfg = case.gas.as_ref().expect("resolved case");
+        let has_gas = gas_cfg.typetag_name() != "none";
+
+        // Species.
+        let configs = case.species_configs();
+        if case.particles.is_some() && !case.species.is_empty() {
+            return Err(ctx0.error(
+                "species",
+                "give either [particles] (one species) or [[species]] (several), not both",
+            ));
+        }
+        if configs.is_empty() {
+            return Err(ctx0.error(
+                "particles",
+                "missing: a case needs [particles] (or [[species]]) with a material, a diameter and a fill or inflow",
+            ));
+        }
+        let mut list = Vec::new();
+        for (k, (path, s)) in configs.iter().enumerate() {
+            let c = ctx0.child(path);
+            list.push(species_of(&c, s, k, configs.len())?);
+        }
+        let species = SpeciesTable::new(list);
+        let mut info = SceneInfo {
+            dt,
+            steps: case.run.steps,
+            species: species.clone(),
+            bounds: None,
+            has_gas,
+            has_obstacle: case.obstacle.is_some(),
+        };
+
+        let domain = case
+            .domain
+            .build(&BuildCtx::new("domain", case_dir, &info, check_only))?;
+        info.bounds = Some(domain.bounds());
+        let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
+
+        let gas = gas_cfg.build(&ctx("gas"))?;
+        let free_stream = gas.as_ref().map(|g| g.free_stream());
+        let drag = match (&gas, &case.forces.drag) {
+            (Some(_), Some(d)) => Some(d.build(&ctx("forces.drag"))?),
+            _ => None,
+        };
+        let heat = match &case.forces.heat {
+            Some(h) => Some(h.build(&ctx("forces.heat"))?),
+            None => None,
+        };
+        let radiation = match &case.forces.radiation {
+            Some(r) => {
+                let c = ctx("forces.radiation");
+                if heat.is_none() {
+                    return Err(c.error(
+                        "",
+                        "radiation needs particle temperatures: add a heat law, e.g. heat = { type = \"ranz_marshall\" }",
+                    ));
+                }
+                let t = c.positive("environment_temperature", r.environment_temperature.si())?;
+                for (path, s) in &configs {
+                    if s.material.emissivity.is_none() {
+                        return Err(ctx(path).error(
+                            "material.emissivity",
+                            "missing: radiation is on, so every material needs an emissivity in [0, 1]",
+                        ));
+                    }
+                }
+                Some(Radiation {
+                    environment_temperature: t,
+                })
+            }
+            None => None,
+        };
+        let integrator = case
+            .integrator
+            .as_ref()
+            .expect("resolved case")
+            .build(&ctx("integrator"))?;
+        let obstacle = match &case.obstacle {
+            Some(o) => Some(o.build(&ctx("obstacle"))?),
+            None => None,
+        };
+        let det_cfg = case.collisions.as_ref().expect("resolved case");
+        let detector = det_cfg.build(&ctx("collisions"))?;
+        let diagnostics = case
+            .diagnostics
+            .as_ref()
+            .expect("resolved case")
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
+            .collect::<Result<Vec<_>, _>>()?;
+
+        // Sources.
+        let mut sources = Vec::new();
+        for (k, (path, s)) in configs.iter().enumerate() {
+            let c = ctx(path);
+            let temperature = match s.temperature {
+                Some(t) => c.positive("temperature", t.si())?,
+                None => free_stream.map_or(DEFAULT_TEMPERATURE, |g| g.temperature),
+            };
+            let fill = match &s.fill {
+                Some(f) => {
+                    let fc = c.child("fill");
+                    let phi = f.volume_fraction.si();
+                    if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
+                        return Err(fc.error(
+                            "volume_fraction",
+                            format!(
+                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing); got {phi}"
+                            ),
+                        ));
+                    }
+                    Some(FillSpec {
+                        volume_fraction: phi,
+                        speed: fc.non_negative("speed", f.speed.si())?,
+                        drift: Vec3::from_fn(|i, _| f.drift[i].si()),
+                    })
+                }
+                None => None,
+            };
+            let inflow = match &s.inflow {
+                Some(f) => {
+                    let fc = c.child("inflow");
+                    let phi = f.volume_fraction.si();
+                    if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
+                        return Err(fc.error(
+                            "volume_fraction",
+                            format!("must lie in (0, {RANDOM_CLOSE_PACKING}]; got {phi}"),
+                        ));
+                    }
+                    let velocity = match (&f.velocity, free_stream) {
+                        (Some(v), _) => Vec3::from_fn(|i, _| v[i].si()),
+                        (None, Some(g)) => g.velocity,
+                        (None, None) => {
+                            return Err(fc.error(
+                                "velocity",
+                                "missing: without a gas there is no free stream to take it from",
+                            ));
+                        }
+                    };
+                    let faces: Vec<_> = (0..3)
+                        .flat_map(|a| [(a, false), (a, true)])
+                        .filter(|&(a, u)| domain.boundary(a, u) == crate::plugin::Boundary::Inflow)
+                        .collect();
+                    if faces.is_empty() {
+                        return Err(fc.error(
+                            "",
+                            "the domain has no `inflow` face: set one in [domain] faces",
+                        ));
+                    }
+                    // Injection through the face comes with the sphere scene (issue 5).
+                    let _ = InflowSpec {
+                        volume_fraction: phi,
+                        velocity,
+                    };
+                    return Err(fc.error(
+                        "",
+                        "particle inflow is not implemented yet (it comes with the sphere scene); \
+                         use an initial fill",
+                    ));
+                }
+                None => None,
+            };
+            if fill.is_none() && inflow.is_none() {
+                return Err(c.error(
+                    "fill",
+                    "missing: a species needs an initial `fill` or an `inflow`",
+                ));
+            }
+            sources.push(Source {
+                species: k as u16,
+                temperature,
+                fill,
+                inflow,
+            });
+        }
+
+        Ok(Scene {
+            dt,
+            steps: case.run.steps,
+            seed: case.run.seed,
+            output_every: every,
+            output_dir: PathBuf::from(case.output.dir.clone().unwrap_or_else(|| "out".into())),
+            species,
+            sources,
+            domain,
+            gas,
+            drag,
+            heat,
+            radiation,
+            gravity: Vec3::from_fn(|i, _| case.forces.gravity[i].si()),
+            rotation: case.forces.rotation,
+            integrator,
+            detector,
+            obstacle,
+            diagnostics,
+        })
+    }
+
+    /// The forces of the scene, for integrators.
+    pub fn env<'a>(&'a self, work: &'a Work) -> ForceEnv<'a> {
+        ForceEnv {
+            gas: self.gas.as_deref(),
+            drag: self.drag.as_deref(),
+            heat: self.heat.as_deref(),
+            radiation: self.radiation,
+            acceleration: self.gravity,
+            species: &self.species,
+            work,
+        }
+    }
+}
+
+fn species_of(c: &BuildCtx, s: &SpeciesConfig, k: usize, n: usize) -> Result<Species, ParamError> {
+    let m = c.child("material");
+    let material = Material {
+        density: m.positive("density", s.material.density.si())?,
+        heat_capacity: m.positive("heat_capacity", s.material.heat_capacity.si())?,
+        emissivity: match s.material.emissivity {
+            Some(e) => m.within("emissivity", e.si(), 0.0, 1.0)?,
+            None => 0.0,
+        },
+        melting_point: match s.material.melting_point {
+            Some(t) => Some(m.positive("melting_point", t.si())?),
+            None => None,
+        },
+    };
+    let d = c.positive("diameter", s.diameter.si())?;
+    let name = s.name.clone().unwrap_or_else(|| {
+        if n == 1 {
+            "particles".into()
+        } else {
+            format!("species{k}")
+        }
+    });
+    Ok(Species::new(name, material, d))
+}

@@ -1,0 +1,231 @@
+//! The step loop.
+//!
+//! Each step [t_n, t_n + dt] runs, in this order, only the stages the scene has:
+//!
+//! 1. inject particles at inflow faces (if a species has an inflow);
+//! 2. advance every particle through the gas (in parallel, in fixed chunks), keeping its
+//!    path polynomial if the detector or the obstacle needs it;
+//! 3. resolve collisions with the scene's detector (wall hits during advection first, for
+//!    detectors that do not queue them);
+//! 4. apply the domain's boundaries (wrap, reflect, remove);
+//! 5. hand the step to the diagnostics.
+
+use crate::error::RunError;
+use crate::events::{EventLog, RunCounts};
+use crate::fill::{FillRequest, fill};
+use crate::math::CHUNK;
+use crate::particles::{Particles, Totals};
+use crate::plugin::{ForceEnv, Frame, Needs, Segment, StepCtx};
+use crate::scene::Scene;
+use crate::work::Work;
+use rayon::prelude::*;
+
+/// A running simulation.
+#[derive(Debug)]
+pub struct Simulation {
+    /// The scene.
+    pub scene: Scene,
+    /// The particles.
+    pub particles: Particles,
+    /// Steps done.
+    pub step: u64,
+    /// Totals since the start.
+    pub counts: RunCounts,
+    /// Work counters.
+    pub work: Work,
+    /// Kinetic energy and momentum at t = 0.
+    pub initial: Totals,
+    /// Computational particles at t = 0.
+    pub initial_count: usize,
+    log: EventLog,
+    segments: Vec<Segment>,
+    keep: Vec<bool>,
+    needs: Needs,
+}
+
+impl Simulation {
+    /// Sets up the run: fills the domain and records the frame at t = 0.
+    pub fn new(scene: Scene) -> Result<Self, RunError> {
+        let weight = scene.detector.weight();
+        let rotation = scene.rotation;
+        let temperature = scene.heat.is_some();
+        let mut particles = Particles::new(weight, rotation, temperature);
+        let scale = scene.detector.contact_scale();
+        let bounds = scene.domain.bounds();
+        let free_volume =
+            bounds.volume() - scene.obstacle.as_ref().map_or(0.0, |o| o.body.volume());
+        let requests: Vec<FillRequest> = scene
+            .sources
+            .iter()
+            .filter_map(|s| {
+                let f = s.fill?;
+                let sp = scene.species.get(s.species);
+                let count = (f.volume_fraction * free_volume / (sp.volume() * weight)).round();
+                Some(FillRequest {
+                    species: s.species,
+                    count: count as usize,
+                    contact_radius: sp.radius * scale,
+                    speed: f.speed,
+                    drift: f.drift,
+                    temperature: s.temperature,
+                })
+            })
+            .collect();
+        for (r, s) in requests.iter().zip(&scene.sources) {
+            if r.count == 0 {
+                return Err(RunError::new(format!(
+                    "the fill of species `{}` gives no particle: volume_fraction x volume / \
+                     (particle volume x F) rounds to 0; raise volume_fraction or the domain size",
+                    scene.species.get(s.species).name
+                )));
+            }
+        }
+        let periodic = scene.domain.periods().map(|p| p.is_some());
+        fill(
+            &mut particles,
+            &requests,
+            &bounds,
+            periodic,
+            scene.obstacle.as_ref().map(|o| o.body.as_ref()),
+            scene.seed,
+        )
+        .map_err(RunError::new)?;
+        let needs = scene
+            .diagnostics
+            .iter()
+            .fold(Needs::default(), |n, d| n.or(d.needs()));
+        let log = EventLog {
+            keep_pairs: needs.pair_events,
+            keep_walls: needs.wall_events,
+            ..Default::default()
+        };
+        let initial = particles.totals(&scene.species);
+        let mut sim = Simulation {
+            initial_count: particles.len(),
+            scene,
+            particles,
+            step: 0,
+            counts: RunCounts::default(),
+            work: Work::default(),
+            initial,
+            log,
+            segments: Vec::new(),
+            keep: Vec::new(),
+            needs,
+        };
+        sim.record(true, Some(initial));
+        Ok(sim)
+    }
+
+    /// Time now (s).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.scene.dt
+    }
+
+    /// Whether every step is done.
+    pub fn done(&self) -> bool {
+        self.step >= self.scene.steps
+    }
+
+    /// Runs one step.
+    pub fn step(&mut self) -> Result<(), RunError> {
+        let dt = self.scene.dt;
+        let t0 = self.time();
+        self.log.clear();
+        let scene = &mut self.scene;
+        let particles = &mut self.particles;
+        let work = &self.work;
+        let n = particles.len();
+
+        // 2. advance
+        let need_segments = scene.detector.needs_segments()
+            || (scene.obstacle.is_some() && !scene.detector.handles_walls());
+        // The forces, borrowed field by field so that the detector can be borrowed mutably.
+        let env = ForceEnv {
+            gas: scene.gas.as_deref(),
+            drag: scene.drag.as_deref(),
+            heat: scene.heat.as_deref(),
+            radiation: scene.radiation,
+            acceleration: scene.gravity,
+            species: &scene.species,
+            work,
+        };
+        {
+            let integrator = scene.integrator.as_ref();
+            let chunks = particles.chunks_mut(CHUNK);
+            if need_segments {
+                self.segments.clear();
+                self.segments.resize(n, Segment::default());
+                chunks
+                    .into_par_iter()
+                    .zip(self.segments.par_chunks_mut(CHUNK))
+                    .for_each(|(c, s)| integrator.advance(&env, c, dt, Some(s)));
+            } else {
+                chunks
+                    .into_par_iter()
+                    .for_each(|c| integrator.advance(&env, c, dt, None));
+            }
+            Work::add(&work.particle_advances, n);
+        }
+
+        // 3. collisions
+        if scene.obstacle.is_some() && !scene.detector.handles_walls() {
+            return Err(RunError::new(
+                "wall hits during advection are not implemented yet for this detector \
+                 (they come with the sphere scene)",
+            ));
+        }
+        {
+            let mut ctx = StepCtx {
+                step: self.step,
+                time: t0,
+                dt,
+                seed: scene.seed,
+                domain: scene.domain.as_ref(),
+                obstacle: scene.obstacle.as_ref().map(|o| o.body.as_ref()),
+                wall: scene.obstacle.as_ref().map(|o| o.wall.as_ref()),
+                integrator: scene.integrator.as_ref(),
+                env,
+                log: &mut self.log,
+            };
+            scene
+                .detector
+                .resolve(&mut ctx, particles, &mut self.segments)?;
+        }
+
+        // 4. boundaries
+        self.keep.clear();
+        self.keep.resize(particles.len(), true);
+        let report = scene.domain.apply(particles, &mut self.keep);
+        if report.removed > 0 {
+            particles.retain(&self.keep);
+        }
+        self.counts.removed += report.removed as u64;
+
+        // 5. diagnostics
+        self.step += 1;
+        self.counts.add(&self.log.step);
+        let due = self.step % self.scene.output_every == 0 || self.step == self.scene.steps;
+        let totals = (due && self.needs.totals).then(|| self.particles.totals(&self.scene.species));
+        self.record(due, totals);
+        Ok(())
+    }
+
+    fn record(&mut self, output_due: bool, totals: Option<Totals>) {
+        let frame = Frame {
+            step: self.step,
+            time: self.time(),
+            dt: self.scene.dt,
+            output_due,
+            particles: &self.particles,
+            species: &self.scene.species,
+            log: &self.log,
+            counts: &self.counts,
+            totals,
+            obstacle: self.scene.obstacle.as_ref().map(|o| o.body.as_ref()),
+        };
+        for d in &mut self.scene.diagnostics {
+            d.record(&frame);
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! Collision detectors: `none` (no inter-particle collisions).
+
+mod none;
+
+pub use none::{NoCollisions, NoCollisionsConfig};

@@ -1,0 +1,70 @@
+//! `none`: no inter-particle collisions. Particles fly independently (through the gas, if
+//! any); hits on an obstacle are handled during advection by the core. Builds no cell list.
+
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::RunError;
+use dusty_core::particles::Particles;
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Segment, StepCtx};
+use dusty_core::units::Ratio;
+use serde::{Deserialize, Serialize};
+
+fn one() -> Ratio {
+    Ratio::new(1.0)
+}
+
+/// Config of `none`.
+///
+/// ```toml
+/// [collisions]
+/// type = "none"
+/// factor = 1.0   # real particles per computational particle, F >= 1
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoCollisionsConfig {
+    /// Real particles per computational particle, F >= 1.
+    #[serde(default = "one")]
+    pub factor: Ratio,
+}
+
+#[typetag::serde(name = "none")]
+impl CollisionDetectorConfig for NoCollisionsConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
+        let f = self.factor.si();
+        if f < 1.0 {
+            return Err(ctx.error("factor", format!("must be at least 1; got {f}")));
+        }
+        Ok(Box::new(NoCollisions { weight: f }))
+    }
+
+    fn weight(&self) -> f64 {
+        self.factor.si()
+    }
+}
+dusty_core::register_plugin!(
+    CollisionDetector,
+    "none",
+    "no inter-particle collisions (collisionless flight; walls only)"
+);
+
+/// The detector that finds nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoCollisions {
+    /// F.
+    pub weight: f64,
+}
+
+impl CollisionDetector for NoCollisions {
+    fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    fn resolve(
+        &mut self,
+        _ctx: &mut StepCtx<'_>,
+        _particles: &mut Particles,
+        _segments: &mut [Segment],
+    ) -> Result<(), RunError> {
+        Ok(())
+    }
+}

@@ -1,0 +1,29 @@
+//! dusty-plugins: the built-in models of dusty, one model per file, each registering
+//! itself by name (`#[typetag::serde(name = ...)]` on its config plus
+//! `dusty_core::register_plugin!`). `dusty plugins` lists them.
+//!
+//! | folder         | kind                | plugins                  |
+//! |----------------|---------------------|--------------------------|
+//! | `domain/`      | domain              | `box`, `periodic_box`    |
+//! | `gas/`         | gas field           | `none`, `uniform`        |
+//! | `drag/`        | drag law            | `stokes`                 |
+//! | `integrator/`  | integrator          | `exponential`            |
+//! | `collisions/`  | collision detector  | `none`                   |
+//! | `diagnostics/` | diagnostic          | `energy`, `collision_angles` |
+//!
+//! A binary that needs the plugins must name this crate in code (`use dusty_plugins as _;`
+//! or call [`link`]); otherwise the linker drops the registrations.
+
+#![warn(missing_docs)]
+
+pub mod collisions;
+pub mod diagnostics;
+pub mod domain;
+pub mod drag;
+pub mod gas;
+pub mod integrator;
+
+/// Does nothing; calling it guarantees that this crate, and with it every registration,
+/// is linked into the binary.
+#[inline(never)]
+pub fn link() {}

@@ -1,0 +1,43 @@
+//! dusty: particle dynamics in supersonic dusty flows around an obstacle.
+//!
+//! This facade re-exports the core ([`core`], also at the top level) and links the
+//! built-in plugins ([`plugins`]), so that a program or an out-of-tree plugin crate needs
+//! only `dusty` as a dependency:
+//!
+//! ```
+//! // Every built-in collision detector is registered once `dusty` is linked.
+//! let names = dusty::registry::names(dusty::registry::Kind::CollisionDetector);
+//! assert!(names.contains(&"none"));
+//! ```
+//!
+//! An out-of-tree plugin implements a config trait of [`plugin`] with
+//! `#[dusty::typetag::serde(name = "...")]` and registers its summary with
+//! [`register_plugin!`]; see `examples/` and the README.
+
+pub use dusty_core as core;
+pub use dusty_core::*;
+pub use dusty_plugins as plugins;
+
+use std::path::Path;
+
+/// Makes sure the built-in plugins are linked; called by every entry point here.
+pub fn init() {
+    dusty_plugins::link();
+}
+
+/// Reads, resolves and validates a case file without running it (what `dusty check`
+/// does).
+pub fn check(path: &Path) -> Result<runner::Prepared, error::Error> {
+    init();
+    let loaded = input::load(path)?;
+    runner::prepare(loaded, &runner::RunOptions::default(), true)
+}
+
+/// Runs a case file to its end and writes its outputs (what `dusty run` does, without the
+/// progress display). Runs on the current rayon pool.
+pub fn run(path: &Path, opts: &runner::RunOptions) -> Result<runner::RunReport, error::Error> {
+    init();
+    let loaded = input::load(path)?;
+    let prepared = runner::prepare(loaded, opts, false)?;
+    runner::run(prepared, &mut |_, _| {})
+}
