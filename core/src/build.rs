@@ -3,7 +3,7 @@
 //! A plugin config (deserialized from a case-file table) turns into its physics object in
 //! `build(&self, ctx)`. The [`BuildCtx`] knows the dotted key path of the table being built
 //! (`collisions.model`), so a plugin reports a bad parameter as
-//! `ctx.error("restitution", "must lie in [0, 1]; got 1.5")` and the loader turns the path
+//! `ctx.error("restitution", "must lie in [0, 1], got 1.5")` and the loader turns the path
 //! into the file's line. Plugins never see TOML.
 
 use crate::math::Aabb;
@@ -106,7 +106,7 @@ impl<'a> BuildCtx<'a> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must be positive; got {v}")))
+            Err(self.error(key, format!("must be positive, got {v}")))
         }
     }
 
@@ -115,7 +115,7 @@ impl<'a> BuildCtx<'a> {
         if v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must not be negative; got {v}")))
+            Err(self.error(key, format!("must not be negative, got {v}")))
         }
     }
 
@@ -124,7 +124,7 @@ impl<'a> BuildCtx<'a> {
         if (lo..=hi).contains(&v) {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must lie in [{lo}, {hi}]; got {v}")))
+            Err(self.error(key, format!("must lie in [{lo}, {hi}], got {v}")))
         }
     }
 }

@@ -336,10 +336,10 @@ fn check_name<E: de::Error>(kind: Kind, name: &str) -> Result<(), E> {
 /// Rewrites serde's messages about a plugin's own keys so that they name the plugin; other
 /// errors pass unchanged (and keep their position in the file).
 fn rewrite<E: de::Error>(kind: Kind, name: &str, e: E) -> E {
-    let msg = e.to_string();
-    let msg = msg.trim();
-    if msg.starts_with("unknown field `") || msg.starts_with("missing field `") {
-        E::custom(plugin_message(kind, name, msg))
+    let full = e.to_string();
+    let (msg, rel) = crate::input::split_key_lines(&full);
+    if rel.is_none() && (msg.starts_with("unknown field `") || msg.starts_with("missing field `")) {
+        E::custom(plugin_message(kind, name, &msg))
     } else {
         e
     }

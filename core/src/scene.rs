@@ -27,6 +27,9 @@ pub struct FillSpec {
     pub speed: f64,
     /// Drift velocity (m/s).
     pub drift: Vec3,
+    /// Computational particles to place: C_V (V_domain - V_obstacle) / (V_particle F),
+    /// rounded.
+    pub count: usize,
 }
 
 /// Inflow of one species.
@@ -64,6 +67,8 @@ pub struct Scene {
     pub output_every: u64,
     /// Output folder.
     pub output_dir: PathBuf,
+    /// The most computational particles the run may hold.
+    pub max_particles: u64,
     /// Species.
     pub species: SpeciesTable,
     /// Where particles come from, per species.
@@ -108,13 +113,13 @@ impl Scene {
         let run = ctx0.child("run");
         let dt = run.positive("dt", case.run.dt.si())?;
         if case.run.steps == 0 {
-            return Err(run.error("steps", "must be at least 1; got 0"));
+            return Err(run.error("steps", "must be at least 1, got 0"));
         }
         let every = case.output.every.unwrap_or(1);
         if every == 0 {
             return Err(ctx0
                 .child("output")
-                .error("every", "must be at least 1; got 0"));
+                .error("every", "must be at least 1, got 0"));
         }
         let gas_cfg = case.gas.as_ref().expect("resolved case");
         let has_gas = gas_cfg.typetag_name() != "none";
@@ -209,6 +214,9 @@ impl Scene {
             .collect::<Result<Vec<_>, _>>()?;
 
         // Sources.
+        let weight = detector.weight();
+        let free_volume = domain.volume() - obstacle.as_ref().map_or(0.0, |o| o.body.volume());
+        let mut total = 0.0;
         let mut sources = Vec::new();
         for (k, (path, s)) in configs.iter().enumerate() {
             let c = ctx(path);
@@ -224,7 +232,32 @@ impl Scene {
                         return Err(fc.error(
                             "volume_fraction",
                             format!(
-                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing); got {phi}"
+                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing), got {phi}"
+                            ),
+                        ));
+                    }
+                    let sp = species.get(k as u16);
+                    let count = (phi * free_volume / (sp.volume() * weight)).round();
+                    total += count;
+                    if count < 1.0 {
+                        return Err(fc.error(
+                            "volume_fraction",
+                            format!(
+                                "gives no particle: {phi} x {free_volume:e} m^3 / ({:e} m^3 per \
+                                 particle x F = {weight}) rounds to 0; raise it or the domain size",
+                                sp.volume()
+                            ),
+                        ));
+                    }
+                    if total > case.run.max_particles as f64 {
+                        return Err(fc.error(
+                            "volume_fraction",
+                            format!(
+                                "asks for {total:.3e} computational particles, more than [run] \
+                                 max_particles = {}; shrink the domain, lower the volume fraction, \
+                                 raise the factor F of the collision method, or raise \
+                                 max_particles if the memory (about 60 bytes a particle) is there",
+                                case.run.max_particles
                             ),
                         ));
                     }
@@ -232,6 +265,7 @@ impl Scene {
                         volume_fraction: phi,
                         speed: fc.non_negative("speed", f.speed.si())?,
                         drift: Vec3::from_fn(|i, _| f.drift[i].si()),
+                        count: count as usize,
                     })
                 }
                 None => None,
@@ -243,7 +277,7 @@ impl Scene {
                     if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
                         return Err(fc.error(
                             "volume_fraction",
-                            format!("must lie in (0, {RANDOM_CLOSE_PACKING}]; got {phi}"),
+                            format!("must lie in (0, {RANDOM_CLOSE_PACKING}], got {phi}"),
                         ));
                     }
                     let velocity = match (&f.velocity, free_stream) {
@@ -298,6 +332,7 @@ impl Scene {
             steps: case.run.steps,
             seed: case.run.seed,
             output_every: every,
+            max_particles: case.run.max_particles,
             output_dir: PathBuf::from(case.output.dir.clone().unwrap_or_else(|| "out".into())),
             species,
             sources,

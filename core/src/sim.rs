@@ -52,34 +52,21 @@ impl Simulation {
         let mut particles = Particles::new(weight, rotation, temperature);
         let scale = scene.detector.contact_scale();
         let bounds = scene.domain.bounds();
-        let free_volume =
-            bounds.volume() - scene.obstacle.as_ref().map_or(0.0, |o| o.body.volume());
         let requests: Vec<FillRequest> = scene
             .sources
             .iter()
             .filter_map(|s| {
                 let f = s.fill?;
-                let sp = scene.species.get(s.species);
-                let count = (f.volume_fraction * free_volume / (sp.volume() * weight)).round();
                 Some(FillRequest {
                     species: s.species,
-                    count: count as usize,
-                    contact_radius: sp.radius * scale,
+                    count: f.count,
+                    contact_radius: scene.species.get(s.species).radius * scale,
                     speed: f.speed,
                     drift: f.drift,
                     temperature: s.temperature,
                 })
             })
             .collect();
-        for (r, s) in requests.iter().zip(&scene.sources) {
-            if r.count == 0 {
-                return Err(RunError::new(format!(
-                    "the fill of species `{}` gives no particle: volume_fraction x volume / \
-                     (particle volume x F) rounds to 0; raise volume_fraction or the domain size",
-                    scene.species.get(s.species).name
-                )));
-            }
-        }
         let periodic = scene.domain.periods().map(|p| p.is_some());
         fill(
             &mut particles,

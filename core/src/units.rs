@@ -348,7 +348,8 @@ pub fn parse_as<D: Dimension>(text: &str) -> Result<f64, String> {
             text,
         );
     }
-    let scale = parse_unit(unit)?;
+    let scale =
+        parse_unit(unit).map_err(|e| e.replace(&format!("in `{unit}`"), &format!("in `{t}`")))?;
     if scale.dim != D::DIM {
         let what = UNIT_NAMES
             .iter()
@@ -361,7 +362,15 @@ pub fn parse_as<D: Dimension>(text: &str) -> Result<f64, String> {
             D::SI
         ));
     }
-    let v: f64 = format!("{num}e{}", scale.pow10)
+    // Apply the decimal prefix to the number's text: "1.8e-5" with 10^3 reads "1.8e-2".
+    let (mantissa, exp) = match num.find(['e', 'E']) {
+        Some(k) => (
+            &num[..k],
+            num[k + 1..].parse::<i32>().map_err(|e| e.to_string())?,
+        ),
+        None => (num, 0),
+    };
+    let v: f64 = format!("{mantissa}e{}", exp + scale.pow10)
         .parse()
         .map_err(|e: std::num::ParseFloatError| e.to_string())?;
     finite::<D>(v * scale.factor, text)
@@ -583,6 +592,8 @@ mod tests {
         assert_eq!(parse_as::<dim::Length>("3 cm").unwrap(), 0.03);
         assert_eq!(parse_as::<dim::Length>("10um").unwrap(), 1e-5);
         assert_eq!(parse_as::<dim::Length>("1.5e-3 km").unwrap(), 1.5);
+        assert_eq!(parse_as::<dim::Length>("1.5E+3 mm").unwrap(), 1.5);
+        assert_eq!(parse_as::<dim::Viscosity>("1.8e-5 Pa s").unwrap(), 1.8e-5);
     }
 
     #[test]

@@ -62,10 +62,18 @@ pub struct RunConfig {
     /// Seed of every random stream (default 1).
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// The most computational particles the run may hold (default 1e8, about 6 GB); a
+    /// fill or inflow that would exceed it is an error, not an out-of-memory crash.
+    #[serde(default = "default_max_particles")]
+    pub max_particles: u64,
 }
 
 fn default_seed() -> u64 {
     1
+}
+
+fn default_max_particles() -> u64 {
+    100_000_000
 }
 
 /// One species: `[particles]` or an entry of `[[species]]`.

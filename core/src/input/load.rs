@@ -134,9 +134,28 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// Splits the `in `a.b`` lines that toml appends to a message when an error crosses a
+/// type-erased boundary (a plugin) from the message itself; returns the message and the
+/// key path relative to the plugin's table (innermost keys come first in the text).
+pub(crate) fn split_key_lines(message: &str) -> (String, Option<String>) {
+    let mut text = Vec::new();
+    let mut keys = Vec::new();
+    for line in message.lines() {
+        let l = line.trim();
+        match l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')) {
+            Some(k) => keys.push(k.to_string()),
+            None if l.is_empty() => {}
+            None => text.push(l),
+        }
+    }
+    keys.reverse();
+    let rel = (!keys.is_empty()).then(|| keys.join("."));
+    (text.join(" "), rel)
+}
+
 /// Turns a serde error (message and span) into an input error with the key path.
 fn from_serde(text: &str, file: &str, message: &str, span: Option<Range<usize>>) -> InputError {
-    let message = message.trim();
+    let (message, rel) = split_key_lines(message);
     let root = DeTable::parse(text).ok();
     let (mut path, mut line) = match (&root, &span) {
         (Some(root), Some(span)) => {
@@ -149,7 +168,14 @@ fn from_serde(text: &str, file: &str, message: &str, span: Option<Range<usize>>)
         (_, Some(span)) => (None, Some(line_of(text, span.start))),
         _ => (None, None),
     };
-    let message = rewrite_serde(message);
+    if let (Some(root), Some(p), Some(r)) = (&root, &path, &rel) {
+        let full = join(p, r);
+        if let Some(l) = line_of_path_in(root.get_ref(), &full, text) {
+            line = Some(l);
+        }
+        path = Some(full);
+    }
+    let message = rewrite_serde(&message);
     // Point at the key the message is about, inside the table the span designates.
     let named = backticked(&message);
     if let (Some(root), Some(p), Some(k)) = (&root, &path, named) {
@@ -224,7 +250,7 @@ fn rewrite_serde(m: &str) -> String {
         let v = rest.split('`').next().unwrap_or(rest);
         return format!("-{v} is not allowed; this key takes a whole number >= 0");
     }
-    m.to_string()
+    m.replace("expected u64", "expected a whole number >= 0")
 }
 
 /// The dotted key path of the innermost value whose span contains `span`, and the line of
@@ -232,7 +258,10 @@ fn rewrite_serde(m: &str) -> String {
 fn path_at(root: &DeTable<'_>, span: &Range<usize>, text: &str) -> (String, Option<usize>) {
     let mut path = String::new();
     let mut line = None;
-    walk_table(root, span, text, &mut path, &mut line);
+    if !walk_table(root, span, text, &mut path, &mut line) {
+        path.clear();
+        line = None;
+    }
     (path, line)
 }
 
@@ -240,27 +269,37 @@ fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
     outer.start <= inner.start && inner.end <= outer.end.max(outer.start + 1)
 }
 
+/// Searches every table (a `[table]` header's span covers only the header, so the
+/// search looks inside every table rather than trusting its span).
 fn walk_table(
     t: &DeTable<'_>,
     span: &Range<usize>,
     text: &str,
     path: &mut String,
     line: &mut Option<usize>,
-) {
+) -> bool {
     for (k, v) in t.iter() {
-        let key_hit = contains(&k.span(), span);
-        if key_hit || contains(&v.span(), span) {
-            if !path.is_empty() {
-                path.push('.');
-            }
-            path.push_str(k.get_ref());
-            *line = Some(line_of(text, k.span().start));
-            if !key_hit {
-                walk_value(v.get_ref(), span, text, path, line);
-            }
-            return;
+        let len = path.len();
+        if !path.is_empty() {
+            path.push('.');
         }
+        path.push_str(k.get_ref());
+        if contains(&k.span(), span) {
+            *line = Some(line_of(text, k.span().start));
+            return true;
+        }
+        let saved = *line;
+        *line = Some(line_of(text, k.span().start));
+        if walk_value(v.get_ref(), span, text, path, line) {
+            return true;
+        }
+        if contains(&v.span(), span) {
+            return true;
+        }
+        *line = saved;
+        path.truncate(len);
     }
+    false
 }
 
 fn walk_value(
@@ -269,20 +308,24 @@ fn walk_value(
     text: &str,
     path: &mut String,
     line: &mut Option<usize>,
-) {
+) -> bool {
     match v {
         DeValue::Table(t) => walk_table(t, span, text, path, line),
         DeValue::Array(a) => {
             for (i, x) in a.iter().enumerate() {
-                if contains(&x.span(), span) {
-                    path.push_str(&format!("[{i}]"));
-                    *line = Some(line_of(text, x.span().start));
-                    walk_value(x.get_ref(), span, text, path, line);
-                    return;
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                let saved = *line;
+                *line = Some(line_of(text, x.span().start));
+                if walk_value(x.get_ref(), span, text, path, line) || contains(&x.span(), span) {
+                    return true;
                 }
+                *line = saved;
+                path.truncate(len);
             }
+            false
         }
-        _ => {}
+        _ => false,
     }
 }
 
@@ -318,7 +361,7 @@ fn line_of_path_in(root: &DeTable<'_>, path: &str, text: &str) -> Option<usize> 
         let mut v = v;
         if let Some(i) = index {
             match v.get_ref() {
-                DeValue::Array(a) => match a.iter().nth(i) {
+                DeValue::Array(a) => match a.get(i) {
                     Some(x) => {
                         line = Some(line_of(text, x.span().start));
                         v = x;

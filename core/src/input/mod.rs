@@ -8,4 +8,5 @@ mod load;
 
 pub use case::*;
 pub use error::InputError;
+pub(crate) use load::split_key_lines;
 pub use load::{LoadedCase, line_of_path, load, parse};

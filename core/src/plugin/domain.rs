@@ -21,6 +21,18 @@ pub enum Boundary {
     Inflow,
 }
 
+impl Boundary {
+    /// The name a case file uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Boundary::Periodic => "periodic",
+            Boundary::Outflow => "outflow",
+            Boundary::Reflect => "reflect",
+            Boundary::Inflow => "inflow",
+        }
+    }
+}
+
 /// What [`Domain::apply`] did in one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BoundaryReport {

@@ -30,7 +30,7 @@ pub struct CollisionAnglesConfig {
 impl DiagnosticConfig for CollisionAnglesConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn Diagnostic>, ParamError> {
         if !(1..=10_000).contains(&self.bins) {
-            return Err(ctx.error("bins", format!("must lie in [1, 10000]; got {}", self.bins)));
+            return Err(ctx.error("bins", format!("must lie in [1, 10000], got {}", self.bins)));
         }
         Ok(Box::new(CollisionAngles::new(self.bins as usize)))
     }

@@ -72,7 +72,7 @@ impl DomainConfig for BoxConfig {
             if max[k] <= min[k] {
                 return Err(ctx.error(
                     &format!("max[{k}]"),
-                    format!("must exceed min[{k}] = {}; got {}", min[k], max[k]),
+                    format!("must exceed min[{k}] = {}, got {}", min[k], max[k]),
                 ));
             }
         }
@@ -108,7 +108,11 @@ impl DomainConfig for BoxConfig {
             if (lo == Boundary::Periodic) != (hi == Boundary::Periodic) {
                 return Err(fc.error(
                     name,
-                    format!("a periodic face needs a periodic opposite face: {name}_min is {lo:?}, {name}_max is {hi:?}"),
+                    format!(
+                        "a periodic face needs a periodic opposite face: {name}_min is {}, {name}_max is {}",
+                        lo.name(),
+                        hi.name()
+                    ),
                 ));
             }
         }

@@ -75,7 +75,7 @@ impl GasFieldConfig for UniformGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         let gamma = self.gamma.si();
         if gamma <= 1.0 {
-            return Err(ctx.error("gamma", format!("must exceed 1; got {gamma}")));
+            return Err(ctx.error("gamma", format!("must exceed 1, got {gamma}")));
         }
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
@@ -84,7 +84,7 @@ impl GasFieldConfig for UniformGasConfig {
                 ctx.error(
                     "altitude",
                     format!(
-                        "must lie in the standard atmosphere, -610 m to {} m; got {}",
+                        "must lie in the standard atmosphere, -610 m to {} m, got {}",
                         air::ISA_TOP,
                         h.si()
                     ),
@@ -126,7 +126,7 @@ impl GasFieldConfig for UniformGasConfig {
                 let d = self
                     .direction
                     .map_or(Vec3::x(), |d| Vec3::from_fn(|k, _| d[k].si()));
-                if !(d.norm() > 0.0) {
+                if d.norm() == 0.0 {
                     return Err(ctx.error("direction", "must not be the zero vector"));
                 }
                 m * state.sound_speed * d.normalize()

@@ -1,0 +1,65 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `dusty` binary of this build.
+pub fn dusty() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dusty"))
+}
+
+/// Runs `dusty` with `args`, from the package root.
+pub fn dusty_out(args: &[&str]) -> Output {
+    dusty()
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the dusty binary runs")
+}
+
+/// A fresh, empty scratch folder for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A path below the package root.
+pub fn root(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// The summary of a run as JSON.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
+
+/// A summary without the entries that may differ between identical runs.
+pub fn comparable(mut s: serde_json::Value) -> serde_json::Value {
+    let m = s.as_object_mut().unwrap();
+    m.remove("wall_time_s");
+    m.remove("threads");
+    s
+}
+
+/// Loads, resolves and builds a case file, ready to step by hand.
+pub fn simulation(path: &Path, out: &Path) -> dusty::sim::Simulation {
+    dusty::init();
+    let loaded = dusty::input::load(path).expect("case loads");
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.to_path_buf()),
+        seed: None,
+    };
+    let prepared = dusty::runner::prepare(loaded, &opts, false).expect("case builds");
+    dusty::sim::Simulation::new(prepared.scene).expect("simulation starts")
+}
+
+/// Writes a case file into a scratch folder and returns its path.
+pub fn write_case(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}

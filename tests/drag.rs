@@ -1,0 +1,85 @@
+//! Particles in a uniform gas with Stokes drag against the exact solution
+//! v(t) = u + (v0 - u) e^{-t/tau}, x(t) = x0 + u t + (v0 - u) tau (1 - e^{-t/tau}),
+//! tau = rho_p d^2 / (18 mu), also far into the stiff range (tau much below dt).
+
+mod common;
+use common::{scratch, simulation, write_case};
+use dusty::Vec3;
+
+/// A box of 200 diameters with volume fraction 1e-4: 1528 particles.
+fn case(dt: f64, steps: u64, diameter: f64) -> String {
+    let size = 200.0 * diameter;
+    format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+
+[domain]
+type = "periodic_box"
+size = [{size:e}, {size:e}, {size:e}]
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {diameter:e}
+fill = {{ volume_fraction = 1e-4, speed = 50.0 }}
+
+[gas]
+type = "uniform"
+temperature = 300.0
+pressure = 1e5
+velocity = [20.0, -5.0, 0.0]
+viscosity = 1.8e-5
+"#
+    )
+}
+
+/// Runs the case and compares every particle with the exact solution; returns the
+/// largest relative velocity error.
+fn max_velocity_error(dt: f64, steps: u64, d: f64, name: &str) -> f64 {
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", &case(dt, steps, d));
+    let mut sim = simulation(&path, &dir.join("out"));
+    let u = Vec3::new(20.0, -5.0, 0.0);
+    let tau = 3987.0 * d * d / (18.0 * 1.8e-5);
+    let x0 = sim.particles.pos.clone();
+    let v0 = sim.particles.vel.clone();
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    let t = sim.time();
+    let period = 200.0 * d;
+    let mut worst: f64 = 0.0;
+    for i in 0..sim.particles.len() {
+        assert_eq!(
+            sim.particles.id[i], i as u64,
+            "no particle is lost or reordered"
+        );
+        let v = u + (v0[i] - u) * (-t / tau).exp();
+        let x = x0[i] + u * t + (v0[i] - u) * tau * -(-t / tau).exp_m1();
+        worst = worst.max((sim.particles.vel[i] - v).norm() / v.norm());
+        let mut dx = sim.particles.pos[i] - x;
+        for k in 0..3 {
+            dx[k] -= period * (dx[k] / period).round();
+        }
+        assert!(
+            dx.norm() < 1e-12 * (1.0 + x.norm()) + 1e-15,
+            "position of {i}: {dx:?}"
+        );
+    }
+    worst
+}
+
+#[test]
+fn stokes_relaxation_matches_the_exponential_solution() {
+    // 10 um: tau = 1.23 ms; 400 steps of 1 us.
+    let e = max_velocity_error(1e-6, 400, 10e-6, "drag_smooth");
+    assert!(e < 1e-12, "relative velocity error {e}");
+}
+
+#[test]
+fn stiff_particles_relax_without_overshoot() {
+    // 0.1 um: tau = 1.23e-7 s, a thousandth of the 1.23e-4 s step.
+    let e = max_velocity_error(1.23e-4, 20, 0.1e-6, "drag_stiff");
+    assert!(e < 1e-9, "relative velocity error {e}");
+}

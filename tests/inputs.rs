@@ -1,0 +1,91 @@
+//! The input corpus: every good file passes `dusty check`; every bad file fails with
+//! exit code 2 and the message written in it as `# expect:` lines, never a panic.
+
+mod common;
+use common::{dusty_out, root};
+
+fn toml_files(dir: &str) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(root(dir))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .map(|n| format!("{dir}/{n}"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn good_inputs_and_every_case_pass_check() {
+    let mut files = toml_files("tests/inputs/good");
+    files.extend(toml_files("cases"));
+    assert!(files.len() >= 6, "{files:?}");
+    for f in files {
+        let out = dusty_out(&["check", &f]);
+        assert!(
+            out.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("valid"));
+    }
+}
+
+#[test]
+fn bad_inputs_fail_with_the_expected_message_and_exit_code_2() {
+    let files = toml_files("tests/inputs/bad");
+    assert!(files.len() >= 12, "only {} bad inputs", files.len());
+    for f in files {
+        let text = std::fs::read_to_string(root(&f)).unwrap();
+        let expect: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("# expect:"))
+            .map(str::trim)
+            .collect();
+        assert!(!expect.is_empty(), "{f} has no `# expect:` line");
+        let out = dusty_out(&["check", &f]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{f}: exit code; stderr: {err}");
+        assert!(!err.contains("panicked"), "{f} panicked: {err}");
+        for e in expect {
+            assert!(err.contains(e), "{f}:\n expected: {e}\n got:      {err}");
+        }
+    }
+}
+
+#[test]
+fn run_of_a_bad_input_fails_the_same_way() {
+    let out = dusty_out(&["run", "tests/inputs/bad/unknown_plugin.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("did you mean `uniform`?"));
+}
+
+#[test]
+fn a_missing_case_file_is_a_clear_error() {
+    let out = dusty_out(&["check", "cases/no_such_case.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot read the case file"), "{err}");
+    assert!(err.contains("no_such_case.toml"), "{err}");
+}
+
+#[test]
+fn units_resolve_to_plain_si() {
+    let p = dusty::check(&root("tests/inputs/good/units.toml")).unwrap();
+    let t = &p.resolved_toml;
+    for line in [
+        "dt = 0.0000001",
+        "diameter = 0.00001",
+        "density = 3987.0",
+        "heat_capacity = 753.0",
+        "melting_point = 2345.0",
+        "temperature = 298.15",
+        "volume_fraction = 0.001",
+        "speed = 100.0",
+        "size = [0.001, 0.001, 0.001]",
+        "origin = [-0.0005, -0.0005, -0.0005]",
+    ] {
+        assert!(t.contains(line), "missing `{line}` in\n{t}");
+    }
+    assert!(!t.contains(" um") && !t.contains("mm"), "{t}");
+}
