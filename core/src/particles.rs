@@ -188,6 +188,18 @@ impl Particles {
         before - self.len()
     }
 
+    /// Reorders the store: particle `k` of the result is particle `order[k]` of the
+    /// input (`order` is a permutation). `scratch` is reused working memory.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        assert_eq!(order.len(), self.len());
+        permute_vec(&mut self.pos, order, &mut scratch.v3);
+        permute_vec(&mut self.vel, order, &mut scratch.v3);
+        permute_vec(&mut self.omega, order, &mut scratch.v3);
+        permute_vec(&mut self.temp, order, &mut scratch.f);
+        permute_vec(&mut self.species, order, &mut scratch.u16);
+        permute_vec(&mut self.id, order, &mut scratch.u64);
+    }
+
     /// A mutable view of all particles.
     pub fn batch_mut(&mut self) -> BatchMut<'_> {
         BatchMut {
@@ -252,6 +264,26 @@ impl Particles {
             momentum: self.weight * p.value(),
         }
     }
+}
+
+/// Reusable buffers for [`Particles::permute`].
+#[derive(Clone, Debug, Default)]
+pub struct PermuteScratch {
+    v3: Vec<Vec3>,
+    f: Vec<f64>,
+    u16: Vec<u16>,
+    u64: Vec<u64>,
+}
+
+/// Applies a permutation to a vector (`v[k] <- v[order[k]]`); an empty vector (a field
+/// that is not tracked) stays empty.
+pub fn permute_vec<T: Copy>(v: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+    if v.is_empty() {
+        return;
+    }
+    scratch.clear();
+    scratch.extend(order.iter().map(|&k| v[k as usize]));
+    std::mem::swap(v, scratch);
 }
 
 /// Kinetic energy and momentum of the real particles in a store.

@@ -15,7 +15,7 @@ use crate::events::{EventLog, RunCounts};
 use crate::fill::{FillRequest, fill};
 use crate::math::CHUNK;
 use crate::particles::{Particles, Totals};
-use crate::plugin::{ForceEnv, Frame, Needs, Segment, StepCtx};
+use crate::plugin::{ForceEnv, Frame, Needs, Segment, StepCtx, StepPaths};
 use crate::scene::Scene;
 use crate::work::Work;
 use rayon::prelude::*;
@@ -38,7 +38,7 @@ pub struct Simulation {
     /// Computational particles at t = 0.
     pub initial_count: usize,
     log: EventLog,
-    segments: Vec<Segment>,
+    paths: StepPaths,
     keep: Vec<bool>,
     needs: Needs,
 }
@@ -96,12 +96,17 @@ impl Simulation {
             work: Work::default(),
             initial,
             log,
-            segments: Vec::new(),
+            paths: StepPaths::default(),
             keep: Vec::new(),
             needs,
         };
         sim.record(true, Some(initial));
         Ok(sim)
+    }
+
+    /// The events of the last step.
+    pub fn log(&self) -> &EventLog {
+        &self.log
     }
 
     /// Time now (s).
@@ -139,16 +144,22 @@ impl Simulation {
         };
         {
             let integrator = scene.integrator.as_ref();
-            let chunks = particles.chunks_mut(CHUNK);
             if need_segments {
-                self.segments.clear();
-                self.segments.resize(n, Segment::default());
+                let paths = &mut self.paths;
+                paths.segments.clear();
+                paths.segments.resize(n, Segment::default());
+                paths.omega0.clear();
+                paths.omega0.extend_from_slice(&particles.omega);
+                paths.temp0.clear();
+                paths.temp0.extend_from_slice(&particles.temp);
+                let chunks = particles.chunks_mut(CHUNK);
                 chunks
                     .into_par_iter()
-                    .zip(self.segments.par_chunks_mut(CHUNK))
+                    .zip(paths.segments.par_chunks_mut(CHUNK))
                     .for_each(|(c, s)| integrator.advance(&env, c, dt, Some(s)));
             } else {
-                chunks
+                particles
+                    .chunks_mut(CHUNK)
                     .into_par_iter()
                     .for_each(|c| integrator.advance(&env, c, dt, None));
             }
@@ -177,7 +188,7 @@ impl Simulation {
             };
             scene
                 .detector
-                .resolve(&mut ctx, particles, &mut self.segments)?;
+                .resolve(&mut ctx, particles, &mut self.paths)?;
         }
 
         // 4. boundaries

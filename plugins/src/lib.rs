@@ -8,7 +8,9 @@
 //! | `gas/`         | gas field           | `none`, `uniform`        |
 //! | `drag/`        | drag law            | `stokes`                 |
 //! | `integrator/`  | integrator          | `exponential`            |
-//! | `collisions/`  | collision detector  | `none`                   |
+//! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe` |
+//! | `models/`      | collision model     | `hard_sphere`            |
+//! | `restitution/` | restitution law     | `constant`, `thornton`   |
 //! | `diagnostics/` | diagnostic          | `energy`, `collision_angles` |
 //!
 //! A binary that needs the plugins must name this crate in code (`use dusty_plugins as _;`
@@ -22,6 +24,8 @@ pub mod domain;
 pub mod drag;
 pub mod gas;
 pub mod integrator;
+pub mod models;
+pub mod restitution;
 
 /// Does nothing; calling it guarantees that this crate, and with it every registration,
 /// is linked into the binary.

@@ -27,6 +27,9 @@ pub struct Impact {
     pub a1: f64,
     /// Radius of 2 (m); 0 for a wall.
     pub a2: f64,
+    /// Treat as elastic (e = 1) whatever the restitution law says: the TC model of
+    /// Luding and McNamara against inelastic collapse.
+    pub force_elastic: bool,
     /// Output: kinetic energy lost in the impact (J), for one real pair.
     pub dissipated: f64,
 }

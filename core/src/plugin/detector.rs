@@ -3,6 +3,7 @@
 use crate::build::{BuildCtx, ParamError};
 use crate::error::RunError;
 use crate::events::EventLog;
+use crate::math::Vec3;
 use crate::particles::Particles;
 use crate::plugin::{Domain, ForceEnv, Obstacle, ParticleIntegrator, Segment, WallModel};
 use std::fmt;
@@ -31,10 +32,27 @@ pub struct StepCtx<'a> {
     pub log: &'a mut EventLog,
 }
 
+/// The particles' paths over the current step, for event-driven detectors: one entry per
+/// particle, in store order.
+#[derive(Clone, Debug, Default)]
+pub struct StepPaths {
+    /// Path of each particle from the step start (`r0` its start position, `r1` its start
+    /// velocity).
+    pub segments: Vec<Segment>,
+    /// Angular velocities at the step start; empty unless rotation is tracked.
+    pub omega0: Vec<Vec3>,
+    /// Temperatures at the step start; empty unless temperatures are tracked.
+    pub temp0: Vec<f64>,
+}
+
 /// A collision detector. The core has already advanced every particle to the step end
 /// when `resolve` is called; if [`CollisionDetector::needs_segments`] is true it also
-/// passes each particle's path over the step, so that the detector can find contacts in
-/// time and rewrite the paths of the particles that collide.
+/// passes each particle's path over the step and its start spin and temperature, so that
+/// the detector can find contacts in time, re-integrate the particles that collide and
+/// rewrite their end states.
+///
+/// A detector may reorder the particle store (for memory locality); it must then reorder
+/// the paths alike. Particle ids keep their identity.
 pub trait CollisionDetector: Send + fmt::Debug {
     /// Whether `resolve` needs the particles' paths over the step (event-driven methods).
     fn needs_segments(&self) -> bool {
@@ -63,7 +81,7 @@ pub trait CollisionDetector: Send + fmt::Debug {
         &mut self,
         ctx: &mut StepCtx<'_>,
         particles: &mut Particles,
-        segments: &mut [Segment],
+        paths: &mut StepPaths,
     ) -> Result<(), RunError>;
 }
 

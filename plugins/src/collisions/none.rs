@@ -4,7 +4,7 @@
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::error::RunError;
 use dusty_core::particles::Particles;
-use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Segment, StepCtx};
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, StepCtx, StepPaths};
 use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
@@ -63,7 +63,7 @@ impl CollisionDetector for NoCollisions {
         &mut self,
         _ctx: &mut StepCtx<'_>,
         _particles: &mut Particles,
-        _segments: &mut [Segment],
+        _paths: &mut StepPaths,
     ) -> Result<(), RunError> {
         Ok(())
     }

@@ -1,0 +1,259 @@
+//! `dem_exact` against a brute-force reference: all pairs tested after every event and
+//! in tiny time windows (so short that the minimum image at a window's start is the image
+//! of every contact in it), no cell list. On random small systems in a periodic box both
+//! must find the same collisions, in the same order, at the same times, with the same
+//! states after them. Hard-sphere gases are chaotic: a rounding difference of 1e-16 grows
+//! by about (free path / diameter) at each collision along a chain, so the comparison allows
+//! 1e-7 of the run time and 1e-6 of the speeds after chains of several collisions, and
+//! 1e-12 where a chain has one or two links (`first_collisions_agree_to_rounding`).
+
+mod common;
+use common::{scratch, write_case};
+use dusty::Vec3;
+use dusty::plugin::{CollisionModel, Impact};
+use dusty::plugins::collisions::dem::linear;
+use dusty::plugins::models::HardSphere;
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+
+const D: f64 = 1e-4; // particle diameter (m)
+
+struct System {
+    l: f64,
+    pos: Vec<Vec3>,
+    vel: Vec<Vec3>,
+}
+
+/// Random non-overlapping positions (at least 1 % of a diameter apart), random velocities.
+fn system(n: usize, seed: u64, speed_spread: f64) -> System {
+    system_in(1e-3, n, seed, speed_spread)
+}
+
+fn system_in(l: f64, n: usize, seed: u64, speed_spread: f64) -> System {
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut pos: Vec<Vec3> = Vec::new();
+    while pos.len() < n {
+        let p = Vec3::from_fn(|_, _| rng.random_range(0.0..l));
+        if pos.iter().all(|q| min_image(p - q, l).norm() > 1.01 * D) {
+            pos.push(p);
+        }
+    }
+    let vel = (0..n)
+        .map(|_| {
+            let s = 1.0 + speed_spread * rng.random_range(0.0..1.0);
+            Vec3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * s
+        })
+        .collect();
+    System { l, pos, vel }
+}
+
+fn min_image(mut d: Vec3, l: f64) -> Vec3 {
+    for k in 0..3 {
+        d[k] -= l * (d[k] / l).round();
+    }
+    d
+}
+
+/// (time, lower id, higher id)
+type Collision = (f64, u64, u64);
+
+/// The brute-force reference: returns the collisions and the final velocities.
+fn reference(sys: &System, e: f64, t_end: f64) -> (Vec<Collision>, Vec<Vec3>) {
+    let model = HardSphere::new(e, 0.0);
+    let mass = 1.0;
+    let (mut pos, mut vel) = (sys.pos.clone(), sys.vel.clone());
+    let n = pos.len();
+    let mut t = 0.0;
+    let mut out = Vec::new();
+    while t < t_end {
+        // a window in which no pair moves by more than a fifth of the box
+        let vmax = vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let window = (0.2 * sys.l / (2.0 * vmax)).min(t_end - t);
+        let mut best: Option<(f64, usize, usize)> = None;
+        for i in 0..n {
+            for j in i + 1..n {
+                let a0 = min_image(pos[j] - pos[i], sys.l);
+                if let Some(s) = linear(a0, vel[j] - vel[i], D, window) {
+                    if best.is_none_or(|b| s < b.0) {
+                        best = Some((s, i, j));
+                    }
+                }
+            }
+        }
+        let Some((s, i, j)) = best else {
+            for k in 0..n {
+                pos[k] += window * vel[k];
+            }
+            t = if window >= t_end - t {
+                t_end
+            } else {
+                t + window
+            };
+            continue;
+        };
+        for k in 0..n {
+            pos[k] += s * vel[k];
+        }
+        t += s;
+        let nrm = min_image(pos[j] - pos[i], sys.l).normalize();
+        let mut im = [Impact {
+            n: nrm,
+            v1: vel[i],
+            v2: vel[j],
+            m1: mass,
+            m2: mass,
+            a1: 0.5 * D,
+            a2: 0.5 * D,
+            ..Default::default()
+        }];
+        model.collide(&mut im);
+        vel[i] = im[0].v1;
+        vel[j] = im[0].v2;
+        out.push((t, i as u64, j as u64));
+    }
+    (out, vel)
+}
+
+/// dusty's `dem_exact` on the same system, in `steps` steps.
+fn dusty_run(
+    sys: &System,
+    e: f64,
+    t_end: f64,
+    steps: u64,
+    name: &str,
+) -> (Vec<Collision>, Vec<Vec3>) {
+    let n = sys.pos.len();
+    let l = sys.l;
+    let phi = n as f64 * std::f64::consts::PI * D.powi(3) / 6.0 / l.powi(3);
+    let dt = t_end / steps as f64;
+    let text = format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+
+[domain]
+type = "periodic_box"
+size = [{l:e}, {l:e}, {l:e}]
+
+[particles]
+material = {{ density = 1000.0, heat_capacity = 1000.0 }}
+diameter = {D:e}
+fill = {{ volume_fraction = {phi:e}, speed = 1.0 }}
+
+[collisions]
+type = "dem_exact"
+model = {{ type = "hard_sphere", restitution = {e:e} }}
+"#
+    );
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", &text);
+    let mut sim = common::simulation(&path, &dir.join("out"));
+    assert_eq!(sim.particles.len(), n);
+    for i in 0..n {
+        sim.particles.pos[i] = sys.pos[i];
+        sim.particles.vel[i] = sys.vel[i];
+        assert_eq!(sim.particles.id[i], i as u64);
+    }
+    let mut out = Vec::new();
+    while !sim.done() {
+        sim.step().unwrap();
+        let ids = &sim.particles.id;
+        for ev in &sim.log().pairs {
+            let (a, b) = (ids[ev.i], ids[ev.j]);
+            out.push((ev.time, a.min(b), a.max(b)));
+        }
+    }
+    let mut vel = vec![Vec3::zeros(); n];
+    for i in 0..n {
+        vel[sim.particles.id[i] as usize] = sim.particles.vel[i];
+    }
+    (out, vel)
+}
+
+fn compare(sys: &System, e: f64, t_end: f64, steps: u64, tol: f64, name: &str) {
+    let (want, vel_ref) = reference(sys, e, t_end);
+    let (got, vel) = dusty_run(sys, e, t_end, steps, name);
+    let show = || format!("reference {want:?}\n dusty    {got:?}");
+    assert_eq!(want.len(), got.len(), "number of collisions\n{}", show());
+    for (w, g) in want.iter().zip(&got) {
+        assert_eq!((w.1, w.2), (g.1, g.2), "pair order\n{}", show());
+        assert!(
+            (w.0 - g.0).abs() <= tol * t_end,
+            "time {} vs {}\n{}",
+            w.0,
+            g.0,
+            show()
+        );
+    }
+    for (a, b) in vel_ref.iter().zip(&vel) {
+        assert!(
+            (a - b).norm() <= 10.0 * tol * (1.0 + a.norm()),
+            "velocity {a:?} vs {b:?}"
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn dem_exact_finds_the_reference_collisions(
+        n in prop_oneof![2usize..40, 64usize..120],
+        seed in any::<u64>(),
+        e in prop_oneof![Just(1.0), Just(0.5), 0.0f64..1.0],
+        steps in 30u64..60,
+        spread in prop_oneof![Just(0.0), Just(5.0)],
+    ) {
+        let sys = system(n, seed, spread);
+        // about one collision per particle, so chains stay short (see the module docs)
+        let t_end = 5e-4 * 20.0 / (n.max(20) as f64) / (1.0 + 0.5 * spread);
+        compare(&sys, e, t_end, steps, 1e-7, &format!("dem_ref_{seed}_{n}_{steps}"));
+    }
+}
+
+#[test]
+fn a_dense_system_with_fast_outliers_and_many_steps() {
+    // 100 particles at volume fraction 0.05, speeds spread over 1..6: the fastest tenth
+    // are "big" in the broad phase, and some slow ones are promoted during a step.
+    let sys = system(100, 12345, 5.0);
+    compare(&sys, 1.0, 3e-4, 16, 1e-7, "dem_ref_dense");
+}
+
+#[test]
+fn a_larger_box_with_many_cells() {
+    // 400 particles in a box of 25 diameters: a grid of about 10 cells per axis.
+    for seed in 0..3 {
+        let sys = system_in(2.5e-3, 400, 77 + seed, 2.0);
+        compare(&sys, 0.8, 3e-4, 12, 1e-7, &format!("dem_ref_large_{seed}"));
+    }
+}
+
+#[test]
+fn first_collisions_agree_to_rounding() {
+    // Short runs: each particle collides at most a couple of times.
+    for seed in 0..20 {
+        let sys = system(30, 1000 + seed, 0.0);
+        compare(&sys, 0.7, 1e-4, 5, 1e-12, &format!("dem_ref_short_{seed}"));
+    }
+}
+
+#[test]
+fn a_head_on_pair_across_the_periodic_boundary() {
+    // Two particles either side of the x faces, closing across them.
+    let l = 1e-3;
+    let sys = System {
+        l,
+        pos: vec![
+            Vec3::new(0.05 * l, 0.5 * l, 0.5 * l),
+            Vec3::new(0.9 * l, 0.5 * l, 0.5 * l),
+        ],
+        vel: vec![Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0)],
+    };
+    let (got, vel) = dusty_run(&sys, 1.0, 1e-4, 4, "dem_ref_across");
+    // gap 0.15 L = 1.5e-4 m minus D = 0.5e-4 m at closing speed 2: t = 2.5e-5 s
+    assert_eq!(got.len(), 1);
+    assert!((got[0].0 - 2.5e-5).abs() < 1e-18, "{got:?}");
+    assert_eq!(vel[0], Vec3::new(1.0, 0.0, 0.0));
+    assert_eq!(vel[1], Vec3::new(-1.0, 0.0, 0.0));
+}
