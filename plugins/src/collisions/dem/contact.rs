@@ -17,33 +17,50 @@
 //!   whatever the size of the coefficients.
 //! - An overlapping pair (C < 0) that approaches (f'(0) < 0) collides at s = 0; one that
 //!   recedes does not (and may collide later if curved paths bring it back).
+//! - "Approaching" means a normal approach speed above `v_eps` (m/s): a pair whose normal
+//!   relative speed is below what a collision can change in floating point (a perfectly
+//!   inelastic pair left touching, a tangential slide) is not approaching. Without this
+//!   floor such a pair would collide again and again at the same instant.
 
 use dusty_core::Vec3;
 
-/// The first contact time in [0, s_max], if any.
+/// The first contact time in [0, s_max], if any; `v_eps` (m/s) is the smallest normal
+/// approach speed that counts.
 ///
 /// ```
 /// use dusty_core::Vec3;
 /// use dusty_plugins::collisions::dem::contact_time;
 /// // Head-on at closing speed 2 from 10 apart, contact distance 1: s = (10 - 1) / 2.
-/// let s = contact_time(Vec3::new(10.0, 0.0, 0.0), Vec3::new(-2.0, 0.0, 0.0), Vec3::zeros(), 1.0, 100.0);
+/// let s = contact_time(Vec3::new(10.0, 0.0, 0.0), Vec3::new(-2.0, 0.0, 0.0), Vec3::zeros(), 1.0, 100.0, 0.0);
 /// assert_eq!(s, Some(4.5));
 /// ```
 #[inline]
-pub fn contact_time(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64) -> Option<f64> {
+pub fn contact_time(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64, v_eps: f64) -> Option<f64> {
     if a2 == Vec3::zeros() {
-        linear(a0, a1, d, s_max)
+        linear_eps(a0, a1, d, s_max, v_eps)
     } else {
-        curved(a0, a1, a2, d, s_max)
+        curved_eps(a0, a1, a2, d, s_max, v_eps)
     }
 }
 
-/// Linear relative motion: the stable quadratic root.
+/// Linear relative motion: the stable quadratic root (no approach-speed floor).
 #[inline]
 pub fn linear(a0: Vec3, a1: Vec3, d: f64, s_max: f64) -> Option<f64> {
+    linear_eps(a0, a1, d, s_max, 0.0)
+}
+
+/// Whether a0.a1 = `b` means approaching faster than `v_eps`: b < -v_eps |a0|.
+#[inline]
+fn approaching(b: f64, a0: &Vec3, v_eps: f64) -> bool {
+    b < 0.0 && b * b > v_eps * v_eps * a0.norm_squared()
+}
+
+/// Linear relative motion with an approach-speed floor `v_eps` (m/s).
+#[inline]
+pub fn linear_eps(a0: Vec3, a1: Vec3, d: f64, s_max: f64, v_eps: f64) -> Option<f64> {
     let b = a0.dot(&a1);
-    if b >= 0.0 {
-        return None; // receding or tangent-moving: no contact ahead
+    if !approaching(b, &a0, v_eps) {
+        return None; // receding, sliding or too slow to resolve: no contact ahead
     }
     let c = a0.norm_squared() - d * d;
     if c <= 0.0 {
@@ -77,8 +94,14 @@ impl Quartic {
     }
 }
 
-/// Curved relative motion: bracketed roots of the quartic.
+/// Curved relative motion: bracketed roots of the quartic (no approach-speed floor).
 pub fn curved(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64) -> Option<f64> {
+    curved_eps(a0, a1, a2, d, s_max, 0.0)
+}
+
+/// Curved relative motion with an approach-speed floor `v_eps` (m/s) for a pair that
+/// starts touching or overlapping.
+pub fn curved_eps(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64, v_eps: f64) -> Option<f64> {
     let q = Quartic {
         c: [
             a0.norm_squared() - d * d,
@@ -89,7 +112,7 @@ pub fn curved(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64) -> Option<f64> {
         ],
     };
     let f0 = q.c[0];
-    if f0 <= 0.0 && q.c[1] < 0.0 {
+    if f0 <= 0.0 && approaching(0.5 * q.c[1], &a0, v_eps) {
         return Some(0.0);
     }
     // Roots of f'' (a quadratic) split [0, s_max] where f' is monotone.
@@ -106,8 +129,7 @@ pub fn curved(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64) -> Option<f64> {
     let mut crit = [0.0; 5];
     let mut nc = 0;
     let mut lo = 0.0;
-    for k in 0..=nk {
-        let hi = if k < nk { knots[k] } else { s_max };
+    for hi in knots[..nk].iter().copied().chain(std::iter::once(s_max)) {
         let (glo, ghi) = (q.df(lo), q.df(hi));
         if glo == 0.0 && lo > 0.0 {
             crit[nc] = lo;
@@ -121,8 +143,7 @@ pub fn curved(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64) -> Option<f64> {
     // Walk the monotone pieces of f in time order.
     let mut lo = 0.0;
     let mut flo = f0;
-    for k in 0..=nc {
-        let hi = if k < nc { crit[k] } else { s_max };
+    for (k, hi) in crit[..nc].iter().copied().chain(std::iter::once(s_max)).enumerate() {
         let fhi = q.f(hi);
         let last = k == nc;
         // Falls through zero inside the piece (a zero exactly at a critical point is a

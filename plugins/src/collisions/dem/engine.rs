@@ -164,7 +164,7 @@ impl Grid {
         let a = floor((lo - self.origin[k]) / self.width[k]);
         let b = floor((hi - self.origin[k]) / self.width[k]);
         if self.periodic[k] {
-            if !(b - a < n as f64 - 0.5) {
+            if b - a >= n as f64 - 0.5 || b.is_nan() || a.is_nan() {
                 out.extend(0..self.n[k]);
                 return;
             }
@@ -427,7 +427,7 @@ impl Dem {
         }
 
         // 3. events
-        let cap = (self.params.max_events * n as f64 + 1000.0).min(u64::MAX as f64) as u64;
+        let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
         let mut events = 0u64;
         let mut popped = 0usize;
         while let Some(ev) = self.heap.pop() {
@@ -666,10 +666,13 @@ impl Dem {
         let (si, sj) = (&paths.segments[i], &paths.segments[j]);
         let (ui, uj) = (t - self.t0[i], t - self.t0[j]);
         let a0 = sj.position(uj) + shift - si.position(ui);
-        let a1 = sj.velocity(uj) - si.velocity(ui);
+        let (vi, vj) = (si.velocity(ui), sj.velocity(uj));
+        let a1 = vj - vi;
         let a2 = sj.r2 - si.r2;
         let d = rci + self.rc(p, j);
-        contact_time(a0, a1, a2, d, g.dt - t).map(|s| t + s)
+        // an approach slower than 1e-10 of the speeds cannot be resolved by a collision
+        let v_eps = 1e-10 * (vi.abs().max() + vj.abs().max());
+        contact_time(a0, a1, a2, d, g.dt - t, v_eps).map(|s| t + s)
     }
 
     /// The state of particle `i` at step time `t` along its current path: position from

@@ -6,5 +6,5 @@
 mod contact;
 mod engine;
 
-pub use contact::{contact_time, curved, linear};
+pub use contact::{contact_time, curved, curved_eps, linear, linear_eps};
 pub use engine::{Dem, DemParams, path_box};

@@ -1,0 +1,277 @@
+//! The DEM as a whole: no overlaps at step ends, conservation over whole runs, the
+//! collision frequency of kinetic theory, probe particles, and inelastic collapse.
+
+mod common;
+use common::{scratch, simulation, write_case};
+use dusty::Vec3;
+use dusty::sim::Simulation;
+use proptest::prelude::*;
+
+#[allow(clippy::too_many_arguments)]
+fn case(
+    size: f64,
+    d: f64,
+    phi: f64,
+    speed: f64,
+    dt: f64,
+    steps: u64,
+    collisions: &str,
+    extra: &str,
+) -> String {
+    format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+
+[domain]
+type = "periodic_box"
+size = [{size:e}, {size:e}, {size:e}]
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {speed:e} }}
+
+[collisions]
+{collisions}
+
+[output]
+every = {steps}
+
+{extra}
+"#
+    )
+}
+
+fn run(text: &str, name: &str) -> Simulation {
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", text);
+    let mut sim = simulation(&path, &dir.join("out"));
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    sim
+}
+
+/// The largest overlap of any pair, as a fraction of the contact distance `dc`.
+fn worst_overlap(sim: &Simulation, l: f64, dc: f64) -> f64 {
+    let p = &sim.particles.pos;
+    let mut worst: f64 = 0.0;
+    for i in 0..p.len() {
+        for j in 0..i {
+            let mut d = p[i] - p[j];
+            for k in 0..3 {
+                d[k] -= l * (d[k] / l).round();
+            }
+            worst = worst.max((dc - d.norm()) / dc);
+        }
+    }
+    worst
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Dense random systems, elastic to perfectly inelastic, with friction, probe factors
+    /// and curved paths (a uniform gas with Stokes drag): after every step no pair overlaps
+    /// by more than 1e-9 of its contact distance, and without gas the momentum stays.
+    #[test]
+    fn no_overlap_at_any_step_end_and_momentum_is_kept(
+        phi in 0.02f64..0.25,
+        e in prop_oneof![Just(1.0), Just(0.5), Just(0.0), 0.0f64..1.0],
+        f in prop_oneof![Just(0.0), 0.0f64..0.5],
+        factor in prop_oneof![Just(1.0), 1.0f64..4.0],
+        gas in any::<bool>(),
+        seed in 0u64..1000,
+    ) {
+        let (l, d) = (1e-3, 1e-4);
+        let model = format!("model = {{ type = \"hard_sphere\", restitution = {e}, friction = {f} }}\ntc = 1e-8");
+        let det = if factor == 1.0 {
+            format!("type = \"dem_exact\"\n{model}")
+        } else {
+            format!("type = \"dem_probe\"\nfactor = {factor}\n{model}")
+        };
+        let gas_table = if gas {
+            "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\nvelocity = [3.0, -1.0, 0.5]\nviscosity = 1e-2\n"
+        } else { "" };
+        let phi = phi / factor.sqrt(); // keep the probes' packing below 0.25
+        let text = case(l, d, phi, 1.0, 2e-5, 1, &det, gas_table)
+            .replace("[run]\n", &format!("[run]\nseed = {seed}\n"));
+        let dir = scratch(&format!("dem_overlap_{seed}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        let p0 = sim.particles.totals(&sim.scene.species).momentum;
+        let dc = d * factor.sqrt();
+        for _ in 0..30 {
+            sim.scene.steps += 1;
+            sim.step().unwrap();
+            let w = worst_overlap(&sim, l, dc);
+            prop_assert!(w <= 1e-9, "overlap {w} of the contact distance after step {}", sim.step);
+        }
+        prop_assert!(sim.counts.pair_collisions > 0);
+        if !gas {
+            let p1 = sim.particles.totals(&sim.scene.species).momentum;
+            let m = sim.scene.species.get(0).mass * sim.particles.weight;
+            let scale = m * sim.particles.len() as f64 * 1.0;
+            prop_assert!((p1 - p0).norm() <= 1e-12 * scale, "momentum {:?} -> {:?}", p0, p1);
+        }
+    }
+}
+
+#[test]
+fn elastic_runs_conserve_energy_and_inelastic_ones_lose_what_they_report() {
+    let (l, d) = (1e-3, 2e-5);
+    let base = |e: f64| {
+        case(
+            l,
+            d,
+            0.1,
+            1.0,
+            2e-6,
+            40,
+            &format!(
+                "type = \"dem_exact\"\nmodel = {{ type = \"hard_sphere\", restitution = {e} }}"
+            ),
+            "",
+        )
+    };
+    let sim = run(&base(1.0), "dem_energy_elastic");
+    let e1 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+    assert!(
+        sim.counts.pair_collisions > 10_000,
+        "{}",
+        sim.counts.pair_collisions
+    );
+    assert!(
+        (e1 - sim.initial.kinetic_energy).abs()
+            <= 1e-12 * sim.initial.kinetic_energy * (sim.counts.pair_collisions as f64).sqrt()
+    );
+    let sim = run(&base(0.5), "dem_energy_inelastic");
+    let e1 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+    let lost = sim.initial.kinetic_energy - e1;
+    assert!(
+        lost > 0.3 * sim.initial.kinetic_energy,
+        "cooling: lost {lost}"
+    );
+    assert!((lost - sim.counts.dissipated_pairs).abs() <= 1e-10 * sim.initial.kinetic_energy);
+}
+
+/// Kinetic theory for the initial state: equal speeds v, isotropic directions. Two velocities
+/// at angle theta (cos theta uniform on [-1, 1]) have |v_i - v_j| = v sqrt(2 (1 - cos theta)),
+/// so <g> = (v / sqrt(2)) int_{-1}^{1} sqrt(1 - c) dc / 2 * 2 = 4 v / 3. Collisions per unit
+/// volume and time: (1/2) n^2 pi d^2 <g> chi, with Enskog's chi from Carnahan-Starling,
+/// chi = (1 - phi/2) / (1 - phi)^3. Over a quarter of a mean free time the velocities are
+/// still close to the initial ones (the Maxwellian <g> is 2.3 % lower; at most a quarter of
+/// the pairs have relaxed, so the bias is below 0.6 %).
+fn kinetic_theory_collisions(
+    n_real: f64,
+    volume: f64,
+    d: f64,
+    v: f64,
+    phi_contact: f64,
+    t: f64,
+) -> f64 {
+    let n = n_real / volume;
+    let chi = (1.0 - 0.5 * phi_contact) / (1.0 - phi_contact).powi(3);
+    0.5 * n_real * n * std::f64::consts::PI * d * d * (4.0 * v / 3.0) * chi * t
+}
+
+/// Runs the low-density box for a quarter of the mean free time; returns (collisions per
+/// real particle per second, kinetic theory's, computational collisions).
+fn frequency(detector: &str, factor: f64, size: f64, name: &str) -> (f64, f64, u64) {
+    let (d, v, phi) = (1e-5, 100.0, 1e-3);
+    let n = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let tau = 1.0 / (n * std::f64::consts::PI * d * d * 4.0 * v / 3.0);
+    let dt = 0.5 * d / v;
+    let steps = (0.25 * tau / dt).round() as u64;
+    let t = steps as f64 * dt;
+    let det = format!("{detector}\nmodel = {{ type = \"hard_sphere\", restitution = 1.0 }}");
+    let sim = run(&case(size, d, phi, v, dt, steps, &det, ""), name);
+    let n_comp = sim.particles.len() as f64;
+    let n_real = n_comp * factor;
+    let c = sim.counts.pair_collisions;
+    let measured = 2.0 * c as f64 / n_comp / t;
+    let theory = 2.0
+        * kinetic_theory_collisions(n_real, size.powi(3), d, v, phi * factor.sqrt(), t)
+        / n_real
+        / t;
+    (measured, theory, c)
+}
+
+#[test]
+fn collision_frequency_matches_kinetic_theory_and_probes_match_full_scale() {
+    // 3e5 particles of 10 um at volume fraction 1e-3 in a 5.4 mm box.
+    let (exact, theory, c) = frequency("type = \"dem_exact\"", 1.0, 5.4e-3, "dem_freq_exact");
+    println!(
+        "dem_exact: {c} collisions, {exact:.2} per particle per s, kinetic theory {theory:.2}"
+    );
+    assert!(c > 30_000, "{c}");
+    assert!(
+        (exact / theory - 1.0).abs() < 0.02,
+        "dem_exact {exact} vs theory {theory}"
+    );
+    // F = 8: the same real density in a box 2x wider, 3e5 probe particles.
+    let (probe, theory8, c8) = frequency(
+        "type = \"dem_probe\"\nfactor = 8",
+        8.0,
+        10.8e-3,
+        "dem_freq_probe",
+    );
+    println!(
+        "dem_probe F=8: {c8} collisions, {probe:.2} per real particle per s, theory {theory8:.2}"
+    );
+    assert!(
+        (probe / exact - 1.0).abs() < 0.03,
+        "dem_probe {probe} vs dem_exact {exact}"
+    );
+    assert!(
+        (probe / theory8 - 1.0).abs() < 0.02,
+        "dem_probe {probe} vs theory {theory8}"
+    );
+}
+
+/// Three particles in a line, the first moving onto two at rest, perfectly inelastic:
+/// once the first pair moves together and hits the third, the middle one is hit from both
+/// sides in an infinite sequence of collisions at one instant (inelastic collapse), with
+/// relative speeds halving each time. `max_events` collisions per particle and step stop it.
+fn collapse_case(tc: f64, name: &str) -> Result<Simulation, String> {
+    let (l, d) = (1e-3, 1e-4);
+    let phi = 3.0 * std::f64::consts::PI * d * d * d / 6.0 / (l * l * l);
+    let det = format!(
+        "type = \"dem_exact\"\nmodel = {{ type = \"hard_sphere\", restitution = 0.0 }}\ntc = {tc:e}\nmax_events = 5"
+    );
+    let text = case(l, d, phi, 1.0, 1e-5, 20, &det, "");
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", &text);
+    let mut sim = simulation(&path, &dir.join("out"));
+    let y = 0.5 * l;
+    sim.particles.pos = vec![
+        Vec3::new(0.2 * l, y, y),
+        Vec3::new(0.2 * l + 1.05 * d, y, y),
+        Vec3::new(0.2 * l + 2.1 * d, y, y),
+    ];
+    sim.particles.vel = vec![Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros()];
+    while !sim.done() {
+        sim.step().map_err(|e| e.message)?;
+    }
+    Ok(sim)
+}
+
+#[test]
+fn inelastic_collapse_stops_with_an_error_naming_the_particles() {
+    let e = collapse_case(0.0, "dem_collapse").unwrap_err();
+    assert!(e.contains("inelastic collapse"), "{e}");
+    assert!(e.contains("id 1 ("), "{e}");
+    assert!(e.contains("`tc`"), "{e}");
+}
+
+#[test]
+fn the_tc_model_resolves_inelastic_collapse_and_keeps_momentum() {
+    let sim = collapse_case(1e-6, "dem_collapse_tc").unwrap();
+    let p = sim.particles.totals(&sim.scene.species).momentum;
+    let m = sim.scene.species.get(0).mass;
+    assert!((p - Vec3::new(m, 0.0, 0.0)).norm() < 1e-12 * m, "{p:?}");
+    assert!(sim.counts.pair_collisions >= 3);
+    assert!(sim.counts.pair_collisions < 100);
+}
