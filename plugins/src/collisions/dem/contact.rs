@@ -9,7 +9,8 @@
 //! - Linear relative motion (`a2 = 0`): f = A s^2 + 2 B s + C with A = |a1|^2, B = a0.a1,
 //!   C = |a0|^2 - D^2. A contact needs B < 0 (approaching) and B^2 - A C > 0 (a tangent
 //!   path, B^2 = A C, is no collision); the root is the stable form s = C / (-B + sqrt(B^2 - A C)),
-//!   free of the cancellation of (-B - sqrt(...)) / A.
+//!   free of the cancellation of (-B - sqrt(...)) / A, and B^2 - A C is computed as
+//!   D^2 |a1|^2 - |a0 x a1|^2, free of the cancellation of B^2 - A C.
 //! - Curved relative motion: f is a quartic. The roots of f' (a cubic), found by bracketing
 //!   between the roots of f'' (a quadratic), split the window into intervals where f is
 //!   monotone; the first interval where f falls through zero holds the contact, found by a
@@ -66,8 +67,10 @@ pub fn linear_eps(a0: Vec3, a1: Vec3, d: f64, s_max: f64, v_eps: f64) -> Option<
     if c <= 0.0 {
         return Some(0.0); // overlapping and approaching
     }
+    // B^2 - A C = D^2 |a1|^2 - |a0 x a1|^2 (Lagrange's identity), without the
+    // cancellation of B^2 - A C for a near head-on pair far apart
     let a = a1.norm_squared();
-    let disc = b * b - a * c;
+    let disc = d * d * a - a0.cross(&a1).norm_squared();
     if disc <= 0.0 {
         return None; // misses, or grazes
     }
