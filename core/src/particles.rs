@@ -188,16 +188,19 @@ impl Particles {
         before - self.len()
     }
 
-    /// Reorders the store: particle `k` of the result is particle `order[k]` of the
-    /// input (`order` is a permutation). `scratch` is reused working memory.
+    /// Reorders the store in place: particle `k` of the result is particle `order[k]` of
+    /// the input (`order` is a permutation). `scratch` holds the permutation's cycles, so
+    /// that other arrays can be permuted alike with [`PermuteScratch::apply`]; it needs
+    /// no copy of any array.
     pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         assert_eq!(order.len(), self.len());
-        permute_vec(&mut self.pos, order, &mut scratch.v3);
-        permute_vec(&mut self.vel, order, &mut scratch.v3);
-        permute_vec(&mut self.omega, order, &mut scratch.v3);
-        permute_vec(&mut self.temp, order, &mut scratch.f);
-        permute_vec(&mut self.species, order, &mut scratch.u16);
-        permute_vec(&mut self.id, order, &mut scratch.u64);
+        scratch.prepare(order);
+        scratch.apply(&mut self.pos);
+        scratch.apply(&mut self.vel);
+        scratch.apply(&mut self.omega);
+        scratch.apply(&mut self.temp);
+        scratch.apply(&mut self.species);
+        scratch.apply(&mut self.id);
     }
 
     /// A mutable view of all particles.
@@ -266,24 +269,63 @@ impl Particles {
     }
 }
 
-/// Reusable buffers for [`Particles::permute`].
+/// A permutation in cycle form, to apply to several arrays in place (reusable memory:
+/// 4 bytes per element plus one per cycle).
 #[derive(Clone, Debug, Default)]
 pub struct PermuteScratch {
-    v3: Vec<Vec3>,
-    f: Vec<f64>,
-    u16: Vec<u16>,
-    u64: Vec<u64>,
+    /// The cycles, each as its start followed by the chain of `order` up to the start.
+    order: Vec<u32>,
+    starts: Vec<u32>,
 }
 
-/// Applies a permutation to a vector (`v[k] <- v[order[k]]`); an empty vector (a field
-/// that is not tracked) stays empty.
-pub fn permute_vec<T: Copy>(v: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
-    if v.is_empty() {
-        return;
+impl PermuteScratch {
+    /// Takes the permutation `order` (`v[k] <- v[order[k]]`).
+    pub fn prepare(&mut self, order: &[u32]) {
+        self.order.clear();
+        self.order.extend_from_slice(order);
+        self.starts.clear();
+        // mark visited by setting the top bit of a copy
+        let n = order.len();
+        let mut seen = vec![false; n];
+        for s in 0..n {
+            if !seen[s] && order[s] as usize != s {
+                self.starts.push(s as u32);
+                let mut j = s;
+                while !seen[j] {
+                    seen[j] = true;
+                    j = order[j] as usize;
+                }
+            }
+        }
     }
-    scratch.clear();
-    scratch.extend(order.iter().map(|&k| v[k as usize]));
-    std::mem::swap(v, scratch);
+
+    /// Applies the prepared permutation to `v` in place; an empty `v` (a field that is not
+    /// tracked) is left alone.
+    pub fn apply<T: Copy>(&self, v: &mut [T]) {
+        if v.is_empty() {
+            return;
+        }
+        assert_eq!(v.len(), self.order.len());
+        for &s in &self.starts {
+            let s = s as usize;
+            let tmp = v[s];
+            let mut j = s;
+            loop {
+                let k = self.order[j] as usize;
+                if k == s {
+                    v[j] = tmp;
+                    break;
+                }
+                v[j] = v[k];
+                j = k;
+            }
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        (self.order.capacity() + self.starts.capacity()) * 4
+    }
 }
 
 /// Kinetic energy and momentum of the real particles in a store.
@@ -389,6 +431,23 @@ mod tests {
             assert_eq!(p.temp[i], 300.0 + x);
         }
         assert!(p.omega.is_empty());
+    }
+
+    #[test]
+    fn permute_in_place_matches_a_gather() {
+        let mut p = Particles::new(1.0, true, true);
+        for i in 0..50 {
+            p.push(state(i as f64));
+        }
+        let order: Vec<u32> = (0..50u32).map(|k| (k * 17 + 3) % 50).collect();
+        let want: Vec<u64> = order.iter().map(|&k| p.id[k as usize]).collect();
+        let mut s = PermuteScratch::default();
+        p.permute(&order, &mut s);
+        assert_eq!(p.id, want);
+        for i in 0..50 {
+            assert_eq!(p.pos[i].x, p.id[i] as f64);
+            assert_eq!(p.temp[i], 300.0 + p.id[i] as f64);
+        }
     }
 
     #[test]

@@ -104,6 +104,23 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// Bytes held by the particle store, the step's paths and the detector (capacities,
+    /// for benchmarks).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let p = &self.particles;
+        let store = p.pos.capacity() * size_of::<crate::Vec3>()
+            + p.vel.capacity() * size_of::<crate::Vec3>()
+            + p.omega.capacity() * size_of::<crate::Vec3>()
+            + p.temp.capacity() * 8
+            + p.species.capacity() * 2
+            + p.id.capacity() * 8;
+        let paths = self.paths.segments.capacity() * size_of::<Segment>()
+            + self.paths.omega0.capacity() * size_of::<crate::Vec3>()
+            + self.paths.temp0.capacity() * 8;
+        store + paths + self.keep.capacity() + self.scene.detector.memory_bytes()
+    }
+
     /// The events of the last step.
     pub fn log(&self) -> &EventLog {
         &self.log

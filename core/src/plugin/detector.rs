@@ -76,6 +76,11 @@ pub trait CollisionDetector: Send + fmt::Debug {
         1.0
     }
 
+    /// Bytes of working memory the detector holds now (for benchmarks).
+    fn memory_bytes(&self) -> usize {
+        0
+    }
+
     /// Finds and applies the collisions of the step.
     fn resolve(
         &mut self,

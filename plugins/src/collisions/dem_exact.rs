@@ -102,6 +102,10 @@ impl CollisionDetector for DemDetector {
         self.0.params.factor.sqrt()
     }
 
+    fn memory_bytes(&self) -> usize {
+        self.0.memory_bytes()
+    }
+
     fn resolve(
         &mut self,
         ctx: &mut StepCtx<'_>,

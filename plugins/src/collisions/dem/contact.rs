@@ -146,7 +146,12 @@ pub fn curved_eps(a0: Vec3, a1: Vec3, a2: Vec3, d: f64, s_max: f64, v_eps: f64) 
     // Walk the monotone pieces of f in time order.
     let mut lo = 0.0;
     let mut flo = f0;
-    for (k, hi) in crit[..nc].iter().copied().chain(std::iter::once(s_max)).enumerate() {
+    for (k, hi) in crit[..nc]
+        .iter()
+        .copied()
+        .chain(std::iter::once(s_max))
+        .enumerate()
+    {
         let fhi = q.f(hi);
         let last = k == nc;
         // Falls through zero inside the piece (a zero exactly at a critical point is a

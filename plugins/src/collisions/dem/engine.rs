@@ -4,10 +4,10 @@
 //!
 //! 1. Every particle has its path over the step (from the integrator). Each path's
 //!    bounding box, inflated by the contact radius, is computed; the cell size h of the
-//!    broad phase is the (1 - 1/sqrt(N)) quantile of the boxes' extents, so the cost per
-//!    step stays O(N) whatever the step (the fastest ~sqrt(N) particles, whose boxes are
-//!    larger than h, are "big" and kept in a second, coarser grid). The store is sorted by
-//!    cell, so that neighbours are neighbours in memory.
+//!    broad phase is the 95 % quantile of the boxes' extents, so the cost per step stays
+//!    O(N) whatever the step (the fastest 5 %, whose boxes are larger than h, are "big" and
+//!    kept in a second, coarser grid). The store is sorted by cell (cells in 4x4x4 tiles,
+//!    so that neighbouring cells are near in memory).
 //! 2. Every pair whose boxes overlap is solved for its first contact in the step
 //!    ([`super::contact_time`]) and every contact goes into one chronological queue, with
 //!    the event counters of both particles.
@@ -21,7 +21,8 @@
 //! Invariants that make the broad phase exact: a small particle stays in the cell of its
 //! box centre at the step start, and its box (of the remaining path) stays inside that
 //! cell grown by half a cell on every side, so that every partner whose box can overlap
-//! is in the 27 neighbouring cells. A particle whose new path breaks this is promoted to
+//! its box lies in a cell that meets its box grown by half a cell (at most the 27
+//! neighbours). A particle whose new path breaks this is promoted to
 //! the big grid for the rest of the step. Periodic images are taken from the box centres;
 //! a path longer than half a periodic length is an error (the step is far too long).
 //!
@@ -34,8 +35,7 @@ use super::contact_time;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
-use dusty_core::math::Aabb;
-use dusty_core::particles::{BatchMut, Particles, PermuteScratch, permute_vec};
+use dusty_core::particles::{BatchMut, Particles, PermuteScratch};
 use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths};
 use dusty_core::work::Work;
 use std::cmp::Ordering;
@@ -96,52 +96,106 @@ fn round(x: f64) -> f64 {
     floor(x + 0.5)
 }
 
-/// A uniform grid over the domain box.
+/// The nearest integer to x in f32 (|x| < 2^23).
+#[inline(always)]
+fn round32(x: f32) -> f32 {
+    let y = x + 0.5;
+    let t = y as i32 as f32;
+    if t > y { t - 1.0 } else { t }
+}
+
+/// A path's bounding box in `f32`, relative to the grid origin, rounded outwards.
+#[derive(Clone, Copy, Debug, Default)]
+struct Box32 {
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+impl Box32 {
+    fn new(lo: &Vec3, hi: &Vec3, origin: &Vec3) -> Self {
+        let down = |x: f64| {
+            let f = x as f32;
+            if f as f64 > x { f.next_down() } else { f }
+        };
+        let up = |x: f64| {
+            let f = x as f32;
+            if (f as f64) < x { f.next_up() } else { f }
+        };
+        Self {
+            lo: std::array::from_fn(|k| down(lo[k] - origin[k])),
+            hi: std::array::from_fn(|k| up(hi[k] - origin[k])),
+        }
+    }
+
+    #[inline(always)]
+    fn centre(&self, k: usize) -> f64 {
+        0.5 * (self.lo[k] as f64 + self.hi[k] as f64)
+    }
+
+    fn extent(&self) -> f64 {
+        (0..3)
+            .map(|k| self.hi[k] as f64 - self.lo[k] as f64)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Cells per tile edge in x and y: the grid is stored as columns along z, the columns in
+/// TILE x TILE tiles, so that a cell's z neighbours are contiguous in memory and its x and
+/// y neighbours are near.
+const TILE: usize = 4;
+
+/// A uniform grid over the domain box. Coordinates are relative to the grid origin (the
+/// domain's lower corner).
 #[derive(Clone, Debug, Default)]
 struct Grid {
-    origin: Vec3,
-    width: Vec3,
+    width: [f64; 3],
+    inv: [f64; 3],
+    length: [f64; 3],
     n: [usize; 3],
+    tiles: [usize; 3],
     periodic: [bool; 3],
 }
 
 impl Grid {
     /// Cells of width at least `h`, at most about `max_cells` of them.
-    fn new(bounds: &Aabb, periodic: [bool; 3], h: f64, max_cells: usize) -> Self {
-        let size = bounds.size();
-        let n: [usize; 3] = std::array::from_fn(|k| {
+    fn new(size: &Vec3, periodic: [bool; 3], h: f64, max_cells: usize) -> Self {
+        let mut n: [usize; 3] = std::array::from_fn(|k| {
             let cells = (size[k] / h).floor();
             if cells.is_finite() {
-                (cells as usize).clamp(1, 1 << 20)
+                (cells as usize).clamp(1, 1 << 16)
             } else {
                 1
             }
         });
-        let mut g = Self {
-            origin: bounds.min,
-            width: Vec3::from_fn(|k, _| size[k] / n[k] as f64),
-            n,
-            periodic,
-        };
-        while g.count() > max_cells.max(1) {
-            g.n = g.n.map(|c| (c - c / 4).max(1));
-            g.width = Vec3::from_fn(|k, _| size[k] / g.n[k] as f64);
+        let padded =
+            |n: &[usize; 3]| n[0].div_ceil(TILE) * n[1].div_ceil(TILE) * TILE * TILE * n[2];
+        while padded(&n) > max_cells.max(TILE * TILE * TILE) && n.iter().any(|&c| c > 1) {
+            n = n.map(|c| (c - c / 4).max(1));
         }
-        g
+        let width: [f64; 3] = std::array::from_fn(|k| size[k] / n[k] as f64);
+        Self {
+            width,
+            inv: width.map(|w| 1.0 / w),
+            length: std::array::from_fn(|k| size[k]),
+            n,
+            tiles: n.map(|c| c.div_ceil(TILE)),
+            periodic,
+        }
     }
 
     fn count(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
+        self.tiles[0] * self.tiles[1] * TILE * TILE * self.n[2]
     }
 
-    /// Cell coordinate along `k` of coordinate `x` (wrapped on periodic axes, clamped on
-    /// others), and whether `x` was inside the box on a non-periodic axis.
+    /// Cell coordinate along `k` of (relative) coordinate `x`: wrapped on periodic axes,
+    /// clamped on others, with whether `x` was inside the box there.
     #[inline]
     fn coord(&self, k: usize, x: f64) -> (usize, bool) {
-        let c = floor((x - self.origin[k]) / self.width[k]);
+        let c = floor(x * self.inv[k]);
         let n = self.n[k] as f64;
         if self.periodic[k] {
-            (c.rem_euclid(n) as usize, true)
+            let c = c - n * floor(c / n);
+            ((c as usize).min(self.n[k] - 1), true)
         } else if c < 0.0 {
             (0, false)
         } else if c >= n {
@@ -151,63 +205,95 @@ impl Grid {
         }
     }
 
-    #[inline]
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[0] * self.n[1] + c[1]) * self.n[2] + c[2]
+    /// The index of column (x, y).
+    #[inline(always)]
+    fn column(&self, x: usize, y: usize) -> usize {
+        ((x / TILE) * self.tiles[1] + y / TILE) * TILE * TILE + (x % TILE) * TILE + y % TILE
     }
 
-    /// Cell coordinates along `k` covering [lo, hi] (deduplicated; all cells once if the
-    /// range covers the axis).
-    fn range(&self, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
-        out.clear();
-        let n = self.n[k] as i64;
-        let a = floor((lo - self.origin[k]) / self.width[k]);
-        let b = floor((hi - self.origin[k]) / self.width[k]);
-        if self.periodic[k] {
-            if b - a >= n as f64 - 0.5 || b.is_nan() || a.is_nan() {
-                out.extend(0..self.n[k]);
-                return;
+    #[inline(always)]
+    fn index(&self, c: [usize; 3]) -> usize {
+        self.column(c[0], c[1]) * self.n[2] + c[2]
+    }
+
+    fn decode(&self, idx: usize) -> [usize; 3] {
+        let (col, z) = (idx / self.n[2], idx % self.n[2]);
+        let (t, l) = (col / (TILE * TILE), col % (TILE * TILE));
+        let (tx, ty) = (t / self.tiles[1], t % self.tiles[1]);
+        [tx * TILE + l / TILE, ty * TILE + l % TILE, z]
+    }
+
+    /// The runs of z cells meeting [lo, hi] (relative), as (first, last) pairs: one run,
+    /// or two where a periodic range wraps.
+    #[inline]
+    fn z_runs(&self, lo: f64, hi: f64) -> ([(usize, usize); 2], usize) {
+        let n = self.n[2];
+        let a = floor(lo * self.inv[2]);
+        let b = floor(hi * self.inv[2]);
+        if !(a.is_finite() && b.is_finite()) {
+            return ([(0, n - 1), (0, 0)], 1);
+        }
+        if self.periodic[2] {
+            if b - a + 1.0 >= n as f64 {
+                return ([(0, n - 1), (0, 0)], 1);
             }
-            let (a, b) = (a as i64, b as i64);
-            for c in a..=b {
-                out.push(c.rem_euclid(n) as usize);
+            let n = n as i64;
+            let (a, b) = (
+                (a as i64).rem_euclid(n) as usize,
+                (b as i64).rem_euclid(n) as usize,
+            );
+            if a <= b {
+                ([(a, b), (0, 0)], 1)
+            } else {
+                ([(a, n as usize - 1), (0, b)], 2)
             }
-            out.sort_unstable();
-            out.dedup();
         } else {
-            let a = a.max(0.0).min(n as f64 - 1.0) as usize;
-            let b = b.max(0.0).min(n as f64 - 1.0) as usize;
-            out.extend(a..=b);
+            let top = n as f64 - 1.0;
+            (
+                [
+                    (a.clamp(0.0, top) as usize, b.clamp(0.0, top) as usize),
+                    (0, 0),
+                ],
+                1,
+            )
         }
     }
 
-    /// The cell coordinates along `k` next to and at `c` (deduplicated).
+    /// Cell coordinates along `k` meeting [lo, hi] (relative), each once.
     #[inline]
-    fn neighbours(&self, k: usize, c: usize, out: &mut Vec<usize>) {
+    fn cells(&self, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
         out.clear();
         let n = self.n[k];
-        if n >= 3 {
-            if c > 0 {
-                out.push(c - 1);
-            } else if self.periodic[k] {
-                out.push(n - 1);
-            }
-            out.push(c);
-            if c + 1 < n {
-                out.push(c + 1);
-            } else if self.periodic[k] {
-                out.push(0);
+        let a = floor(lo * self.inv[k]);
+        let b = floor(hi * self.inv[k]);
+        if !(a.is_finite() && b.is_finite()) {
+            out.extend(0..n);
+        } else if self.periodic[k] {
+            if b - a + 1.0 >= n as f64 {
+                out.extend(0..n);
+            } else {
+                let n = n as i64;
+                out.extend((a as i64..=b as i64).map(|c| c.rem_euclid(n) as usize));
             }
         } else {
-            out.extend(0..n);
+            let top = n as f64 - 1.0;
+            out.extend(a.clamp(0.0, top) as usize..=b.clamp(0.0, top) as usize);
         }
     }
 
-    /// The box of cell `c` grown by half a cell on every side.
-    fn grown(&self, c: [usize; 3]) -> (Vec3, Vec3) {
-        let lo = Vec3::from_fn(|k, _| self.origin[k] + (c[k] as f64 - 0.5) * self.width[k]);
-        let hi = Vec3::from_fn(|k, _| self.origin[k] + (c[k] as f64 + 1.5) * self.width[k]);
-        (lo, hi)
+    /// Whether `b` lies in cell `c` grown by half a cell, in the periodic image of `b`
+    /// nearest to the cell.
+    fn fits(&self, b: &Box32, c: [usize; 3]) -> bool {
+        (0..3).all(|k| {
+            let w = self.width[k];
+            let home = (c[k] as f64 + 0.5) * w;
+            let shift = if self.periodic[k] {
+                -self.length[k] * round((b.centre(k) - home) / self.length[k])
+            } else {
+                0.0
+            };
+            b.lo[k] as f64 + shift >= home - w && b.hi[k] as f64 + shift <= home + w
+        })
     }
 }
 
@@ -220,27 +306,28 @@ pub struct Dem {
     pub model: Box<dyn CollisionModel>,
     // per particle (store order after the sort)
     t0: Vec<f64>,
-    lo: Vec<Vec3>,
-    hi: Vec<Vec3>,
+    bx: Vec<Box32>,
     count: Vec<u32>,
     home: Vec<u32>,
     big: Vec<bool>,
     big_home: Vec<u32>,
     last: Vec<f64>,
     // grids
+    origin: Vec3,
     grid: Grid,
     cell_start: Vec<u32>,
     big_grid: Grid,
     big_cells: Vec<Vec<u32>>,
+    big_occupied: Vec<u64>,
     bigs: usize,
     // scratch
-    order: Vec<u32>,
     keys: Vec<u32>,
+    order: Vec<u32>,
+    extents: Vec<f64>,
     scratch: PermuteScratch,
-    seg_scratch: Vec<Segment>,
     heap: BinaryHeap<Event>,
-    ranges: [Vec<usize>; 3],
     found: Vec<(f64, u32)>,
+    ranges: [Vec<usize>; 3],
     rc_table: Vec<f64>,
     // TC model memory: id -> time of the last collision, for collisions within tc
     recent: HashMap<u64, f64>,
@@ -250,7 +337,17 @@ pub struct Dem {
 #[derive(Clone, Copy)]
 struct StepGeom {
     dt: f64,
-    period: [Option<f64>; 3],
+    period: [f64; 3],
+    periodic: [bool; 3],
+}
+
+/// Which partners a prediction considers.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Partners {
+    /// The initial pass: each pair once.
+    Half,
+    /// Everyone but this particle.
+    AllBut(usize),
 }
 
 impl Dem {
@@ -260,32 +357,59 @@ impl Dem {
             params,
             model,
             t0: Vec::new(),
-            lo: Vec::new(),
-            hi: Vec::new(),
+            bx: Vec::new(),
             count: Vec::new(),
             home: Vec::new(),
             big: Vec::new(),
             big_home: Vec::new(),
             last: Vec::new(),
+            origin: Vec3::zeros(),
             grid: Grid::default(),
             cell_start: Vec::new(),
             big_grid: Grid::default(),
             big_cells: Vec::new(),
+            big_occupied: Vec::new(),
             bigs: 0,
-            order: Vec::new(),
             keys: Vec::new(),
+            order: Vec::new(),
+            extents: Vec::new(),
             scratch: PermuteScratch::default(),
-            seg_scratch: Vec::new(),
             heap: BinaryHeap::new(),
-            ranges: [Vec::new(), Vec::new(), Vec::new()],
             found: Vec::new(),
+            ranges: Default::default(),
             rc_table: Vec::new(),
             recent: HashMap::new(),
         }
     }
 
+    /// Bytes of working memory held (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.t0.capacity() * 8
+            + self.bx.capacity() * size_of::<Box32>()
+            + self.count.capacity() * 4
+            + self.home.capacity() * 4
+            + self.big.capacity()
+            + self.big_home.capacity() * 4
+            + self.last.capacity() * 8
+            + self.cell_start.capacity() * 4
+            + self.big_cells.capacity() * size_of::<Vec<u32>>()
+            + self
+                .big_cells
+                .iter()
+                .map(|c| c.capacity() * 4)
+                .sum::<usize>()
+            + self.keys.capacity() * 4
+            + self.order.capacity() * 4
+            + self.extents.capacity() * 8
+            + self.heap.capacity() * size_of::<Event>()
+            + self.found.capacity() * 16
+            + self.recent.capacity() * 24
+            + self.scratch.bytes()
+    }
+
     /// Contact radius of particle `i`: its radius times sqrt(F).
-    #[inline]
+    #[inline(always)]
     fn rc(&self, p: &Particles, i: usize) -> f64 {
         self.rc_table[p.species[i] as usize]
     }
@@ -301,70 +425,61 @@ impl Dem {
         if n == 0 {
             return Ok(());
         }
+        let clock = std::time::Instant::now();
         let dt = ctx.dt;
+        let bounds = ctx.domain.bounds();
+        let size = bounds.size();
+        let periods = ctx.domain.periods();
         let geom = StepGeom {
             dt,
-            period: ctx.domain.periods(),
+            period: std::array::from_fn(|k| periods[k].unwrap_or(0.0)),
+            periodic: periods.map(|x| x.is_some()),
         };
-        let bounds = ctx.domain.bounds();
-        let periodic = geom.period.map(|x| x.is_some());
+        self.origin = bounds.min;
 
         // 1. boxes of the paths and the cell size
         let scale = self.params.factor.sqrt();
         self.rc_table = ctx.env.species.iter().map(|s| s.radius * scale).collect();
-        self.lo.resize(n, Vec3::zeros());
-        self.hi.resize(n, Vec3::zeros());
-        let mut extents = Vec::with_capacity(n);
+        self.bx.resize(n, Box32::default());
+        self.extents.clear();
         for i in 0..n {
-            let rc = self.rc(p, i);
-            let (lo, hi) = path_box(&paths.segments[i], dt, rc);
-            self.lo[i] = lo;
-            self.hi[i] = hi;
-            extents.push((hi - lo).max());
+            let (lo, hi) = path_box(&paths.segments[i], dt, self.rc(p, i));
+            self.bx[i] = Box32::new(&lo, &hi, &self.origin);
+            self.extents.push((hi - lo).max());
         }
-        let max_extent = extents.iter().copied().fold(0.0, f64::max);
-        for (k, per) in geom.period.iter().enumerate() {
-            if let Some(l) = per {
-                if max_extent >= 0.5 * l {
-                    return Err(too_long(max_extent, *l, k));
-                }
+        let max_extent = self.extents.iter().copied().fold(0.0, f64::max);
+        for k in 0..3 {
+            if geom.periodic[k] && max_extent >= 0.5 * geom.period[k] {
+                return Err(too_long(max_extent, geom.period[k], k));
             }
         }
-        let n_big = if n < 64 {
-            0
-        } else {
-            ((n as f64).sqrt() as usize).min(n - 1)
-        };
+        let n_big = if n < 200 { 0 } else { n / 20 };
         let h = if n_big == 0 {
             max_extent
         } else {
             let k = n - 1 - n_big;
-            *extents.select_nth_unstable_by(k, f64::total_cmp).1
+            *self.extents.select_nth_unstable_by(k, f64::total_cmp).1
         };
-        let h = h.max(f64::MIN_POSITIVE);
-        self.grid = Grid::new(&bounds, periodic, h, 16 * n + 64);
+        self.grid = Grid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
         Work::add(&ctx.env.work.cell_list_builds, 1);
 
-        // cell keys: home cell of the box centre; big particles after every cell
+        // home cells (big particles after every cell), counting sort
         let cells = self.grid.count();
         self.keys.clear();
-        for i in 0..n {
-            let c = 0.5 * (self.lo[i] + self.hi[i]);
-            let ext = self.hi[i] - self.lo[i];
+        for b in &self.bx {
             let mut inside = true;
-            let mut cc = [0usize; 3];
-            for k in 0..3 {
-                let (x, ok) = self.grid.coord(k, c[k]);
-                cc[k] = x;
-                inside &= ok && ext[k] <= self.grid.width[k];
-            }
+            let cc: [usize; 3] = std::array::from_fn(|k| {
+                let (x, ok) = self.grid.coord(k, b.centre(k));
+                inside &= ok;
+                x
+            });
+            inside &= self.grid.fits(b, cc);
             self.keys.push(if inside {
                 self.grid.index(cc) as u32
             } else {
                 cells as u32
             });
         }
-        // counting sort by key
         self.cell_start.clear();
         self.cell_start.resize(cells + 2, 0);
         for &k in &self.keys {
@@ -375,39 +490,43 @@ impl Dem {
         }
         self.order.resize(n, 0);
         {
-            let mut next = self.cell_start.clone();
+            // cell_start[c] serves as the next free slot of cell c, then is restored
             for (i, &k) in self.keys.iter().enumerate() {
-                self.order[next[k as usize] as usize] = i as u32;
-                next[k as usize] += 1;
+                let slot = &mut self.cell_start[k as usize];
+                self.order[*slot as usize] = i as u32;
+                *slot += 1;
             }
+            for c in (1..=cells + 1).rev() {
+                self.cell_start[c] = self.cell_start[c - 1];
+            }
+            self.cell_start[0] = 0;
         }
+        let t_sort = clock.elapsed().as_secs_f64();
         p.permute(&self.order, &mut self.scratch);
-        permute_vec(&mut paths.segments, &self.order, &mut self.seg_scratch);
-        let mut tmp = Vec::new();
-        permute_vec(&mut paths.omega0, &self.order, &mut tmp);
-        permute_vec(&mut self.lo, &self.order, &mut tmp);
-        permute_vec(&mut self.hi, &self.order, &mut tmp);
-        permute_vec(&mut paths.temp0, &self.order, &mut Vec::new());
+        self.scratch.apply(&mut paths.segments);
+        self.scratch.apply(&mut paths.omega0);
+        self.scratch.apply(&mut paths.temp0);
+        self.scratch.apply(&mut self.bx);
+        self.scratch.apply(&mut self.keys);
+        let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
         self.t0.clear();
         self.t0.resize(n, 0.0);
         self.count.clear();
         self.count.resize(n, 0);
         self.home.clear();
-        self.home.resize(n, u32::MAX);
+        self.home.extend_from_slice(&self.keys);
         self.big.clear();
-        self.big.resize(n, false);
-        for c in 0..cells {
-            for s in self.cell_start[c]..self.cell_start[c + 1] {
-                self.home[s as usize] = c as u32;
-            }
-        }
-        let first_big = self.cell_start[cells] as usize;
-        for i in first_big..n {
-            self.big[i] = true;
-        }
-        self.bigs = n - first_big;
-        self.build_big_grid(&bounds, periodic, max_extent.max(2.0 * h));
+        self.big
+            .extend(self.keys.iter().map(|&k| k as usize == cells));
+        self.bigs = n - self.cell_start[cells] as usize;
+        let w_min = self
+            .grid
+            .width
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        self.build_big_grid(&size, geom.periodic, max_extent.max(w_min));
         if self.params.tc > 0.0 {
             self.last.clear();
             let now = ctx.time;
@@ -419,13 +538,16 @@ impl Dem {
             );
         }
 
+        let t_setup = clock.elapsed().as_secs_f64();
         // 2. initial predictions: every pair once
         self.heap.clear();
         let mut tests = 0usize;
         for i in 0..n {
-            tests += self.predict_all(p, paths, &geom, i, 0.0, true);
+            tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
         }
 
+        let initial_tests = tests;
+        let t_initial = clock.elapsed().as_secs_f64();
         // 3. events
         let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
         let mut events = 0u64;
@@ -443,11 +565,29 @@ impl Dem {
                 return Err(self.collapse_error(ctx, p, cap));
             }
             self.collide(ctx, p, paths, &geom, i, j, ev.t);
-            tests += self.predict_all(p, paths, &geom, i, ev.t, false);
-            tests += self.predict_all_except(p, paths, &geom, j, ev.t, i);
+            tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
+            tests += self.predict(p, paths, &geom, j, ev.t, Partners::AllBut(i));
         }
         Work::add(&ctx.env.work.pair_tests, tests);
         Work::add(&ctx.env.work.events, popped);
+        if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
+            eprintln!(
+                "dem step {}: sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}",
+                ctx.step,
+                1e3 * t_sort,
+                1e3 * (t_perm - t_sort),
+                1e3 * t_setup,
+                1e3 * (t_initial - t_setup),
+                1e3 * (clock.elapsed().as_secs_f64() - t_initial),
+                self.bigs,
+                n - self.cell_start[self.grid.count()] as usize,
+                self.grid.n,
+                self.grid.width[0],
+                self.big_grid.n,
+                self.big_grid.width[0],
+                tests - initial_tests
+            );
+        }
         if self.params.tc > 0.0 {
             for i in 0..n {
                 if self.last[i] > f64::NEG_INFINITY {
@@ -458,18 +598,20 @@ impl Dem {
         Ok(())
     }
 
-    /// The coarse grid of big particles (cell width at least `w`).
-    fn build_big_grid(&mut self, bounds: &Aabb, periodic: [bool; 3], w: f64) {
+    /// The coarse grid of big particles (cell width at least `w`), with every big particle.
+    fn build_big_grid(&mut self, size: &Vec3, periodic: [bool; 3], w: f64) {
+        let max_cells = (self.big.len() / 2).max(4 * self.bigs + 64);
+        self.big_grid = Grid::new(size, periodic, w, max_cells);
+        let cells = self.big_grid.count();
         for c in &mut self.big_cells {
             c.clear();
         }
+        self.big_cells.resize(cells, Vec::new());
+        self.big_cells.truncate(cells);
+        self.big_occupied.clear();
+        self.big_occupied.resize(cells.div_ceil(64), 0);
         self.big_home.clear();
         self.big_home.resize(self.big.len(), u32::MAX);
-        self.big_grid = Grid::new(bounds, periodic, w, 4 * self.bigs + 64);
-        let cells = self.big_grid.count();
-        if self.big_cells.len() != cells {
-            self.big_cells = vec![Vec::new(); cells];
-        }
         for i in 0..self.big.len() {
             if self.big[i] {
                 self.insert_big(i);
@@ -478,10 +620,11 @@ impl Dem {
     }
 
     fn insert_big(&mut self, i: usize) {
-        let c = 0.5 * (self.lo[i] + self.hi[i]);
-        let cc: [usize; 3] = std::array::from_fn(|k| self.big_grid.coord(k, c[k]).0);
+        let b = &self.bx[i];
+        let cc: [usize; 3] = std::array::from_fn(|k| self.big_grid.coord(k, b.centre(k)).0);
         let idx = self.big_grid.index(cc);
         self.big_cells[idx].push(i as u32);
+        self.big_occupied[idx / 64] |= 1 << (idx % 64);
         self.big_home[i] = idx as u32;
     }
 
@@ -490,127 +633,54 @@ impl Dem {
         if let Some(pos) = self.big_cells[idx].iter().position(|&x| x as usize == i) {
             self.big_cells[idx].swap_remove(pos);
         }
+        if self.big_cells[idx].is_empty() {
+            self.big_occupied[idx / 64] &= !(1 << (idx % 64));
+        }
         self.big_home[i] = u32::MAX;
     }
 
-    /// Whether the box of `i` lies in cell `c` of `grid` grown by half a cell, in the
-    /// image of its centre.
-    fn fits(grid: &Grid, lo: &Vec3, hi: &Vec3, c: [usize; 3]) -> bool {
-        let (glo, ghi) = grid.grown(c);
-        let centre = 0.5 * (lo + hi);
-        (0..3).all(|k| {
-            let mut shift = 0.0;
-            if grid.periodic[k] {
-                let l = grid.width[k] * grid.n[k] as f64;
-                let cc = grid.coord(k, centre[k]).0;
-                // image of the centre that falls in cell cc
-                shift = grid.origin[k] + (cc as f64 + 0.5) * grid.width[k] - centre[k];
-                shift = l * round(shift / l);
-            }
-            lo[k] + shift >= glo[k] && hi[k] + shift <= ghi[k]
-        })
-    }
-
-    /// Predicts the contacts of `i` from time `t`; with `half`, only with partners of
-    /// higher index among small particles (the initial pass, each pair once).
-    #[allow(clippy::too_many_arguments)]
-    fn predict_all(
+    /// Predicts the contacts of `i` from step time `t` and queues them; returns the number
+    /// of pairs tested.
+    fn predict(
         &mut self,
         p: &Particles,
         paths: &StepPaths,
         g: &StepGeom,
         i: usize,
         t: f64,
-        half: bool,
+        who: Partners,
     ) -> usize {
-        self.predict_all_except(
-            p,
-            paths,
-            g,
-            i,
-            t,
-            if half { usize::MAX - 1 } else { usize::MAX },
-        )
-    }
-
-    /// As `predict_all`, skipping partner `skip` (`usize::MAX - 1` means the half pass).
-    #[allow(clippy::too_many_arguments)]
-    fn predict_all_except(
-        &mut self,
-        p: &Particles,
-        paths: &StepPaths,
-        g: &StepGeom,
-        i: usize,
-        t: f64,
-        skip: usize,
-    ) -> usize {
-        let half = skip == usize::MAX - 1;
+        let (half, skip) = match who {
+            Partners::Half => (true, usize::MAX),
+            Partners::AllBut(s) => (false, s),
+        };
         let mut tests = 0;
         let mut found = std::mem::take(&mut self.found);
         found.clear();
         let rci = self.rc(p, i);
-        // small partners
-        let mut ranges = std::mem::take(&mut self.ranges);
-        if !self.big[i] {
-            let c = self.home[i] as usize;
-            let cc = [
-                c / (self.grid.n[1] * self.grid.n[2]),
-                (c / self.grid.n[2]) % self.grid.n[1],
-                c % self.grid.n[2],
-            ];
-            for (k, r) in ranges.iter_mut().enumerate() {
-                self.grid.neighbours(k, cc[k], r);
+        let bi = self.bx[i];
+        let mut r = std::mem::take(&mut self.ranges);
+        // small partners: cells meeting the box grown by half a cell; in the half pass a
+        // small particle takes the small ones after it, a big one all small ones
+        let after = half && !self.big[i];
+        {
+            for (k, rk) in r.iter_mut().enumerate().take(2) {
+                let hw = 0.5 * self.grid.width[k];
+                self.grid
+                    .cells(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, rk);
             }
-        } else {
-            let m = 0.5 * self.grid.width;
-            let centre = 0.5 * (self.lo[i] + self.hi[i]);
-            for k in 0..3 {
-                let half_ext = 0.5 * (self.hi[i][k] - self.lo[i][k]) + m[k];
-                self.grid.range(
-                    k,
-                    centre[k] - half_ext,
-                    centre[k] + half_ext,
-                    &mut ranges[k],
-                );
-            }
-        }
-        for &x in &ranges[0] {
-            for &y in &ranges[1] {
-                for &z in &ranges[2] {
-                    let c = self.grid.index([x, y, z]);
-                    let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-                    for j in a..b {
-                        if j == i || j == skip || (half && j < i) || self.big[j] {
-                            continue;
-                        }
-                        tests += 1;
-                        if let Some(s) = self.pair(p, paths, g, i, j, rci, t) {
-                            found.push((s, j as u32));
-                        }
-                    }
-                }
-            }
-        }
-        // big partners
-        if self.bigs > 0 {
-            let m = 0.5 * self.big_grid.width;
-            let centre = 0.5 * (self.lo[i] + self.hi[i]);
-            for k in 0..3 {
-                let half_ext = 0.5 * (self.hi[i][k] - self.lo[i][k]) + m[k];
-                self.big_grid.range(
-                    k,
-                    centre[k] - half_ext,
-                    centre[k] + half_ext,
-                    &mut ranges[k],
-                );
-            }
-            for &x in &ranges[0] {
-                for &y in &ranges[1] {
-                    for &z in &ranges[2] {
-                        let c = self.big_grid.index([x, y, z]);
-                        for &j in &self.big_cells[c] {
-                            let j = j as usize;
-                            if j == i || j == skip || (half && self.big[i] && j < i) {
+            let hw = 0.5 * self.grid.width[2];
+            let (runs, nr) = self.grid.z_runs(bi.lo[2] as f64 - hw, bi.hi[2] as f64 + hw);
+            let nz = self.grid.n[2];
+            for &x in &r[0] {
+                for &y in &r[1] {
+                    let col = self.grid.column(x, y) * nz;
+                    for &(z0, z1) in &runs[..nr] {
+                        let a = self.cell_start[col + z0] as usize;
+                        let b = self.cell_start[col + z1 + 1] as usize;
+                        let a = if after { a.max(i + 1) } else { a };
+                        for j in a..b {
+                            if j == skip || j == i || self.big[j] {
                                 continue;
                             }
                             tests += 1;
@@ -622,7 +692,35 @@ impl Dem {
                 }
             }
         }
-        self.ranges = ranges;
+        // big partners (in the half pass, small-big pairs are found from the big side)
+        if self.bigs > 0 && (!half || self.big[i]) {
+            for (k, rk) in r.iter_mut().enumerate() {
+                let hw = 0.5 * self.big_grid.width[k];
+                self.big_grid
+                    .cells(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, rk);
+            }
+            for &x in &r[0] {
+                for &y in &r[1] {
+                    for &z in &r[2] {
+                        let c = self.big_grid.index([x, y, z]);
+                        if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
+                            continue;
+                        }
+                        for &j in &self.big_cells[c] {
+                            let j = j as usize;
+                            if j == i || j == skip || (half && j < i) {
+                                continue;
+                            }
+                            tests += 1;
+                            if let Some(s) = self.pair(p, paths, g, i, j, rci, t) {
+                                found.push((s, j as u32));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.ranges = r;
         for &(s, j) in &found {
             self.heap.push(Event {
                 t: s,
@@ -636,9 +734,9 @@ impl Dem {
         tests
     }
 
-    /// The contact time of `i` and `j` after `t`, if their boxes overlap.
+    /// The contact time of `i` and `j` after step time `t`, if their boxes overlap.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn pair(
         &self,
         p: &Particles,
@@ -649,20 +747,25 @@ impl Dem {
         rci: f64,
         t: f64,
     ) -> Option<f64> {
-        let (li, hi_, lj, hj) = (&self.lo[i], &self.hi[i], &self.lo[j], &self.hi[j]);
-        let mut shift = Vec3::zeros();
+        let (bi, bj) = (&self.bx[i], &self.bx[j]);
+        let mut image = [0.0f32; 3];
         for k in 0..3 {
-            let d = (lj[k] + hj[k]) - (li[k] + hi_[k]); // twice the centre distance
-            let mut d = 0.5 * d;
-            if let Some(l) = g.period[k] {
-                let s = -l * round(d / l);
-                shift[k] = s;
-                d += s;
+            let mut d = (bj.lo[k] + bj.hi[k]) - (bi.lo[k] + bi.hi[k]); // twice the distance
+            if g.periodic[k] {
+                // box centres lie within a period of the box, so one image step suffices
+                // (the rounding covers the rest)
+                let l2 = 2.0 * g.period[k] as f32;
+                if d > 0.5 * l2 || d < -0.5 * l2 {
+                    let m = round32(d / l2);
+                    image[k] = m;
+                    d -= m * l2;
+                }
             }
-            if d.abs() > 0.5 * ((hi_[k] - li[k]) + (hj[k] - lj[k])) {
+            if d.abs() > (bi.hi[k] - bi.lo[k]) + (bj.hi[k] - bj.lo[k]) {
                 return None;
             }
         }
+        let shift = Vec3::from_fn(|k, _| -(image[k] as f64) * g.period[k]);
         let (si, sj) = (&paths.segments[i], &paths.segments[j]);
         let (ui, uj) = (t - self.t0[i], t - self.t0[j]);
         let a0 = sj.position(uj) + shift - si.position(ui);
@@ -728,10 +831,11 @@ impl Dem {
     ) {
         let (xi, vi, wi, ti) = self.state_at(ctx, p, paths, i, t);
         let (mut xj, vj, wj, tj) = self.state_at(ctx, p, paths, j, t);
-        // minimum image of j relative to i, from the box centres
+        // the image of j relative to i, from the box centres (as in `pair`)
         for k in 0..3 {
-            if let Some(l) = g.period[k] {
-                let d = 0.5 * ((self.lo[j][k] + self.hi[j][k]) - (self.lo[i][k] + self.hi[i][k]));
+            if g.periodic[k] {
+                let l = g.period[k];
+                let d = self.bx[j].centre(k) - self.bx[i].centre(k);
                 xj[k] -= l * round(d / l);
             }
         }
@@ -828,30 +932,20 @@ impl Dem {
         self.count[i] += 1;
         let rc = self.rc(p, i);
         let (lo, hi) = path_box(&seg[0], rest, rc);
-        self.lo[i] = lo;
-        self.hi[i] = hi;
+        let b = Box32::new(&lo, &hi, &self.origin);
+        self.bx[i] = b;
         if self.big[i] {
             // keep the big grid's invariant
-            let c = self.big_home[i] as usize;
-            let cc = [
-                c / (self.big_grid.n[1] * self.big_grid.n[2]),
-                (c / self.big_grid.n[2]) % self.big_grid.n[1],
-                c % self.big_grid.n[2],
-            ];
-            if !Self::fits(&self.big_grid, &lo, &hi, cc) {
+            let cc = self.big_grid.decode(self.big_home[i] as usize);
+            if !self.big_grid.fits(&b, cc) {
                 self.remove_big(i);
                 if !self.ensure_big_width(i) {
                     self.insert_big(i);
                 }
             }
         } else {
-            let c = self.home[i] as usize;
-            let cc = [
-                c / (self.grid.n[1] * self.grid.n[2]),
-                (c / self.grid.n[2]) % self.grid.n[1],
-                c % self.grid.n[2],
-            ];
-            if !Self::fits(&self.grid, &lo, &hi, cc) {
+            let cc = self.grid.decode(self.home[i] as usize);
+            if !self.grid.fits(&b, cc) {
                 self.big[i] = true;
                 self.bigs += 1;
                 if !self.ensure_big_width(i) {
@@ -865,16 +959,19 @@ impl Dem {
     /// than its cells or the grid is too fine for the number of big particles; true if it
     /// was rebuilt.
     fn ensure_big_width(&mut self, i: usize) -> bool {
-        let ext = (self.hi[i] - self.lo[i]).max();
-        let crowded = self.bigs > 2 * self.big_grid.count();
-        if !crowded && (0..3).all(|k| ext <= self.big_grid.width[k]) {
+        let ext = self.bx[i].extent();
+        if (0..3).all(|k| ext <= self.big_grid.width[k]) {
             return false;
         }
-        let size = Vec3::from_fn(|k, _| self.big_grid.width[k] * self.big_grid.n[k] as f64);
-        let bounds = Aabb::new(self.big_grid.origin, self.big_grid.origin + size);
+        let size = Vec3::from(self.big_grid.length);
         let periodic = self.big_grid.periodic;
-        let w = (2.0 * ext).max(self.big_grid.width.min());
-        self.build_big_grid(&bounds, periodic, w);
+        let w_min = self
+            .big_grid
+            .width
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        self.build_big_grid(&size, periodic, (1.5 * ext).max(w_min));
         true
     }
 

@@ -1,0 +1,114 @@
+//! Event-driven DEM throughput: the elastic hard-sphere gas in a periodic box at volume
+//! fractions 0.05 and 0.26, with 1e4, 1e5 and 1e6 particles, on one thread.
+//!
+//! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles). For each case: the
+//! step dt (as the mean travel per step over the diameter), collisions per second, ns per
+//! collision, bytes per particle (store, paths and DEM working memory), and the cost
+//! growth per collision from 1e4 particles. Medians of 5 timed runs of a few steps, after
+//! warm-up steps that let the velocities relax from equal speeds.
+
+use dusty::sim::Simulation;
+use std::time::Instant;
+
+fn build(phi: f64, n: f64, travel: f64, steps: u64) -> Simulation {
+    let (d, v) = (1e-5, 100.0);
+    let vol = n * std::f64::consts::PI * d * d * d / 6.0 / phi;
+    let l = vol.cbrt();
+    let dt = travel * d / v;
+    let text = format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+[domain]
+type = "periodic_box"
+size = [{l:e}, {l:e}, {l:e}]
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
+[collisions]
+type = "dem_exact"
+model = {{ type = "hard_sphere", restitution = 1.0 }}
+[output]
+every = 1000000
+[[diagnostics]]
+type = "energy"
+"#
+    );
+    let dir = std::env::temp_dir().join(format!("dusty-bench-dem-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let loaded = dusty::input::load(&path).unwrap();
+    let opts = dusty::runner::RunOptions {
+        out: Some(dir.join("out")),
+        seed: None,
+    };
+    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
+    Simulation::new(p.scene).unwrap()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    dusty::init();
+    let quick = std::env::args().any(|a| a == "--quick");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    println!("dem: elastic periodic box, 1 thread ({cores} cores on the machine); medians of 5");
+    println!(
+        "{:>6} {:>9} {:>7} {:>12} {:>10} {:>10} {:>8} {:>7}",
+        "phi", "particles", "travel", "coll/step", "coll/s", "ns/coll", "B/part", "growth"
+    );
+    let sizes: &[f64] = if quick { &[1e4, 1e5] } else { &[1e4, 1e5, 1e6] };
+    for (phi, travel) in [(0.05, 1.0), (0.26, 0.15)] {
+        let mut base = 0.0;
+        for &n in sizes {
+            pool.install(|| {
+                let warm = 10;
+                let timed = if n >= 1e6 { 3 } else { 10 };
+                let mut sim = build(phi, n, travel, warm + 5 * timed);
+                for _ in 0..warm {
+                    sim.step().unwrap();
+                }
+                let mut per = Vec::new();
+                let mut cps = Vec::new();
+                let mut coll_per_step = Vec::new();
+                for _ in 0..5 {
+                    let c0 = sim.counts.pair_collisions;
+                    let t = Instant::now();
+                    for _ in 0..timed {
+                        sim.step().unwrap();
+                    }
+                    let s = t.elapsed().as_secs_f64();
+                    let c = (sim.counts.pair_collisions - c0) as f64;
+                    per.push(s / c);
+                    cps.push(c / s);
+                    coll_per_step.push(c / timed as f64);
+                }
+                let ns = median(per) * 1e9;
+                if base == 0.0 {
+                    base = ns;
+                }
+                println!(
+                    "{:>6} {:>9} {:>7} {:>12.0} {:>10.3e} {:>10.1} {:>8.0} {:>7.2}",
+                    phi,
+                    sim.particles.len(),
+                    travel,
+                    median(coll_per_step),
+                    median(cps),
+                    ns,
+                    sim.memory_bytes() as f64 / sim.particles.len() as f64,
+                    ns / base
+                );
+            });
+        }
+    }
+}
