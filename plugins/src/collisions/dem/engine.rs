@@ -749,7 +749,7 @@ impl Dem {
     ) -> Option<f64> {
         let (bi, bj) = (&self.bx[i], &self.bx[j]);
         let mut image = [0.0f32; 3];
-        for k in 0..3 {
+        for (k, im) in image.iter_mut().enumerate() {
             let mut d = (bj.lo[k] + bj.hi[k]) - (bi.lo[k] + bi.hi[k]); // twice the distance
             if g.periodic[k] {
                 // box centres lie within a period of the box, so one image step suffices
@@ -757,7 +757,7 @@ impl Dem {
                 let l2 = 2.0 * g.period[k] as f32;
                 if d > 0.5 * l2 || d < -0.5 * l2 {
                     let m = round32(d / l2);
-                    image[k] = m;
+                    *im = m;
                     d -= m * l2;
                 }
             }
