@@ -72,7 +72,7 @@ pub fn fill(
         .iter()
         .map(|r| r.contact_radius)
         .fold(0.0, f64::max);
-    let mut grid = Grid::new(region, periodic, 2.0 * r_max);
+    let mut grid = Grid::new(region, periodic, 2.0 * r_max, total);
     let mut placed: Vec<(Vec3, f64)> = Vec::with_capacity(total);
     let monodisperse = requests.iter().all(|r| r.contact_radius == r_max);
     if phi <= RSA_LIMIT || !monodisperse {
@@ -299,10 +299,14 @@ struct Grid {
 }
 
 impl Grid {
-    fn new(region: &Aabb, periodic: [bool; 3], cell: f64) -> Self {
+    /// Cells at least `cell` wide, at most about two per particle.
+    fn new(region: &Aabb, periodic: [bool; 3], cell: f64, particles: usize) -> Self {
         let size = region.size();
-        let cells: [usize; 3] =
-            std::array::from_fn(|k| ((size[k] / cell).floor() as usize).clamp(1, 1024));
+        let mut cells: [usize; 3] =
+            std::array::from_fn(|k| ((size[k] / cell).floor() as usize).clamp(1, 1 << 12));
+        while cells.iter().product::<usize>() > 2 * particles + 64 {
+            cells = cells.map(|c| (c - c / 4).max(1));
+        }
         Self {
             min: region.min,
             size,

@@ -203,6 +203,34 @@ impl Particles {
         scratch.apply(&mut self.id);
     }
 
+    /// Removes the particles with the given indices (increasing, no repeats), keeping the
+    /// order of the others.
+    pub fn remove_sorted(&mut self, gone: &[u32]) {
+        if gone.is_empty() {
+            return;
+        }
+        fn compact<T: Copy>(v: &mut Vec<T>, gone: &[u32]) {
+            if v.is_empty() {
+                return;
+            }
+            let mut w = gone[0] as usize;
+            for (k, &g) in gone.iter().enumerate() {
+                let end = gone.get(k + 1).map_or(v.len(), |&x| x as usize);
+                for r in g as usize + 1..end {
+                    v[w] = v[r];
+                    w += 1;
+                }
+            }
+            v.truncate(w);
+        }
+        compact(&mut self.pos, gone);
+        compact(&mut self.vel, gone);
+        compact(&mut self.omega, gone);
+        compact(&mut self.temp, gone);
+        compact(&mut self.species, gone);
+        compact(&mut self.id, gone);
+    }
+
     /// A mutable view of all particles.
     pub fn batch_mut(&mut self) -> BatchMut<'_> {
         BatchMut {
@@ -448,6 +476,20 @@ mod tests {
             assert_eq!(p.pos[i].x, p.id[i] as f64);
             assert_eq!(p.temp[i], 300.0 + p.id[i] as f64);
         }
+    }
+
+    #[test]
+    fn remove_sorted_matches_retain() {
+        let mut a = Particles::new(1.0, false, true);
+        for i in 0..20 {
+            a.push(state(i as f64));
+        }
+        let mut b = a.clone();
+        let gone = [0u32, 3, 4, 11, 19];
+        let keep: Vec<bool> = (0..20).map(|i| !gone.contains(&(i as u32))).collect();
+        a.retain(&keep);
+        b.remove_sorted(&gone);
+        assert_eq!(a, b);
     }
 
     #[test]

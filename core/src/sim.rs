@@ -39,7 +39,7 @@ pub struct Simulation {
     pub initial_count: usize,
     log: EventLog,
     paths: StepPaths,
-    keep: Vec<bool>,
+    left: Vec<u32>,
     needs: Needs,
 }
 
@@ -97,7 +97,7 @@ impl Simulation {
             initial,
             log,
             paths: StepPaths::default(),
-            keep: Vec::new(),
+            left: Vec::new(),
             needs,
         };
         sim.record(true, Some(initial));
@@ -118,7 +118,7 @@ impl Simulation {
         let paths = self.paths.segments.capacity() * size_of::<Segment>()
             + self.paths.omega0.capacity() * size_of::<crate::Vec3>()
             + self.paths.temp0.capacity() * 8;
-        store + paths + self.keep.capacity() + self.scene.detector.memory_bytes()
+        store + paths + self.left.capacity() * 4 + self.scene.detector.memory_bytes()
     }
 
     /// The events of the last step.
@@ -209,12 +209,9 @@ impl Simulation {
         }
 
         // 4. boundaries
-        self.keep.clear();
-        self.keep.resize(particles.len(), true);
-        let report = scene.domain.apply(particles, &mut self.keep);
-        if report.removed > 0 {
-            particles.retain(&self.keep);
-        }
+        self.left.clear();
+        let report = scene.domain.apply(particles, &mut self.left);
+        particles.remove_sorted(&self.left);
         self.counts.removed += report.removed as u64;
 
         // 5. diagnostics

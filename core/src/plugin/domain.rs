@@ -75,10 +75,10 @@ pub trait Domain: Send + Sync + fmt::Debug {
         d
     }
 
-    /// Applies the boundary conditions at the end of a step: wraps, reflects, and sets
-    /// `keep[i] = false` for each particle that left (`keep` has one entry per particle,
-    /// all true on entry). The caller removes the particles.
-    fn apply(&self, particles: &mut Particles, keep: &mut [bool]) -> BoundaryReport;
+    /// Applies the boundary conditions at the end of a step: wraps and reflects, and
+    /// appends to `left` (empty on entry) the index of each particle that left, in
+    /// increasing order. The caller removes those particles.
+    fn apply(&self, particles: &mut Particles, left: &mut Vec<u32>) -> BoundaryReport;
 }
 
 /// Config of a [`Domain`] (`[domain]` of a case file).

@@ -163,18 +163,21 @@ impl Domain for BoxDomain {
         self.faces[axis][upper as usize]
     }
 
-    fn apply(&self, particles: &mut Particles, keep: &mut [bool]) -> BoundaryReport {
+    fn apply(&self, particles: &mut Particles, left: &mut Vec<u32>) -> BoundaryReport {
         let (min, max) = (self.bounds.min, self.bounds.max);
         let size = self.bounds.size();
         let faces = self.faces;
-        let t = particles
+        let parts: Vec<(Tally, Vec<u32>)> = particles
             .pos
             .par_chunks_mut(CHUNK)
             .zip(particles.vel.par_chunks_mut(CHUNK))
-            .zip(keep.par_chunks_mut(CHUNK))
-            .map(|((pos, vel), keep)| {
+            .enumerate()
+            .map(|(c, (pos, vel))| {
                 let mut t = Tally::default();
-                for ((p, v), k) in pos.iter_mut().zip(vel.iter_mut()).zip(keep.iter_mut()) {
+                let mut gone = Vec::new();
+                for (n, (p, v)) in pos.iter_mut().zip(vel.iter_mut()).enumerate() {
+                    let mut k = true;
+                    let k = &mut k;
                     for a in 0..3 {
                         let side = if p[a] < min[a] {
                             0
@@ -204,20 +207,20 @@ impl Domain for BoxDomain {
                     }
                     if !*k {
                         t.removed += 1;
+                        gone.push((c * CHUNK + n) as u32);
                     }
                 }
-                t
+                (t, gone)
             })
-            .reduce(Tally::default, |a, b| Tally {
-                removed: a.removed + b.removed,
-                wrapped: a.wrapped + b.wrapped,
-                reflected: a.reflected + b.reflected,
-            });
-        BoundaryReport {
-            removed: t.removed,
-            wrapped: t.wrapped,
-            reflected: t.reflected,
+            .collect();
+        let mut report = BoundaryReport::default();
+        for (t, gone) in parts {
+            report.removed += t.removed;
+            report.wrapped += t.wrapped;
+            report.reflected += t.reflected;
+            left.extend(gone);
         }
+        report
     }
 }
 
@@ -246,8 +249,8 @@ mod tests {
     fn periodic_wraps_by_the_period() {
         let d = unit([[Boundary::Periodic; 2]; 3]);
         let mut p = one(Vec3::new(1.25, -0.5, 3.5), Vec3::new(1.0, 2.0, 3.0));
-        let mut keep = vec![true];
-        let r = d.apply(&mut p, &mut keep);
+        let mut left = Vec::new();
+        let r = d.apply(&mut p, &mut left);
         assert_eq!(r.wrapped, 3);
         assert!((p.pos[0] - Vec3::new(0.25, 0.5, 0.5)).norm() < 1e-15);
         assert_eq!(p.vel[0], Vec3::new(1.0, 2.0, 3.0));
@@ -257,8 +260,8 @@ mod tests {
     fn reflect_mirrors_position_and_normal_velocity() {
         let d = unit([[Boundary::Reflect; 2]; 3]);
         let mut p = one(Vec3::new(1.1, 0.5, -0.2), Vec3::new(1.0, 2.0, -3.0));
-        let mut keep = vec![true];
-        let r = d.apply(&mut p, &mut keep);
+        let mut left = Vec::new();
+        let r = d.apply(&mut p, &mut left);
         assert_eq!(r.reflected, 2);
         assert!((p.pos[0] - Vec3::new(0.9, 0.5, 0.2)).norm() < 1e-15);
         assert_eq!(p.vel[0], Vec3::new(-1.0, 2.0, 3.0));
@@ -270,9 +273,9 @@ mod tests {
         faces[0] = [Boundary::Inflow, Boundary::Outflow];
         let d = unit(faces);
         let mut p = one(Vec3::new(1.5, 0.5, 0.5), Vec3::new(1.0, 0.0, 0.0));
-        let mut keep = vec![true];
-        assert_eq!(d.apply(&mut p, &mut keep).removed, 1);
-        assert!(!keep[0]);
+        let mut left = Vec::new();
+        assert_eq!(d.apply(&mut p, &mut left).removed, 1);
+        assert_eq!(left, vec![0]);
     }
 
     #[test]
