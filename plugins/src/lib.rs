@@ -8,7 +8,8 @@
 //! | `gas/`         | gas field           | `none`, `uniform`        |
 //! | `drag/`        | drag law            | `stokes`                 |
 //! | `integrator/`  | integrator          | `exponential`            |
-//! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe` |
+//! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe`, `dsmc_ntc` |
+//! | `samplers/`    | normal sampler      | `centers`, `isotropic`, `bird` |
 //! | `models/`      | collision model     | `hard_sphere`            |
 //! | `restitution/` | restitution law     | `constant`, `thornton`   |
 //! | `diagnostics/` | diagnostic          | `energy`, `collision_angles` |
@@ -26,6 +27,7 @@ pub mod gas;
 pub mod integrator;
 pub mod models;
 pub mod restitution;
+pub mod samplers;
 
 /// Does nothing; calling it guarantees that this crate, and with it every registration,
 /// is linked into the binary.

@@ -1,11 +1,14 @@
 //! Collision detectors: `none` (no inter-particle collisions), `dem_exact` and `dem_probe`
-//! (event-driven DEM, engine in `dem/`).
+//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC, engine in `dsmc/`).
 
 pub mod dem;
 mod dem_exact;
 mod dem_probe;
+pub mod dsmc;
+mod dsmc_ntc;
 mod none;
 
 pub use dem_exact::{DemDetector, DemExactConfig};
 pub use dem_probe::DemProbeConfig;
+pub use dsmc_ntc::{DsmcDetector, DsmcNtcConfig};
 pub use none::{NoCollisions, NoCollisionsConfig};

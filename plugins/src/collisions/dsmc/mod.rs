@@ -1,0 +1,431 @@
+//! The NTC DSMC engine (Bird 1994; SPARTA's `collide.cpp`): after advection, the domain
+//! is cut into cells and the pairs of each cell undergo statistical collision trials.
+//!
+//! Per cell m, per step, with N particles, volume V and weight F:
+//!
+//! - attempts = 0.5 N (N - 1) F (sigma g)_max dt / V + the fraction carried from the last
+//!   step in that cell (or, with `remainder = "random"`, plus U(0, 1)), rounded down;
+//! - each attempt picks a pair uniformly, computes sigma g = pi (r_i + r_j)^2 |v_i - v_j|
+//!   (the paper's (r_i - r_j) is a typo), raises (sigma g)_max to it if larger, and accepts
+//!   with probability sigma g / (sigma g)_max;
+//! - an accepted pair gets its normal n from the sampler and collides through the
+//!   collision model, if it approaches along n (n.(v_j - v_i) < 0).
+//!
+//! (sigma g)_max and the carried fraction are kept per cell across steps; a cell with
+//! fewer than two particles is skipped and keeps them. A cell's (sigma g)_max starts at
+//! pi (2 r_max)^2 times twice the largest speed in it, an upper bound of every pair.
+//!
+//! Performance by design: a stable counting sort of particle indices by cell each step
+//! (parallel over a fixed number of particle chunks, so that the order is the same for any
+//! thread count), cells processed in parallel in fixed blocks, one random stream per
+//! (step, cell); every `sort_every` steps the store itself is reordered by cell, so that a
+//! cell's particles are neighbours in memory. Memory: the store plus 4 bytes per particle
+//! and about 36 bytes per cell.
+
+use dusty_core::Vec3;
+use dusty_core::error::RunError;
+use dusty_core::events::{EventLog, PairEvent};
+use dusty_core::math::Aabb;
+use dusty_core::particles::{Particles, PermuteScratch};
+use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
+use dusty_core::rng::{Purpose, stream};
+use dusty_core::work::Work;
+use rand::RngExt;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What to do with the fractional part of a cell's attempt count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Remainder {
+    /// Carry it to the next step in that cell (Bird's NTC).
+    #[default]
+    Carry,
+    /// Add U(0, 1) and round down.
+    Random,
+}
+
+/// Particle chunks of the counting sort (fixed: the sort's result does not depend on it).
+const SORT_CHUNKS: usize = 4;
+/// Cells per parallel block of collision trials.
+const CELL_BLOCK: usize = 256;
+
+/// The cells: a uniform grid over the domain box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellGrid {
+    origin: Vec3,
+    inv: Vec3,
+    n: [usize; 3],
+    periodic: [bool; 3],
+    /// Volume of one cell (m^3).
+    pub volume: f64,
+}
+
+impl CellGrid {
+    /// A grid of `n` cells per axis over `bounds`.
+    pub fn new(bounds: &Aabb, periodic: [bool; 3], n: [usize; 3]) -> Self {
+        let size = bounds.size();
+        let w = Vec3::from_fn(|k, _| size[k] / n[k] as f64);
+        Self {
+            origin: bounds.min,
+            inv: Vec3::from_fn(|k, _| 1.0 / w[k]),
+            n,
+            periodic,
+            volume: w.x * w.y * w.z,
+        }
+    }
+
+    /// Number of cells.
+    pub fn count(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+
+    /// The cell of a position (wrapped on periodic axes, clamped on the others).
+    #[inline(always)]
+    pub fn cell(&self, p: &Vec3) -> usize {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let x = (p[k] - self.origin[k]) * self.inv[k];
+            let n = self.n[k] as i64;
+            let t = x as i64;
+            let i = if (t as f64) > x { t - 1 } else { t };
+            c[k] = if self.periodic[k] {
+                i.rem_euclid(n) as usize
+            } else {
+                i.clamp(0, n - 1) as usize
+            };
+        }
+        (c[0] * self.n[1] + c[1]) * self.n[2] + c[2]
+    }
+}
+
+/// A slice that parallel tasks write at disjoint indices.
+struct Disjoint<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+unsafe impl<T: Send> Send for Disjoint<T> {}
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    fn new(v: &mut [T]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+    /// # Safety
+    /// No two tasks may use the same index at the same time.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn get(&self, i: usize) -> &mut T {
+        assert!(i < self.len);
+        unsafe { &mut *self.ptr.add(i) }
+    }
+}
+
+/// The DSMC engine.
+#[derive(Debug)]
+pub struct Dsmc {
+    /// Real particles per computational particle.
+    pub factor: f64,
+    /// Fraction handling.
+    pub remainder: Remainder,
+    /// Steps between reorderings of the store by cell (0: never).
+    pub sort_every: u32,
+    /// Cells per axis, or the cell edge (m) to derive them from.
+    pub cells: CellSpec,
+    /// The normal sampler.
+    pub sampler: Box<dyn NormalSampler>,
+    /// The collision model.
+    pub model: Box<dyn CollisionModel>,
+    grid: Option<CellGrid>,
+    sg_max: Vec<f64>,
+    rem: Vec<f32>,
+    start: Vec<u32>,
+    order: Vec<u32>,
+    hist: Vec<u32>,
+    since_sort: u32,
+    perm: PermuteScratch,
+}
+
+/// How the cells are given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CellSpec {
+    /// Cells per axis.
+    Count([usize; 3]),
+    /// Target cell edge (m); the count per axis is the nearest that tiles the box.
+    Size(f64),
+}
+
+impl Dsmc {
+    /// An engine.
+    pub fn new(
+        factor: f64,
+        remainder: Remainder,
+        sort_every: u32,
+        cells: CellSpec,
+        sampler: Box<dyn NormalSampler>,
+        model: Box<dyn CollisionModel>,
+    ) -> Self {
+        Self {
+            factor,
+            remainder,
+            sort_every,
+            cells,
+            sampler,
+            model,
+            grid: None,
+            sg_max: Vec::new(),
+            rem: Vec::new(),
+            start: Vec::new(),
+            order: Vec::new(),
+            hist: Vec::new(),
+            since_sort: 0,
+            perm: PermuteScratch::default(),
+        }
+    }
+
+    /// The cell grid (after the first step).
+    pub fn grid(&self) -> Option<&CellGrid> {
+        self.grid.as_ref()
+    }
+
+    /// Bytes of working memory (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        self.sg_max.capacity() * 8
+            + self.rem.capacity() * 4
+            + self.start.capacity() * 4
+            + self.order.capacity() * 4
+            + self.hist.capacity() * 4
+            + self.perm.bytes()
+    }
+
+    fn init_grid(&mut self, ctx: &StepCtx<'_>) -> Result<(), RunError> {
+        let bounds = ctx.domain.bounds();
+        let size = bounds.size();
+        let n = match self.cells {
+            CellSpec::Count(n) => n,
+            CellSpec::Size(h) => std::array::from_fn(|k| ((size[k] / h).round() as usize).max(1)),
+        };
+        let total = n.iter().try_fold(1usize, |a, &b| a.checked_mul(b));
+        if total.is_none_or(|t| t > 1 << 31) {
+            return Err(RunError::new(format!(
+                "dsmc_ntc: {n:?} cells are too many; use a larger cell_size"
+            )));
+        }
+        let periodic = ctx.domain.periods().map(|p| p.is_some());
+        let grid = CellGrid::new(&bounds, periodic, n);
+        let cells = grid.count();
+        self.sg_max = vec![0.0; cells];
+        self.rem = vec![0.0; cells];
+        self.grid = Some(grid);
+        Ok(())
+    }
+
+    /// One step: sort by cell, then collision trials in every cell.
+    pub fn step(&mut self, ctx: &mut StepCtx<'_>, p: &mut Particles) -> Result<(), RunError> {
+        if self.grid.is_none() {
+            self.init_grid(ctx)?;
+        }
+        let grid = self.grid.clone().expect("grid");
+        Work::add(&ctx.env.work.cell_list_builds, 1);
+
+        // 1. stable counting sort of indices by cell
+        self.sort(&grid, p);
+        self.since_sort += 1;
+        if self.sort_every > 0 && self.since_sort >= self.sort_every {
+            self.since_sort = 0;
+            p.permute(&self.order, &mut self.perm);
+            for (k, o) in self.order.iter_mut().enumerate() {
+                *o = k as u32;
+            }
+        }
+
+        // 2. collision trials, cell blocks in parallel
+        let species = ctx.env.species;
+        let r_max = species.max_radius();
+        let sigma_max = std::f64::consts::PI * 4.0 * r_max * r_max;
+        let (seed, step, dt, weight) = (ctx.seed, ctx.step, ctx.dt, p.weight);
+        let t_end = ctx.time + dt;
+        let keep = ctx.log.keep_pairs;
+        let domain = ctx.domain;
+        let sampler = self.sampler.as_ref();
+        let model = self.model.as_ref();
+        let remainder = self.remainder;
+        let factor = self.factor;
+        let volume = grid.volume;
+        let vel = Disjoint::new(&mut p.vel);
+        let omega = Disjoint::new(&mut p.omega);
+        let spin = !p.omega.is_empty();
+        let pos = &p.pos;
+        let spec = &p.species;
+        let order = &self.order;
+        let start = &self.start;
+        let results: Vec<(EventLog, usize)> = self
+            .sg_max
+            .par_chunks_mut(CELL_BLOCK)
+            .zip(self.rem.par_chunks_mut(CELL_BLOCK))
+            .enumerate()
+            .map(|(blk, (sgm, rem))| {
+                let mut log = EventLog {
+                    keep_pairs: keep,
+                    ..Default::default()
+                };
+                let mut attempts_total = 0usize;
+                for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
+                    let c = blk * CELL_BLOCK + o;
+                    let list = &order[start[c] as usize..start[c + 1] as usize];
+                    let nc = list.len();
+                    if nc < 2 {
+                        continue;
+                    }
+                    // SAFETY: each particle index belongs to exactly one cell.
+                    let v = |i: u32| unsafe { *vel.get(i as usize) };
+                    if *sg_max == 0.0 {
+                        let vmax = list.iter().map(|&i| v(i).norm()).fold(0.0, f64::max);
+                        *sg_max = sigma_max * 2.0 * vmax;
+                        if *sg_max == 0.0 {
+                            continue;
+                        }
+                    }
+                    let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
+                    let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
+                    let mut expected = pairs * factor * *sg_max * dt / volume;
+                    match remainder {
+                        Remainder::Carry => expected += *rem as f64,
+                        Remainder::Random => expected += rng.random::<f64>(),
+                    }
+                    let attempts = expected.floor();
+                    if remainder == Remainder::Carry {
+                        *rem = (expected - attempts) as f32;
+                    }
+                    let attempts = attempts as usize;
+                    attempts_total += attempts;
+                    for _ in 0..attempts {
+                        let a = rng.random_range(0..nc);
+                        let mut b = rng.random_range(0..nc - 1);
+                        if b >= a {
+                            b += 1;
+                        }
+                        let (i, j) = (list[a] as usize, list[b] as usize);
+                        let (si, sj) = (species.get(spec[i]), species.get(spec[j]));
+                        // SAFETY: i and j belong to this cell only.
+                        let (vi, vj) = unsafe { (*vel.get(i), *vel.get(j)) };
+                        let g = vj - vi;
+                        let gm = g.norm();
+                        let d = si.radius + sj.radius;
+                        let sg = std::f64::consts::PI * d * d * gm;
+                        if sg > *sg_max {
+                            *sg_max = sg;
+                        }
+                        if rng.random::<f64>() * *sg_max >= sg {
+                            continue;
+                        }
+                        let dr = domain.minimum_image(pos[j] - pos[i]);
+                        let mut nrm = [Vec3::zeros()];
+                        sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
+                        let nv = nrm[0];
+                        if nv.dot(&g) >= 0.0 {
+                            continue; // not approaching along n
+                        }
+                        let (wi, wj) = if spin {
+                            unsafe { (*omega.get(i), *omega.get(j)) }
+                        } else {
+                            (Vec3::zeros(), Vec3::zeros())
+                        };
+                        let mut im = [Impact {
+                            n: nv,
+                            v1: vi,
+                            v2: vj,
+                            w1: wi,
+                            w2: wj,
+                            m1: si.mass,
+                            m2: sj.mass,
+                            a1: si.radius,
+                            a2: sj.radius,
+                            force_elastic: false,
+                            dissipated: 0.0,
+                        }];
+                        model.collide(&mut im);
+                        unsafe {
+                            *vel.get(i) = im[0].v1;
+                            *vel.get(j) = im[0].v2;
+                            if spin {
+                                *omega.get(i) = im[0].w1;
+                                *omega.get(j) = im[0].w2;
+                            }
+                        }
+                        log.pair(PairEvent {
+                            time: t_end,
+                            i,
+                            j,
+                            position: pos[i] + 0.5 * dr,
+                            cos_angle: -nv.dot(&g) / gm,
+                            relative_speed: gm,
+                            dissipated: weight * im[0].dissipated,
+                        });
+                    }
+                }
+                (log, attempts_total)
+            })
+            .collect();
+        let mut attempts = 0;
+        for (log, a) in &results {
+            ctx.log.merge(log);
+            attempts += a;
+        }
+        Work::add(&ctx.env.work.pair_tests, attempts);
+        Ok(())
+    }
+
+    /// The stable counting sort of particle indices by cell into `order` and `start`.
+    fn sort(&mut self, grid: &CellGrid, p: &Particles) {
+        let n = p.len();
+        let cells = grid.count();
+        let chunk = n.div_ceil(SORT_CHUNKS).max(1);
+        self.hist.clear();
+        self.hist.resize(SORT_CHUNKS * cells, 0);
+        let pos = &p.pos;
+        self.hist
+            .par_chunks_mut(cells)
+            .enumerate()
+            .for_each(|(k, h)| {
+                let lo = (k * chunk).min(n);
+                let hi = ((k + 1) * chunk).min(n);
+                for x in &pos[lo..hi] {
+                    h[grid.cell(x)] += 1;
+                }
+            });
+        // offsets: cell by cell, chunk by chunk
+        self.start.clear();
+        self.start.resize(cells + 1, 0);
+        let mut off = 0u32;
+        for c in 0..cells {
+            self.start[c] = off;
+            for k in 0..SORT_CHUNKS {
+                let h = &mut self.hist[k * cells + c];
+                let count = *h;
+                *h = off;
+                off += count;
+            }
+        }
+        self.start[cells] = off;
+        self.order.resize(n, 0);
+        let out = Disjoint::new(&mut self.order);
+        self.hist
+            .par_chunks_mut(cells)
+            .enumerate()
+            .for_each(|(k, h)| {
+                let lo = (k * chunk).min(n);
+                let hi = ((k + 1) * chunk).min(n);
+                for (i, x) in pos[lo..hi].iter().enumerate() {
+                    let c = grid.cell(x);
+                    // SAFETY: every slot is written by exactly one particle.
+                    unsafe { *out.get(h[c] as usize) = (lo + i) as u32 };
+                    h[c] += 1;
+                }
+            });
+    }
+}

@@ -1,0 +1,131 @@
+//! `dsmc_ntc`: No-Time-Counter DSMC with a pluggable collision-normal sampler (engine in
+//! `dsmc/`).
+
+use super::dsmc::{CellSpec, Dsmc, Remainder};
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::RunError;
+use dusty_core::particles::Particles;
+use dusty_core::plugin::{
+    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, NormalSamplerConfig, StepCtx,
+    StepPaths,
+};
+use dusty_core::registry::Plugin;
+use dusty_core::units::{Length, Ratio};
+use serde::{Deserialize, Serialize};
+
+fn one() -> Ratio {
+    Ratio::new(1.0)
+}
+
+fn ten() -> u32 {
+    10
+}
+
+/// Config of `dsmc_ntc`.
+///
+/// ```toml
+/// [collisions]
+/// type = "dsmc_ntc"
+/// sampler = { type = "bird" }          # centers | isotropic | bird | a plugin's
+/// model = { type = "hard_sphere", restitution = 0.5 }
+/// cell_size = "50 um"                  # or cells = [20, 20, 20]
+/// factor = 1.0                         # F, real particles per computational one
+/// remainder = "carry"                  # or "random"
+/// sort_every = 10                      # steps between reorderings of the store by cell
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DsmcNtcConfig {
+    /// The collision-normal sampler.
+    pub sampler: Plugin<dyn NormalSamplerConfig>,
+    /// The collision model.
+    pub model: Plugin<dyn CollisionModelConfig>,
+    /// Target cell edge (m); the cells tile the domain box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_size: Option<Length>,
+    /// Cells per axis, instead of `cell_size`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cells: Option<[u32; 3]>,
+    /// F >= 1.
+    #[serde(default = "one")]
+    pub factor: Ratio,
+    /// What to do with the fractional attempt count.
+    #[serde(default)]
+    pub remainder: Remainder,
+    /// Steps between reorderings of the store by cell; 0 never reorders.
+    #[serde(default = "ten")]
+    pub sort_every: u32,
+}
+
+#[typetag::serde(name = "dsmc_ntc")]
+impl CollisionDetectorConfig for DsmcNtcConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
+        let f = self.factor.si();
+        if f < 1.0 {
+            return Err(ctx.error("factor", format!("must be at least 1, got {f}")));
+        }
+        let cells = match (self.cell_size, self.cells) {
+            (Some(h), None) => CellSpec::Size(ctx.positive("cell_size", h.si())?),
+            (None, Some(n)) => {
+                if n.contains(&0) {
+                    return Err(ctx.error(
+                        "cells",
+                        format!("every count must be at least 1, got {n:?}"),
+                    ));
+                }
+                CellSpec::Count(n.map(|c| c as usize))
+            }
+            (Some(_), Some(_)) => {
+                return Err(ctx.error("cells", "give `cell_size` or `cells`, not both"));
+            }
+            (None, None) => {
+                return Err(ctx.error(
+                    "cell_size",
+                    "missing: give `cell_size` (m) or `cells` (per axis); a cell should hold about 20 particles",
+                ));
+            }
+        };
+        let sampler = self.sampler.build(&ctx.child("sampler"))?;
+        let model = self.model.build(&ctx.child("model"))?;
+        Ok(Box::new(DsmcDetector(Dsmc::new(
+            f,
+            self.remainder,
+            self.sort_every,
+            cells,
+            sampler,
+            model,
+        ))))
+    }
+
+    fn weight(&self) -> f64 {
+        self.factor.si()
+    }
+}
+dusty_core::register_plugin!(
+    CollisionDetector,
+    "dsmc_ntc",
+    "No-Time-Counter DSMC: cell-wise statistical trials, pluggable collision-normal sampler"
+);
+
+/// The DSMC as a collision detector.
+#[derive(Debug)]
+pub struct DsmcDetector(pub Dsmc);
+
+impl CollisionDetector for DsmcDetector {
+    fn weight(&self) -> f64 {
+        self.0.factor
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.0.memory_bytes()
+    }
+
+    fn resolve(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        particles: &mut Particles,
+        _paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        self.0.step(ctx, particles)
+    }
+}
