@@ -13,8 +13,11 @@ fn exact_plugin_names_per_kind() {
         (Kind::DragLaw, &["stokes"]),
         (Kind::HeatLaw, &[]),
         (Kind::Integrator, &["exponential"]),
-        (Kind::CollisionDetector, &["none", "dem_exact", "dem_probe"]),
-        (Kind::NormalSampler, &[]),
+        (
+            Kind::CollisionDetector,
+            &["none", "dem_exact", "dem_probe", "dsmc_ntc"],
+        ),
+        (Kind::NormalSampler, &["bird", "centers", "isotropic"]),
         (Kind::CollisionModel, &["hard_sphere"]),
         (Kind::RestitutionLaw, &["constant", "thornton"]),
         (Kind::Obstacle, &[]),

@@ -13,7 +13,10 @@
 //!
 //! (sigma g)_max and the carried fraction are kept per cell across steps; a cell with
 //! fewer than two particles is skipped and keeps them. A cell's (sigma g)_max starts at
-//! pi (2 r_max)^2 times twice the largest speed in it, an upper bound of every pair.
+//! pi (2 r_max)^2 times twice the largest speed in it, an upper bound of every pair, and
+//! its carried fraction at U(0, 1): then the number of attempts up to any step has exactly
+//! the expected mean (starting the carry at 0 would lose half an attempt per cell on
+//! average, a bias of several per cent where cells see few attempts in a run).
 //!
 //! Performance by design: a stable counting sort of particle indices by cell each step
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
@@ -219,7 +222,7 @@ impl Dsmc {
         let grid = CellGrid::new(&bounds, periodic, n);
         let cells = grid.count();
         self.sg_max = vec![0.0; cells];
-        self.rem = vec![0.0; cells];
+        self.rem = vec![-1.0; cells]; // not yet drawn
         self.grid = Some(grid);
         Ok(())
     }
@@ -291,6 +294,9 @@ impl Dsmc {
                         }
                     }
                     let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
+                    if *rem < 0.0 {
+                        *rem = rng.random::<f32>();
+                    }
                     let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
                     let mut expected = pairs * factor * *sg_max * dt / volume;
                     match remainder {

@@ -1,0 +1,272 @@
+//! NTC DSMC: conservation per step, the collision frequency against `dem_exact` and
+//! kinetic theory for every sampler, thread-count independence, and the paper's
+//! comparison of angle histograms and dissipation (figures 3 and 4).
+
+mod common;
+use common::{comparable, dusty_out, scratch, simulation, summary, write_case};
+use proptest::prelude::*;
+
+const SAMPLERS: [&str; 3] = ["centers", "isotropic", "bird"];
+
+#[allow(clippy::too_many_arguments)]
+fn case(size: f64, d: f64, phi: f64, v: f64, dt: f64, steps: u64, collisions: &str) -> String {
+    format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+
+[domain]
+type = "periodic_box"
+size = [{size:e}, {size:e}, {size:e}]
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
+
+[collisions]
+{collisions}
+
+[output]
+every = {steps}
+"#
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// Every step conserves linear momentum to 1e-12 of sum m |v|, and energy for e = 1,
+    /// f = 0, whatever the sampler, cells, remainder rule and friction.
+    #[test]
+    fn steps_conserve_momentum_and_elastic_ones_energy(
+        k in 0usize..3,
+        e in prop_oneof![Just(1.0), 0.0f64..1.0],
+        f in prop_oneof![Just(0.0), 0.0f64..0.5],
+        cells in 2u32..8,
+        random in any::<bool>(),
+        seed in 0u64..1000,
+    ) {
+        let det = format!(
+            "type = \"dsmc_ntc\"\nsampler = {{ type = \"{}\" }}\nmodel = {{ type = \"hard_sphere\", restitution = {e}, friction = {f} }}\ncells = [{cells}, {cells}, {cells}]\nremainder = \"{}\"\nsort_every = 3",
+            SAMPLERS[k],
+            if random { "random" } else { "carry" }
+        );
+        let text = case(1e-3, 2e-5, 0.02, 1.0, 2e-5, 1, &det)
+            .replace("[run]\n", &format!("[run]\nseed = {seed}\n"));
+        let dir = scratch(&format!("dsmc_cons_{seed}_{k}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        let m = sim.scene.species.get(0).mass;
+        let scale = |s: &dusty::sim::Simulation| s.particles.vel.iter().map(|v| m * v.norm()).sum::<f64>();
+        for _ in 0..20 {
+            let p0 = sim.particles.totals(&sim.scene.species);
+            let s0 = scale(&sim);
+            sim.scene.steps += 1;
+            sim.step().unwrap();
+            let p1 = sim.particles.totals(&sim.scene.species);
+            prop_assert!((p1.momentum - p0.momentum).norm() <= 1e-12 * s0);
+            if e == 1.0 && f == 0.0 {
+                prop_assert!((p1.kinetic_energy - p0.kinetic_energy).abs() <= 1e-12 * p0.kinetic_energy);
+            } else {
+                prop_assert!(p1.kinetic_energy <= p0.kinetic_energy * (1.0 + 1e-12));
+            }
+        }
+        prop_assert!(sim.counts.pair_collisions > 0);
+    }
+}
+
+/// Collisions per particle per second in the low-density box of `tests/dem_physics.rs`
+/// (3e5 particles of 10 um at volume fraction 1e-3, a quarter of a mean free time), and
+/// kinetic theory's: n pi d^2 <g> with <g> = 4 v / 3 for equal speeds in isotropic
+/// directions (DSMC has no excluded volume: chi = 1).
+fn frequency(detector: &str, name: &str) -> (f64, f64, u64) {
+    let (d, v, phi, size) = (1e-5, 100.0, 1e-3, 5.4e-3);
+    let n = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let nu = n * std::f64::consts::PI * d * d * 4.0 * v / 3.0;
+    let dt = 0.5 * d / v;
+    let steps = (0.25 / nu / dt).round() as u64;
+    let t = steps as f64 * dt;
+    let det = format!("{detector}\nmodel = {{ type = \"hard_sphere\", restitution = 1.0 }}");
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", &case(size, d, phi, v, dt, steps, &det));
+    let mut sim = simulation(&path, &dir.join("out"));
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    let c = sim.counts.pair_collisions;
+    let n_comp = sim.particles.len() as f64;
+    let n_real = n_comp * sim.particles.weight;
+    let measured = 2.0 * c as f64 * sim.particles.weight / n_real / t;
+    let theory = (n_real / size.powi(3)) * std::f64::consts::PI * d * d * 4.0 * v / 3.0;
+    (measured, theory, c)
+}
+
+#[test]
+fn collision_frequency_matches_dem_exact_and_kinetic_theory_for_every_sampler() {
+    let (dem, theory, c) = frequency("type = \"dem_exact\"", "dsmc_freq_dem");
+    println!("dem_exact: {c} collisions, {dem:.1} /s; kinetic theory (chi = 1) {theory:.1} /s");
+    for s in SAMPLERS {
+        // cells of 220 um: about 20 particles each
+        let det =
+            format!("type = \"dsmc_ntc\"\nsampler = {{ type = \"{s}\" }}\ncell_size = 2.2e-4");
+        let (f, th, c) = frequency(&det, &format!("dsmc_freq_{s}"));
+        println!(
+            "dsmc_ntc {s}: {c} collisions, {f:.1} /s ({:+.2} % from dem_exact, {:+.2} % from theory)",
+            100.0 * (f / dem - 1.0),
+            100.0 * (f / th - 1.0)
+        );
+        assert!((f / dem - 1.0).abs() < 0.03, "{s}: {f} vs dem_exact {dem}");
+        assert!(
+            (f / th - 1.0).abs() < 0.02,
+            "{s}: {f} vs kinetic theory {th}"
+        );
+    }
+    // the paper's literal procedure (an unoriented normal) discards half the accepted pairs
+    let det = "type = \"dsmc_ntc\"\nsampler = { type = \"isotropic\", orient = false }\ncell_size = 2.2e-4";
+    let (f, th, _) = frequency(det, "dsmc_freq_literal");
+    assert!(
+        (f / th - 0.5).abs() < 0.02,
+        "unoriented isotropic: {f} vs half of {th}"
+    );
+}
+
+#[test]
+fn thread_count_does_not_change_a_single_bit() {
+    let d = scratch("dsmc_threads");
+    let (one, two) = (d.join("t1"), d.join("t2"));
+    for (dir, t) in [(&one, "1"), (&two, "2")] {
+        let out = dusty_out(&[
+            "run",
+            "cases/box_dsmc_bird_inelastic.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--threads",
+            t,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for f in ["energy.csv", "collision_angles.csv"] {
+        assert_eq!(
+            std::fs::read(one.join(f)).unwrap(),
+            std::fs::read(two.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_eq!(comparable(summary(&one)), comparable(summary(&two)));
+}
+
+/// The paper's first experiment with e = 0.5, run with every method from the case files:
+/// the angle histograms (figure 3) and the dissipated energy (figure 4) after the same
+/// time. Bird's sampler reproduces the full-scale DEM (hard-sphere angle density sin 2 chi,
+/// mean 45 degrees); the line of centres and the isotropic normal give density sin chi
+/// (mean 57.3 degrees) and less dissipation, as the paper found.
+#[test]
+fn paper_figures_3_and_4_dem_against_the_three_samplers() {
+    let methods = [
+        ("dem_exact", "cases/box_dem_inelastic.toml"),
+        ("dsmc centers", "cases/box_dsmc_centers_inelastic.toml"),
+        ("dsmc isotropic", "cases/box_dsmc_isotropic_inelastic.toml"),
+        ("dsmc bird", "cases/box_dsmc_bird_inelastic.toml"),
+    ];
+    let dir = scratch("dsmc_figures");
+    let mut rows = Vec::new();
+    for (name, file) in methods {
+        let out_dir = dir.join(name.replace(' ', "_"));
+        let out = dusty_out(&["run", file, "--out", out_dir.to_str().unwrap()]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let s = summary(&out_dir);
+        let hist: Vec<f64> = std::fs::read_to_string(out_dir.join("collision_angles.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .collect();
+        let diss =
+            s["dissipated_pairs"].as_f64().unwrap() / s["kinetic_energy_initial"].as_f64().unwrap();
+        rows.push((name, hist, diss, s["pair_collisions"].as_u64().unwrap()));
+    }
+    println!(
+        "\nangle (deg) | {}",
+        rows.iter()
+            .map(|r| format!("{:>14}", r.0))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    for b in 0..18 {
+        let line: Vec<String> = rows.iter().map(|r| format!("{:>14.4}", r.1[b])).collect();
+        println!("{:>4}-{:<6} | {}", 5 * b, 5 * b + 5, line.join(" "));
+    }
+    let mean = |h: &[f64]| {
+        h.iter()
+            .enumerate()
+            .map(|(b, f)| (5.0 * b as f64 + 2.5) * f)
+            .sum::<f64>()
+    };
+    println!(
+        "mean angle  | {}",
+        rows.iter()
+            .map(|r| format!("{:>14.2}", mean(&r.1)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "dissipated  | {}",
+        rows.iter()
+            .map(|r| format!("{:>14.4}", r.2))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "collisions  | {}",
+        rows.iter()
+            .map(|r| format!("{:>14}", r.3))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let l1 = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>();
+    let dem = &rows[0].1;
+    // the sin(2 chi) and sin(chi) laws, bin by bin
+    let sin2: Vec<f64> = (0..18)
+        .map(|b| {
+            let (a, c) = (
+                (5.0 * b as f64).to_radians(),
+                (5.0 * b as f64 + 5.0).to_radians(),
+            );
+            0.5 * ((2.0 * a).cos() - (2.0 * c).cos())
+        })
+        .collect();
+    let sin1: Vec<f64> = (0..18)
+        .map(|b| {
+            let (a, c) = (
+                (5.0 * b as f64).to_radians(),
+                (5.0 * b as f64 + 5.0).to_radians(),
+            );
+            a.cos() - c.cos()
+        })
+        .collect();
+    assert!(l1(dem, &sin2) < 0.03, "DEM follows sin 2 chi");
+    assert!(l1(&rows[3].1, dem) < 0.03, "bird follows the DEM");
+    for r in &rows[1..3] {
+        assert!(l1(&r.1, &sin1) < 0.03, "{} follows sin chi", r.0);
+        assert!(l1(&r.1, dem) > 0.2, "{} differs from the DEM", r.0);
+        assert!(
+            r.2 < 0.95 * rows[0].2,
+            "{} dissipates less than the DEM",
+            r.0
+        );
+    }
+    assert!(
+        (rows[3].2 / rows[0].2 - 1.0).abs() < 0.02,
+        "bird dissipates as the DEM does"
+    );
+}
