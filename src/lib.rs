@@ -14,6 +14,8 @@
 //! `#[dusty::typetag::serde(name = "...")]` and registers its summary with
 //! [`register_plugin!`]; see `examples/` and the README.
 
+pub mod cli;
+
 pub use dusty_core as core;
 pub use dusty_core::*;
 pub use dusty_plugins as plugins;

@@ -231,6 +231,51 @@ impl Particles {
         compact(&mut self.id, gone);
     }
 
+    /// Reorders the store in place as [`Particles::permute`] does, moving every field of a
+    /// particle together along the permutation's cycles, with no working memory: `order`
+    /// is used to mark what has moved and is the identity on return.
+    pub fn permute_consuming(&mut self, order: &mut [u32]) {
+        assert_eq!(order.len(), self.len());
+        let (rot, tem) = (self.track_rotation, self.track_temperature);
+        for s in 0..order.len() {
+            if order[s] as usize == s {
+                continue;
+            }
+            let (p, v, sp, id) = (self.pos[s], self.vel[s], self.species[s], self.id[s]);
+            let w = if rot { self.omega[s] } else { Vec3::zeros() };
+            let t = if tem { self.temp[s] } else { 0.0 };
+            let mut j = s;
+            loop {
+                let k = order[j] as usize;
+                order[j] = j as u32;
+                if k == s {
+                    self.pos[j] = p;
+                    self.vel[j] = v;
+                    self.species[j] = sp;
+                    self.id[j] = id;
+                    if rot {
+                        self.omega[j] = w;
+                    }
+                    if tem {
+                        self.temp[j] = t;
+                    }
+                    break;
+                }
+                self.pos[j] = self.pos[k];
+                self.vel[j] = self.vel[k];
+                self.species[j] = self.species[k];
+                self.id[j] = self.id[k];
+                if rot {
+                    self.omega[j] = self.omega[k];
+                }
+                if tem {
+                    self.temp[j] = self.temp[k];
+                }
+                j = k;
+            }
+        }
+    }
+
     /// A mutable view of all particles.
     pub fn batch_mut(&mut self) -> BatchMut<'_> {
         BatchMut {
@@ -476,6 +521,21 @@ mod tests {
             assert_eq!(p.pos[i].x, p.id[i] as f64);
             assert_eq!(p.temp[i], 300.0 + p.id[i] as f64);
         }
+    }
+
+    #[test]
+    fn permute_consuming_matches_permute() {
+        let mut a = Particles::new(1.0, true, true);
+        for i in 0..40 {
+            a.push(state(i as f64));
+        }
+        let mut b = a.clone();
+        let order: Vec<u32> = (0..40u32).map(|k| (k * 7 + 5) % 40).collect();
+        a.permute(&order, &mut PermuteScratch::default());
+        let mut o = order.clone();
+        b.permute_consuming(&mut o);
+        assert_eq!(a, b);
+        assert!(o.iter().enumerate().all(|(k, &x)| x as usize == k));
     }
 
     #[test]

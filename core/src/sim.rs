@@ -146,6 +146,7 @@ impl Simulation {
         let work = &self.work;
         let n = particles.len();
 
+        let clock = std::time::Instant::now();
         // 2. advance
         let need_segments = scene.detector.needs_segments()
             || (scene.obstacle.is_some() && !scene.detector.handles_walls());
@@ -183,6 +184,7 @@ impl Simulation {
             Work::add(&work.particle_advances, n);
         }
 
+        let t_adv = clock.elapsed().as_secs_f64();
         // 3. collisions
         if scene.obstacle.is_some() && !scene.detector.handles_walls() {
             return Err(RunError::new(
@@ -208,18 +210,32 @@ impl Simulation {
                 .resolve(&mut ctx, particles, &mut self.paths)?;
         }
 
+        let t_col = clock.elapsed().as_secs_f64();
         // 4. boundaries
         self.left.clear();
         let report = scene.domain.apply(particles, &mut self.left);
         particles.remove_sorted(&self.left);
         self.counts.removed += report.removed as u64;
 
+        let t_bnd = clock.elapsed().as_secs_f64();
         // 5. diagnostics
         self.step += 1;
         self.counts.add(&self.log.step);
         let due = self.step % self.scene.output_every == 0 || self.step == self.scene.steps;
         let totals = (due && self.needs.totals).then(|| self.particles.totals(&self.scene.species));
         self.record(due, totals);
+        if std::env::var_os("DUSTY_PROFILE").is_some() {
+            let n = self.particles.len().max(1) as f64;
+            let ns = |a: f64, b: f64| 1e9 * (b - a) / n;
+            eprintln!(
+                "step {}: advance {:.1} collisions {:.1} boundaries {:.1} diagnostics {:.1} ns/particle",
+                self.step,
+                ns(0.0, t_adv),
+                ns(t_adv, t_col),
+                ns(t_col, t_bnd),
+                ns(t_bnd, clock.elapsed().as_secs_f64())
+            );
+        }
         Ok(())
     }
 

@@ -69,7 +69,10 @@ pub trait Domain: Send + Sync + fmt::Debug {
     fn minimum_image(&self, mut d: Vec3) -> Vec3 {
         for (k, p) in self.periods().iter().enumerate() {
             if let Some(l) = p {
-                d[k] -= l * (d[k] / l).round();
+                let h = 0.5 * l;
+                if d[k] > h || d[k] < -h {
+                    d[k] -= l * (d[k] / l).round();
+                }
             }
         }
         d

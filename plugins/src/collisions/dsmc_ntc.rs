@@ -17,8 +17,8 @@ fn one() -> Ratio {
     Ratio::new(1.0)
 }
 
-fn ten() -> u32 {
-    10
+fn four() -> u32 {
+    4
 }
 
 /// Config of `dsmc_ntc`.
@@ -31,7 +31,7 @@ fn ten() -> u32 {
 /// cell_size = "50 um"                  # or cells = [20, 20, 20]
 /// factor = 1.0                         # F, real particles per computational one
 /// remainder = "carry"                  # or "random"
-/// sort_every = 10                      # steps between reorderings of the store by cell
+/// sort_every = 4                       # steps between reorderings of the store by cell
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -53,7 +53,7 @@ pub struct DsmcNtcConfig {
     #[serde(default)]
     pub remainder: Remainder,
     /// Steps between reorderings of the store by cell; 0 never reorders.
-    #[serde(default = "ten")]
+    #[serde(default = "four")]
     pub sort_every: u32,
 }
 

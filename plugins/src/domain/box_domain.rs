@@ -188,7 +188,17 @@ impl Domain for BoxDomain {
                         };
                         match faces[a][side] {
                             Boundary::Periodic => {
-                                p[a] = min[a] + (p[a] - min[a]).rem_euclid(size[a]);
+                                // usually one period out; rem_euclid for the rest
+                                let x = if side == 0 {
+                                    p[a] + size[a]
+                                } else {
+                                    p[a] - size[a]
+                                };
+                                p[a] = if (min[a]..max[a]).contains(&x) {
+                                    x
+                                } else {
+                                    min[a] + (p[a] - min[a]).rem_euclid(size[a])
+                                };
                                 if p[a] >= max[a] {
                                     p[a] = min[a];
                                 }

@@ -29,7 +29,7 @@ use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
-use dusty_core::particles::{Particles, PermuteScratch};
+use dusty_core::particles::Particles;
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
 use dusty_core::rng::{Purpose, stream};
 use dusty_core::work::Work;
@@ -93,7 +93,22 @@ impl CellGrid {
             let t = x as i64;
             let i = if (t as f64) > x { t - 1 } else { t };
             c[k] = if self.periodic[k] {
-                i.rem_euclid(n) as usize
+                // a particle is at most a period out after one step
+                if i < 0 {
+                    if i >= -n {
+                        (i + n) as usize
+                    } else {
+                        i.rem_euclid(n) as usize
+                    }
+                } else if i >= n {
+                    if i < 2 * n {
+                        (i - n) as usize
+                    } else {
+                        i.rem_euclid(n) as usize
+                    }
+                } else {
+                    i as usize
+                }
             } else {
                 i.clamp(0, n - 1) as usize
             };
@@ -150,7 +165,6 @@ pub struct Dsmc {
     order: Vec<u32>,
     hist: Vec<u32>,
     since_sort: u32,
-    perm: PermuteScratch,
 }
 
 /// How the cells are given.
@@ -186,7 +200,6 @@ impl Dsmc {
             order: Vec::new(),
             hist: Vec::new(),
             since_sort: 0,
-            perm: PermuteScratch::default(),
         }
     }
 
@@ -202,7 +215,6 @@ impl Dsmc {
             + self.start.capacity() * 4
             + self.order.capacity() * 4
             + self.hist.capacity() * 4
-            + self.perm.bytes()
     }
 
     fn init_grid(&mut self, ctx: &StepCtx<'_>) -> Result<(), RunError> {
@@ -234,18 +246,19 @@ impl Dsmc {
         }
         let grid = self.grid.clone().expect("grid");
         Work::add(&ctx.env.work.cell_list_builds, 1);
+        let clock = std::time::Instant::now();
 
         // 1. stable counting sort of indices by cell
         self.sort(&grid, p);
+        let t_sort = clock.elapsed().as_secs_f64();
         self.since_sort += 1;
         if self.sort_every > 0 && self.since_sort >= self.sort_every {
             self.since_sort = 0;
-            p.permute(&self.order, &mut self.perm);
-            for (k, o) in self.order.iter_mut().enumerate() {
-                *o = k as u32;
-            }
+            // leaves `order` as the identity
+            p.permute_consuming(&mut self.order);
         }
 
+        let t_perm = clock.elapsed().as_secs_f64();
         // 2. collision trials, cell blocks in parallel
         let species = ctx.env.species;
         let r_max = species.max_radius();
@@ -383,6 +396,16 @@ impl Dsmc {
             attempts += a;
         }
         Work::add(&ctx.env.work.pair_tests, attempts);
+        if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
+            let n = p.len() as f64;
+            eprintln!(
+                "dsmc step {}: sort {:.1} permute {:.1} collide {:.1} ns/particle",
+                ctx.step,
+                1e9 * t_sort / n,
+                1e9 * (t_perm - t_sort) / n,
+                1e9 * (clock.elapsed().as_secs_f64() - t_perm) / n
+            );
+        }
         Ok(())
     }
 

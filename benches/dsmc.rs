@@ -1,0 +1,139 @@
+//! NTC DSMC throughput: the elastic hard-sphere gas in a periodic box, 20 particles per
+//! cell, about 0.15 collision attempts per particle and step, 1e5, 1e6 and 4e6 particles,
+//! on one and two threads: particle-steps per second per core, collisions per second,
+//! bytes per particle, the 2-thread speed-up, and the per-particle cost against 1e5.
+//!
+//! The gas: 10 um spheres at volume fraction 0.004, so that the mean free path is 3 cells
+//! (Bird's guideline: cells no larger than a third of it) and a particle moves about 0.4
+//! of a cell per step.
+//!
+//! `cargo bench --bench dsmc` (`-- --quick`: 1e5 and 1e6 only). Medians of 5 timed runs.
+
+use dusty::sim::Simulation;
+use std::time::Instant;
+
+fn build(n: f64, steps: u64) -> Simulation {
+    // 10 um particles at volume fraction 0.004 (n = 7.6e12 m^-3); cells of 20 particles
+    let (d, v, phi) = (1e-5, 100.0, 0.004);
+    let n_dens = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let cells_per_axis = (n / 20.0).cbrt().round();
+    let w = (20.0 / n_dens).cbrt();
+    let l = cells_per_axis * w;
+    // attempts per particle = 0.5 (N_c - 1) (sigma g)_max dt / V_c with (sigma g)_max about
+    // pi d^2 * 2.6 v once the velocities have relaxed
+    let sgmax = std::f64::consts::PI * d * d * 2.6 * v;
+    let dt = 0.15 * w * w * w / (0.5 * 19.0 * sgmax);
+    let c = cells_per_axis as u32;
+    let text = format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+[domain]
+type = "periodic_box"
+size = [{l:e}, {l:e}, {l:e}]
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
+[collisions]
+type = "dsmc_ntc"
+sampler = {{ type = "bird" }}
+model = {{ type = "hard_sphere", restitution = 1.0 }}
+cells = [{c}, {c}, {c}]
+[output]
+every = 1000000
+[[diagnostics]]
+type = "energy"
+"#
+    );
+    let dir = std::env::temp_dir().join(format!("dusty-bench-dsmc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let loaded = dusty::input::load(&path).unwrap();
+    let opts = dusty::runner::RunOptions {
+        out: Some(dir.join("out")),
+        seed: None,
+    };
+    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
+    Simulation::new(p.scene).unwrap()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    dusty::init();
+    let quick = std::env::args().any(|a| a == "--quick");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "dsmc: elastic periodic box, 20 particles per cell, bird sampler ({cores} cores); medians of 5"
+    );
+    println!(
+        "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>8} {:>7}",
+        "particles",
+        "threads",
+        "attempts/part",
+        "part-steps/s/core",
+        "coll/s",
+        "ns/part-step",
+        "B/part",
+        "speedup",
+        "growth"
+    );
+    let sizes: &[f64] = if quick { &[1e5, 1e6] } else { &[1e5, 1e6, 4e6] };
+    let mut base = 0.0;
+    for &n in sizes {
+        let mut one_thread = 0.0;
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let warm = 10;
+                let timed = 10;
+                let mut sim = build(n, warm + 5 * timed);
+                for _ in 0..warm {
+                    sim.step().unwrap();
+                }
+                let (mut per, mut cps, mut att) = (Vec::new(), Vec::new(), Vec::new());
+                for _ in 0..5 {
+                    let c0 = sim.counts.pair_collisions;
+                    let a0 = sim.work.counts().pair_tests;
+                    let t = Instant::now();
+                    for _ in 0..timed {
+                        sim.step().unwrap();
+                    }
+                    let s = t.elapsed().as_secs_f64();
+                    let np = sim.particles.len() as f64 * timed as f64;
+                    per.push(s / np);
+                    cps.push((sim.counts.pair_collisions - c0) as f64 / s);
+                    att.push((sim.work.counts().pair_tests - a0) as f64 / np);
+                }
+                let ns = median(per) * 1e9;
+                if threads == 1 {
+                    one_thread = ns;
+                    if base == 0.0 {
+                        base = ns;
+                    }
+                }
+                println!(
+                    "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>7.2}",
+                    sim.particles.len(),
+                    threads,
+                    median(att),
+                    1e9 / (ns * threads as f64),
+                    median(cps),
+                    ns,
+                    sim.memory_bytes() as f64 / sim.particles.len() as f64,
+                    one_thread / ns,
+                    if threads == 1 { ns / base } else { f64::NAN }
+                );
+            });
+        }
+    }
+}

@@ -1,0 +1,201 @@
+//! The `dusty` command line: `dusty run`, `dusty check`, `dusty plugins`.
+//!
+//! It lives in the library so that a crate with its own plugins can ship the same command
+//! line with them linked in: `fn main() -> ExitCode { dusty::cli::main() }` in a binary
+//! that names the plugin crate.
+
+use crate as dusty;
+use clap::{Parser, Subcommand};
+use dusty::registry::{self, Kind};
+use dusty::runner::{self, RunOptions};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+#[command(
+    name = "dusty",
+    version,
+    about = "Particle dynamics in supersonic dusty flows around an obstacle"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file and write its outputs.
+    Run {
+        /// The case file (TOML).
+        case: PathBuf,
+        /// Output folder (instead of [output] dir).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores); results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Seed of the random streams (instead of [run] seed).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Read and validate a case file without running it.
+    Check {
+        /// The case file (TOML).
+        case: PathBuf,
+    },
+    /// List every registered plugin by kind.
+    Plugins,
+}
+
+/// Parses the command line and runs it; the process's exit code (0, 1 for a failed run,
+/// 2 for bad input).
+pub fn main() -> ExitCode {
+    dusty::init();
+    let cli = Cli::parse();
+    if let Err(e) = registry::check() {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
+    let result = match cli.command {
+        Command::Run {
+            case,
+            out,
+            threads,
+            seed,
+        } => run(case, RunOptions { out, seed }, threads),
+        Command::Check { case } => check(case),
+        Command::Plugins => {
+            plugins();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
+    let p = dusty::check(&case)?;
+    let c = &p.case;
+    let name = |o: Option<&str>| o.unwrap_or("none").to_string();
+    println!(
+        "{}: valid. domain {}, gas {}, collisions {}, obstacle {}, {} species, {} steps of {} s",
+        case.display(),
+        c.domain.typetag_name(),
+        name(c.gas.as_ref().map(|g| g.typetag_name())),
+        name(c.collisions.as_ref().map(|g| g.typetag_name())),
+        name(c.obstacle.as_ref().map(|g| g.typetag_name())),
+        p.scene.species.len(),
+        p.scene.steps,
+        p.scene.dt
+    );
+    Ok(())
+}
+
+fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), dusty::error::Error> {
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| dusty::error::RunError::new(format!("cannot start {threads} threads: {e}")))?;
+    pool.install(|| {
+        let loaded = dusty::input::load(&case)?;
+        let prepared = runner::prepare(loaded, &opts, false)?;
+        let mut progress = Progress::new();
+        let report = runner::run(prepared, &mut |s, n| progress.update(s, n))?;
+        progress.finish();
+        let s = &report.summary;
+        println!(
+            "{}: {} steps, {} particles, {} pair and {} wall collisions, {:.2} s; outputs in {}",
+            case.display(),
+            s["steps"],
+            s["particles"],
+            s["pair_collisions"],
+            s["wall_collisions"],
+            s["wall_time_s"].as_f64().unwrap_or(0.0),
+            report.out_dir.display()
+        );
+        Ok(())
+    })
+}
+
+/// A progress bar on a terminal for runs longer than a second; plain lines at every
+/// tenth of the run otherwise.
+struct Progress {
+    start: Instant,
+    tty: bool,
+    bar: Option<ProgressBar>,
+    last_tenth: u64,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Self {
+            start: Instant::now(),
+            tty: std::io::stderr().is_terminal(),
+            bar: None,
+            last_tenth: 0,
+        }
+    }
+
+    fn update(&mut self, step: u64, steps: u64) {
+        let late = self.start.elapsed() > Duration::from_secs(1);
+        if self.tty {
+            if self.bar.is_none() && late {
+                let bar = ProgressBar::new(steps);
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} steps, {elapsed} (eta {eta})",
+                    )
+                    .expect("valid template"),
+                );
+                self.bar = Some(bar);
+            }
+            if let Some(b) = &self.bar {
+                b.set_position(step);
+            }
+        } else {
+            let tenth = step * 10 / steps.max(1);
+            if tenth > self.last_tenth {
+                self.last_tenth = tenth;
+                if late {
+                    eprintln!(
+                        "step {step}/{steps} ({}%), {:.1} s",
+                        tenth * 10,
+                        self.start.elapsed().as_secs_f64()
+                    );
+                }
+            }
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn plugins() {
+    for kind in Kind::ALL {
+        let list: Vec<_> = registry::plugins()
+            .into_iter()
+            .filter(|p| p.kind == kind)
+            .collect();
+        println!("{}:", kind.label());
+        if list.is_empty() {
+            println!("  (none registered)");
+        }
+        for p in list {
+            println!("  {:<18} {}", p.name, p.summary);
+        }
+    }
+}
