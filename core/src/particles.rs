@@ -276,6 +276,41 @@ impl Particles {
         }
     }
 
+    /// Reorders the store as [`Particles::permute`] does, in one streaming pass per field
+    /// (the fields in parallel): values overwritten are kept in a ring of `window`
+    /// elements for the later places that read them, and the few particles that move back
+    /// by more than `window` places (through a periodic face, say) are read from a side
+    /// table filled before the pass. Cheap and cache-friendly for the nearly local
+    /// permutations of a store that is re-sorted every few steps; memory about `window`
+    /// elements plus the far movers per field.
+    pub fn permute_local(&mut self, order: &[u32], window: usize) {
+        assert_eq!(order.len(), self.len());
+        let window = window.max(1);
+        let far: Vec<(u32, u32)> = order
+            .iter()
+            .enumerate()
+            .filter(|&(k, &j)| (j as usize) + window < k)
+            .map(|(k, &j)| (k as u32, j))
+            .collect();
+        let (pos, vel, omega, temp, species, id) = (
+            &mut self.pos,
+            &mut self.vel,
+            &mut self.omega,
+            &mut self.temp,
+            &mut self.species,
+            &mut self.id,
+        );
+        let far = &far;
+        rayon::scope(|s| {
+            s.spawn(|_| permute_ring(pos, order, window, far));
+            s.spawn(|_| permute_ring(vel, order, window, far));
+            s.spawn(|_| permute_ring(omega, order, window, far));
+            s.spawn(|_| permute_ring(temp, order, window, far));
+            s.spawn(|_| permute_ring(species, order, window, far));
+            s.spawn(|_| permute_ring(id, order, window, far));
+        });
+    }
+
     /// A mutable view of all particles.
     pub fn batch_mut(&mut self) -> BatchMut<'_> {
         BatchMut {
@@ -339,6 +374,34 @@ impl Particles {
             kinetic_energy: self.weight * e.value(),
             momentum: self.weight * p.value(),
         }
+    }
+}
+
+/// `v[k] <- v[order[k]]` in one pass: a value overwritten at place j is kept in a ring of
+/// `window` (rounded up to a power of two) for a later k <= j + window that reads it; the
+/// places k that read further back are listed in `far` as (k, order[k]), increasing in k.
+/// An empty `v` is left alone.
+pub fn permute_ring<T: Copy>(v: &mut [T], order: &[u32], window: usize, far: &[(u32, u32)]) {
+    if v.is_empty() {
+        return;
+    }
+    let size = (window + 1).next_power_of_two();
+    let mask = size - 1;
+    let far_vals: Vec<T> = far.iter().map(|&(_, j)| v[j as usize]).collect();
+    let mut ring: Vec<T> = vec![v[0]; size];
+    let mut next = 0;
+    for k in 0..v.len() {
+        let j = order[k] as usize;
+        let val = if j >= k {
+            v[j]
+        } else if next < far.len() && far[next].0 as usize == k {
+            next += 1;
+            far_vals[next - 1]
+        } else {
+            ring[j & mask]
+        };
+        ring[k & mask] = v[k];
+        v[k] = val;
     }
 }
 
@@ -536,6 +599,31 @@ mod tests {
         b.permute_consuming(&mut o);
         assert_eq!(a, b);
         assert!(o.iter().enumerate().all(|(k, &x)| x as usize == k));
+    }
+
+    #[test]
+    fn permute_local_matches_permute() {
+        let mut a = Particles::new(1.0, true, false);
+        for i in 0..100 {
+            a.push(state(i as f64));
+        }
+        let mut b = a.clone();
+        // swap neighbours in blocks of 5, rotated: moves of at most 4
+        let order: Vec<u32> = (0..100u32).map(|k| (k / 5) * 5 + (k % 5 + 3) % 5).collect();
+        a.permute(&order, &mut PermuteScratch::default());
+        let mut c = b.clone();
+        b.permute_local(&order, 4);
+        assert_eq!(a, b);
+        // with a window too small, every longer move goes through the side table
+        c.permute_local(&order, 1);
+        assert_eq!(a, c);
+        // a reversal: every move is far
+        let rev: Vec<u32> = (0..100u32).rev().collect();
+        let mut d = a.clone();
+        let mut e = a.clone();
+        d.permute(&rev, &mut PermuteScratch::default());
+        e.permute_local(&rev, 8);
+        assert_eq!(d, e);
     }
 
     #[test]

@@ -22,8 +22,9 @@
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
 //! thread count), cells processed in parallel in fixed blocks, one random stream per
 //! (step, cell); every `sort_every` steps the store itself is reordered by cell, so that a
-//! cell's particles are neighbours in memory. Memory: the store plus 4 bytes per particle
-//! and about 36 bytes per cell.
+//! cell's particles are neighbours in memory (a streaming pass per field with a ring of
+//! N/32 elements, see `Particles::permute_local`). Memory: the store plus 4 bytes per
+//! particle and about 36 bytes per cell, plus about 2 bytes per particle while reordering.
 
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
@@ -254,8 +255,14 @@ impl Dsmc {
         self.since_sort += 1;
         if self.sort_every > 0 && self.since_sort >= self.sort_every {
             self.since_sort = 0;
-            // leaves `order` as the identity
-            p.permute_consuming(&mut self.order);
+            // particles move little between sorts: the permutation is nearly local, and
+            // streams through the store
+            let window = (p.len() / 32).clamp(4096, 1 << 20);
+            p.permute_local(&self.order, window);
+            self.order
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, o)| *o = k as u32);
         }
 
         let t_perm = clock.elapsed().as_secs_f64();
