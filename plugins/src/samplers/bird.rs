@@ -40,6 +40,21 @@ dusty_core::register_plugin!(
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Bird;
 
+/// (cos eps, sin eps) for eps uniform on [0, 2 pi): a point drawn uniformly in the unit
+/// disc and scaled to the circle (no trigonometric call).
+#[inline]
+pub fn unit_circle(rng: &mut Stream) -> (f64, f64) {
+    loop {
+        let x: f64 = 2.0 * rng.random::<f64>() - 1.0;
+        let y: f64 = 2.0 * rng.random::<f64>() - 1.0;
+        let r2 = x * x + y * y;
+        if r2 > 1e-12 && r2 <= 1.0 {
+            let r = r2.sqrt();
+            return (x / r, y / r);
+        }
+    }
+}
+
 /// An orthonormal pair (j'', k'') normal to the unit vector `a`.
 #[inline]
 pub fn normal_pair(a: &Vec3) -> (Vec3, Vec3) {
@@ -66,11 +81,10 @@ impl NormalSampler for Bird {
             let axis = -p.g / gl; // (v_i - v_j) / |v_i - v_j|
             let (j, k) = normal_pair(&axis);
             let beta: f64 = rng.random();
-            let alpha: f64 = rng.random();
             let c = beta.sqrt();
             let s = (1.0 - beta).max(0.0).sqrt();
-            let e = std::f64::consts::TAU * alpha;
-            *n = axis * c + j * (s * e.cos()) + k * (s * e.sin());
+            let (ce, se) = unit_circle(rng);
+            *n = axis * c + j * (s * ce) + k * (s * se);
         }
     }
 }

@@ -13,7 +13,7 @@ mod bird;
 mod centers;
 mod isotropic;
 
-pub use bird::{Bird, BirdConfig, normal_pair};
+pub use bird::{Bird, BirdConfig, normal_pair, unit_circle};
 pub use centers::{Centers, CentersConfig};
 pub use isotropic::{Isotropic, IsotropicConfig};
 

@@ -273,7 +273,19 @@ impl Dsmc {
         let (seed, step, dt, weight) = (ctx.seed, ctx.step, ctx.dt, p.weight);
         let t_end = ctx.time + dt;
         let keep = ctx.log.keep_pairs;
-        let domain = ctx.domain;
+        let periods = ctx.domain.periods();
+        let min_image = move |mut d: Vec3| {
+            for (k, p) in periods.iter().enumerate() {
+                if let Some(l) = p {
+                    if d[k] > 0.5 * l {
+                        d[k] -= l;
+                    } else if d[k] < -0.5 * l {
+                        d[k] += l;
+                    }
+                }
+            }
+            d
+        };
         let sampler = self.sampler.as_ref();
         let model = self.model.as_ref();
         let remainder = self.remainder;
@@ -349,7 +361,7 @@ impl Dsmc {
                         if rng.random::<f64>() * *sg_max >= sg {
                             continue;
                         }
-                        let dr = domain.minimum_image(pos[j] - pos[i]);
+                        let dr = min_image(pos[j] - pos[i]);
                         let mut nrm = [Vec3::zeros()];
                         sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
                         let nv = nrm[0];
