@@ -86,7 +86,7 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
     let c = &p.case;
     let name = |o: Option<&str>| o.unwrap_or("none").to_string();
     println!(
-        "{}: valid. domain {}, gas {}, collisions {}, obstacle {}, {} species, {} steps of {} s",
+        "{}: valid. domain {}, gas {}, collisions {}, obstacle {}, {} species, {} steps of {:e} s",
         case.display(),
         c.domain.typetag_name(),
         name(c.gas.as_ref().map(|g| g.typetag_name())),

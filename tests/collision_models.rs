@@ -21,6 +21,7 @@ fn info() -> SceneInfo {
         bounds: None,
         has_gas: false,
         has_obstacle: false,
+        free_stream: None,
     }
 }
 

@@ -79,7 +79,10 @@ fn stokes_relaxation_matches_the_exponential_solution() {
 
 #[test]
 fn stiff_particles_relax_without_overshoot() {
+    // 1 um: tau = 1.23e-5 s, a thousandth of the 1.23e-2 s step; to 1e-6 relative.
+    let e = max_velocity_error(1.23e-2, 20, 1e-6, "drag_stiff");
+    assert!(e < 1e-6, "relative velocity error {e}");
     // 0.1 um: tau = 1.23e-7 s, a thousandth of the 1.23e-4 s step.
-    let e = max_velocity_error(1.23e-4, 20, 0.1e-6, "drag_stiff");
+    let e = max_velocity_error(1.23e-4, 20, 0.1e-6, "drag_stiff_small");
     assert!(e < 1e-9, "relative velocity error {e}");
 }

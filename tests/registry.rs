@@ -9,9 +9,9 @@ fn exact_plugin_names_per_kind() {
     dusty::init();
     let expected: &[(Kind, &[&str])] = &[
         (Kind::Domain, &["box", "periodic_box"]),
-        (Kind::GasField, &["none", "uniform"]),
-        (Kind::DragLaw, &["stokes"]),
-        (Kind::HeatLaw, &[]),
+        (Kind::GasField, &["none", "shock_layer", "uniform"]),
+        (Kind::DragLaw, &["henderson", "loth", "stokes"]),
+        (Kind::HeatLaw, &["kavanau", "ranz_marshall"]),
         (Kind::Integrator, &["exponential"]),
         (
             Kind::CollisionDetector,
@@ -20,9 +20,9 @@ fn exact_plugin_names_per_kind() {
         (Kind::NormalSampler, &["bird", "centers", "isotropic"]),
         (Kind::CollisionModel, &["hard_sphere"]),
         (Kind::RestitutionLaw, &["constant", "thornton"]),
-        (Kind::Obstacle, &[]),
-        (Kind::WallModel, &[]),
-        (Kind::Diagnostic, &["collision_angles", "energy"]),
+        (Kind::Obstacle, &["sphere"]),
+        (Kind::WallModel, &["hard_sphere_wall", "restitution"]),
+        (Kind::Diagnostic, &["collision_angles", "energy", "surface"]),
     ];
     for (kind, want) in expected {
         assert_eq!(&names(*kind), want, "{kind}");
@@ -85,7 +85,7 @@ fn unknown_name_names_the_kind_the_nearest_and_the_known() {
     dusty::init();
     assert_eq!(
         unknown_message(Kind::GasField, "unifrom"),
-        "unknown gas field `unifrom`; did you mean `uniform`? known: none, uniform"
+        "unknown gas field `unifrom`; did you mean `uniform`? known: none, shock_layer, uniform"
     );
     assert_eq!(
         unknown_message(Kind::Domain, "sphere"),

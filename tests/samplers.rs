@@ -22,6 +22,7 @@ fn sampler(table: &str) -> Box<dyn NormalSampler> {
         bounds: None,
         has_gas: false,
         has_obstacle: false,
+        free_stream: None,
     };
     cfg.build(&BuildCtx::new(
         "collisions.sampler",

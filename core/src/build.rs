@@ -6,7 +6,7 @@
 //! `ctx.error("restitution", "must lie in [0, 1], got 1.5")` and the loader turns the path
 //! into the file's line. Plugins never see TOML.
 
-use crate::math::Aabb;
+use crate::math::{Aabb, Vec3};
 use crate::species::SpeciesTable;
 use std::fmt;
 use std::path::Path;
@@ -28,6 +28,33 @@ impl fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
+/// The undisturbed particle stream of a scene with inflow (for normalisations).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreeStream {
+    /// Velocity of the incoming particles (m/s).
+    pub velocity: Vec3,
+    /// Volume fraction C_V0 of real particles.
+    pub volume_fraction: f64,
+    /// Number density of real particles n (1/m^3).
+    pub number_density: f64,
+    /// Mass of one particle (kg).
+    pub mass: f64,
+    /// Particle mass per volume of mixture, rho_p,inf = C_V0 rho_material (kg/m^3).
+    pub density: f64,
+}
+
+impl FreeStream {
+    /// Impact flux on a surface normal to the stream, N_inf = n V_inf (1/(m^2 s)).
+    pub fn impact_flux(&self) -> f64 {
+        self.number_density * self.velocity.norm()
+    }
+
+    /// Kinetic energy flux, Q_inf = 0.5 rho_p,inf V_inf^3 (W/m^2).
+    pub fn energy_flux(&self) -> f64 {
+        0.5 * self.density * self.velocity.norm().powi(3)
+    }
+}
+
 /// What is known about the scene when a plugin is built.
 #[derive(Clone, Debug)]
 pub struct SceneInfo {
@@ -43,6 +70,8 @@ pub struct SceneInfo {
     pub has_gas: bool,
     /// Whether the scene has an obstacle.
     pub has_obstacle: bool,
+    /// The particle stream at the inflow, if a species has one.
+    pub free_stream: Option<FreeStream>,
 }
 
 /// Context handed to `build`: where in the case file the config sits, and the scene so far.

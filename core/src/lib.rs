@@ -14,6 +14,7 @@
 //! - [`input`], [`build`]: case files and building physics objects from them;
 //! - [`scene`], [`fill`], [`sim`], [`events`], [`work`]: the scene, the initial fill, the
 //!   step loop, the event log and the work counters;
+//! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
 //! - [`air`]: the standard atmosphere and perfect-gas relations;
 //! - [`error`]: error types.
@@ -40,6 +41,7 @@ pub mod scene;
 pub mod sim;
 pub mod species;
 pub mod units;
+pub mod walls;
 pub mod work;
 
 pub use inventory;

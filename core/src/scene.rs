@@ -3,7 +3,7 @@
 //! Only what the case contains is built: no gas means no gas field and no drag law; no
 //! `[obstacle]` means no obstacle; the step loop then skips those stages entirely.
 
-use crate::build::{BuildCtx, ParamError, SceneInfo};
+use crate::build::{BuildCtx, FreeStream, ParamError, SceneInfo};
 use crate::fill::RANDOM_CLOSE_PACKING;
 use crate::input::{Case, SpeciesConfig};
 use crate::math::Vec3;
@@ -41,6 +41,27 @@ pub struct InflowSpec {
     pub velocity: Vec3,
 }
 
+/// Particles of one species entering through one face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Injector {
+    /// Species index.
+    pub species: u16,
+    /// The face's axis.
+    pub axis: usize,
+    /// The face's coordinate along its axis (m).
+    pub plane: f64,
+    /// The domain's lower corner (m): the face spans the other two axes.
+    pub lo: Vec3,
+    /// The domain's upper corner (m).
+    pub hi: Vec3,
+    /// Velocity of entering particles (m/s).
+    pub velocity: Vec3,
+    /// Their temperature (K).
+    pub temperature: f64,
+    /// Computational particles entering per second: n_c (u.n) A.
+    pub rate: f64,
+}
+
 /// Where the particles of one species come from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Source {
@@ -73,6 +94,10 @@ pub struct Scene {
     pub species: SpeciesTable,
     /// Where particles come from, per species.
     pub sources: Vec<Source>,
+    /// Inflow faces, one per species and face.
+    pub injectors: Vec<Injector>,
+    /// The particle stream at the inflow, if any species has one.
+    pub free_stream: Option<FreeStream>,
     /// The domain.
     pub domain: Box<dyn Domain>,
     /// The gas, if any.
@@ -108,6 +133,7 @@ impl Scene {
             bounds: None,
             has_gas: false,
             has_obstacle: case.obstacle.is_some(),
+            free_stream: None,
         };
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let run = ctx0.child("run");
@@ -151,6 +177,7 @@ impl Scene {
             bounds: None,
             has_gas,
             has_obstacle: case.obstacle.is_some(),
+            free_stream: None,
         };
 
         let domain = case
@@ -204,17 +231,11 @@ impl Scene {
         };
         let det_cfg = case.collisions.as_ref().expect("resolved case");
         let detector = det_cfg.build(&ctx("collisions"))?;
-        let diagnostics = case
-            .diagnostics
-            .as_ref()
-            .expect("resolved case")
-            .iter()
-            .enumerate()
-            .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
-            .collect::<Result<Vec<_>, _>>()?;
 
         // Sources.
         let weight = detector.weight();
+        let mut injectors = Vec::new();
+        let mut free: Option<FreeStream> = None;
         let free_volume = domain.volume() - obstacle.as_ref().map_or(0.0, |o| o.body.volume());
         let mut total = 0.0;
         let mut sources = Vec::new();
@@ -290,7 +311,7 @@ impl Scene {
                             ));
                         }
                     };
-                    let faces: Vec<_> = (0..3)
+                    let faces: Vec<(usize, bool)> = (0..3)
                         .flat_map(|a| [(a, false), (a, true)])
                         .filter(|&(a, u)| domain.boundary(a, u) == crate::plugin::Boundary::Inflow)
                         .collect();
@@ -300,16 +321,49 @@ impl Scene {
                             "the domain has no `inflow` face: set one in [domain] faces",
                         ));
                     }
-                    // Injection through the face comes with the sphere scene (issue 5).
-                    let _ = InflowSpec {
+                    let sp = species.get(k as u16);
+                    let number = phi / (sp.volume() * weight); // computational, 1/m^3
+                    let b = domain.bounds();
+                    for (axis, upper) in faces {
+                        let inward = if upper { -1.0 } else { 1.0 };
+                        let un = inward * velocity[axis];
+                        if un <= 0.0 {
+                            return Err(fc.error(
+                                "velocity",
+                                format!(
+                                    "must point into the domain through its inflow face ({}_{}): its component along that axis is {}",
+                                    ["x", "y", "z"][axis],
+                                    if upper { "max" } else { "min" },
+                                    velocity[axis]
+                                ),
+                            ));
+                        }
+                        let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let area = (b.max[a1] - b.min[a1]) * (b.max[a2] - b.min[a2]);
+                        injectors.push(Injector {
+                            species: k as u16,
+                            axis,
+                            plane: if upper { b.max[axis] } else { b.min[axis] },
+                            lo: b.min,
+                            hi: b.max,
+                            velocity,
+                            temperature,
+                            rate: number * un * area,
+                        });
+                    }
+                    if free.is_none() {
+                        free = Some(FreeStream {
+                            velocity,
+                            volume_fraction: phi,
+                            number_density: phi / sp.volume(),
+                            mass: sp.mass,
+                            density: phi * sp.material.density,
+                        });
+                    }
+                    Some(InflowSpec {
                         volume_fraction: phi,
                         velocity,
-                    };
-                    return Err(fc.error(
-                        "",
-                        "particle inflow is not implemented yet (it comes with the sphere scene); \
-                         use an initial fill",
-                    ));
+                    })
                 }
                 None => None,
             };
@@ -327,6 +381,18 @@ impl Scene {
             });
         }
 
+        // Diagnostics, which may normalise by the free stream.
+        info.free_stream = free;
+        let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
+        let diagnostics = case
+            .diagnostics
+            .as_ref()
+            .expect("resolved case")
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
+            .collect::<Result<Vec<_>, _>>()?;
+
         Ok(Scene {
             dt,
             steps: case.run.steps,
@@ -336,13 +402,17 @@ impl Scene {
             output_dir: PathBuf::from(case.output.dir.clone().unwrap_or_else(|| "out".into())),
             species,
             sources,
+            injectors,
+            free_stream: free,
             domain,
             gas,
             drag,
             heat,
             radiation,
             gravity: Vec3::from_fn(|i, _| case.forces.gravity[i].si()),
-            rotation: case.forces.rotation,
+            rotation: case.forces.rotation
+                || detector.uses_spin()
+                || obstacle.as_ref().is_some_and(|o| o.wall.uses_spin()),
             integrator,
             detector,
             obstacle,

@@ -13,7 +13,7 @@
 use crate::error::RunError;
 use crate::events::{EventLog, RunCounts};
 use crate::fill::{FillRequest, fill};
-use crate::math::CHUNK;
+use crate::math::{CHUNK, Vec3};
 use crate::particles::{Particles, Totals};
 use crate::plugin::{ForceEnv, Frame, Needs, Segment, StepCtx, StepPaths};
 use crate::scene::Scene;
@@ -41,6 +41,8 @@ pub struct Simulation {
     paths: StepPaths,
     left: Vec<u32>,
     needs: Needs,
+    /// Fractional particles carried per injector (starts at U(0, 1)).
+    inflow_carry: Vec<f64>,
 }
 
 impl Simulation {
@@ -99,7 +101,20 @@ impl Simulation {
             paths: StepPaths::default(),
             left: Vec::new(),
             needs,
+            inflow_carry: Vec::new(),
         };
+        sim.inflow_carry = (0..sim.scene.injectors.len())
+            .map(|k| {
+                use rand::RngExt;
+                crate::rng::stream(
+                    sim.scene.seed,
+                    0,
+                    crate::rng::Purpose::Inflow,
+                    (1 << 32) + k as u64,
+                )
+                .random::<f64>()
+            })
+            .collect();
         sim.record(true, Some(initial));
         Ok(sim)
     }
@@ -144,9 +159,42 @@ impl Simulation {
         let scene = &mut self.scene;
         let particles = &mut self.particles;
         let work = &self.work;
-        let n = particles.len();
 
         let clock = std::time::Instant::now();
+        // 1. inflow
+        if !scene.injectors.is_empty() {
+            use rand::RngExt;
+            for (k, inj) in scene.injectors.iter().enumerate() {
+                let expected = inj.rate * dt + self.inflow_carry[k];
+                let count = expected.floor();
+                self.inflow_carry[k] = expected - count;
+                let mut rng = crate::rng::stream(
+                    scene.seed,
+                    self.step,
+                    crate::rng::Purpose::Inflow,
+                    k as u64,
+                );
+                let (a1, a2) = ((inj.axis + 1) % 3, (inj.axis + 2) % 3);
+                particles.reserve(count as usize);
+                for _ in 0..count as usize {
+                    let mut p = Vec3::zeros();
+                    p[inj.axis] = inj.plane;
+                    p[a1] = inj.lo[a1] + (inj.hi[a1] - inj.lo[a1]) * rng.random::<f64>();
+                    p[a2] = inj.lo[a2] + (inj.hi[a2] - inj.lo[a2]) * rng.random::<f64>();
+                    // it crosses the face at a uniform time within the step
+                    let tau = dt * rng.random::<f64>();
+                    particles.push(crate::particles::ParticleState {
+                        pos: p - tau * inj.velocity,
+                        vel: inj.velocity,
+                        omega: Vec3::zeros(),
+                        temp: inj.temperature,
+                        species: inj.species,
+                    });
+                }
+                self.counts.injected += count as u64;
+            }
+        }
+        let n = particles.len();
         // 2. advance
         let need_segments = scene.detector.needs_segments()
             || (scene.obstacle.is_some() && !scene.detector.handles_walls());
@@ -185,12 +233,20 @@ impl Simulation {
         }
 
         let t_adv = clock.elapsed().as_secs_f64();
-        // 3. collisions
-        if scene.obstacle.is_some() && !scene.detector.handles_walls() {
-            return Err(RunError::new(
-                "wall hits during advection are not implemented yet for this detector \
-                 (they come with the sphere scene)",
-            ));
+        // 3. collisions: wall hits during advection first, for detectors that do not
+        // queue them
+        if let (Some(ob), false) = (&scene.obstacle, scene.detector.handles_walls()) {
+            let stage = crate::walls::WallStage {
+                env,
+                integrator: scene.integrator.as_ref(),
+                obstacle: ob.body.as_ref(),
+                wall: ob.wall.as_ref(),
+                time: t0,
+                dt,
+                keep: self.log.keep_walls,
+            };
+            let log = crate::walls::walls_in_advection(&stage, particles, &self.paths);
+            self.log.merge(&log);
         }
         {
             let mut ctx = StepCtx {

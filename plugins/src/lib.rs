@@ -5,11 +5,14 @@
 //! | folder         | kind                | plugins                  |
 //! |----------------|---------------------|--------------------------|
 //! | `domain/`      | domain              | `box`, `periodic_box`    |
-//! | `gas/`         | gas field           | `none`, `uniform`        |
-//! | `drag/`        | drag law            | `stokes`                 |
+//! | `gas/`         | gas field           | `none`, `uniform`, `shock_layer` |
+//! | `drag/`        | drag law            | `stokes`, `henderson`, `loth` |
+//! | `heat/`        | heat law            | `ranz_marshall`, `kavanau` |
 //! | `integrator/`  | integrator          | `exponential`            |
 //! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe`, `dsmc_ntc` |
 //! | `samplers/`    | normal sampler      | `centers`, `isotropic`, `bird` |
+//! | `obstacles/`   | obstacle            | `sphere`                 |
+//! | `walls/`       | wall model          | `restitution`, `hard_sphere_wall` |
 //! | `models/`      | collision model     | `hard_sphere`            |
 //! | `restitution/` | restitution law     | `constant`, `thornton`   |
 //! | `diagnostics/` | diagnostic          | `energy`, `collision_angles` |
@@ -24,10 +27,13 @@ pub mod diagnostics;
 pub mod domain;
 pub mod drag;
 pub mod gas;
+pub mod heat;
 pub mod integrator;
 pub mod models;
+pub mod obstacles;
 pub mod restitution;
 pub mod samplers;
+pub mod walls;
 
 /// Does nothing; calling it guarantees that this crate, and with it every registration,
 /// is linked into the binary.

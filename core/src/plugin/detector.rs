@@ -76,6 +76,12 @@ pub trait CollisionDetector: Send + fmt::Debug {
         1.0
     }
 
+    /// Whether its collision model changes or reads spins (friction): the scene then
+    /// tracks particle rotation.
+    fn uses_spin(&self) -> bool {
+        false
+    }
+
     /// Bytes of working memory the detector holds now (for benchmarks).
     fn memory_bytes(&self) -> usize {
         0

@@ -30,6 +30,12 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
     /// Signed distance of `point` from the surface (m): positive outside, negative inside.
     fn signed_distance(&self, point: &Vec3) -> f64;
 
+    /// The surface point nearest to `point` (m).
+    fn closest_point(&self, point: &Vec3) -> Vec3;
+
+    /// The outward unit normal of the surface at the point nearest to `point`.
+    fn normal_at(&self, point: &Vec3) -> Vec3;
+
     /// Bounding box (m).
     fn aabb(&self) -> Aabb;
 

@@ -106,17 +106,16 @@ impl CollisionDetector for DemDetector {
         self.0.memory_bytes()
     }
 
+    fn uses_spin(&self) -> bool {
+        self.0.model.uses_spin()
+    }
+
     fn resolve(
         &mut self,
         ctx: &mut StepCtx<'_>,
         particles: &mut Particles,
         paths: &mut StepPaths,
     ) -> Result<(), RunError> {
-        if ctx.obstacle.is_some() {
-            return Err(RunError::new(
-                "the DEM does not handle obstacles yet (they come with the sphere scene)",
-            ));
-        }
         self.0.step(ctx, particles, paths)
     }
 }

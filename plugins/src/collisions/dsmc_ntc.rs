@@ -120,6 +120,10 @@ impl CollisionDetector for DsmcDetector {
         self.0.memory_bytes()
     }
 
+    fn uses_spin(&self) -> bool {
+        self.0.model.uses_spin()
+    }
+
     fn resolve(
         &mut self,
         ctx: &mut StepCtx<'_>,

@@ -1,50 +1,102 @@
 //! `exponential`: the exponential integrator for particle motion.
 //!
-//! Over a step the gas velocity u, the drag rate k and the body acceleration g are frozen
-//! at the particle's start state. With w0 = v0 - u the equation dv/dt = -k (v - u) + g
-//! then has the exact solution
+//! Over a step the gas velocity u, the drag rate k and the body acceleration g are taken
+//! constant; with w0 = v0 - u the equation dv/dt = -k (v - u) + g then has the exact
+//! solution
 //!
 //! - v(t) = u + w0 e^{-kt} + g t phi1(kt)
 //! - x(t) = x0 + u t + w0 t phi1(kt) + g t^2 phi2(kt)
 //!
 //! with phi1(z) = (1 - e^{-z})/z and phi2(z) = (z - 1 + e^{-z})/z^2. It is exact for Stokes
-//! drag in a uniform gas, stable for any k dt (stiff particles relax to u, never overshoot),
-//! and reduces to free flight for k = 0. The drag rate is k = 18 mu f / (rho_p d^2) with the
-//! drag law's factor f = C_D Re / 24 at the start state.
+//! drag in a uniform gas, stable for any k dt (stiff particles relax to u, never
+//! overshoot), and reduces to free flight for k = 0. The drag rate is
+//! k = 18 mu f / (rho_p d^2) with the drag law's factor f = C_D Re / 24.
+//!
+//! Error control where u or k vary (a non-uniform gas, a drag law other than Stokes): a
+//! predictor step with (u, k) at the start, then a corrector with the mean of the start
+//! and predicted end values; their difference estimates the error. Where it exceeds
+//! `tolerance` times the slip speed |v - u|, the step is halved, recursively, down to
+//! dt / 2^`max_depth` (a particle crossing the bow shock, say).
+//!
+//! Heat (if the scene tracks temperatures): convection relaxes T_p towards T_g at the rate
+//! k_T = pi d k_g Nu / (m c_p), exactly over the step; radiation
+//! q_r = eps sigma_SB pi d^2 (T_env^4 - T_p^4) is taken constant over it.
 //!
 //! Spin (if tracked) relaxes to half the gas vorticity at the Stokes rate
 //! k_w = 8 pi mu a^3 / I = 60 mu / (rho_p d^2).
 //!
 //! The path polynomial given to the DEM is r(s) = x0 + v0 s + r2 s^2 with r2 chosen so
-//! that r(dt) is the exact end position.
-//!
-//! Not yet here (sphere scene, issue 5): re-evaluation of k along the path with error
-//! control for drag laws that depend on |w| and for fields that vary along the path, and
-//! heat exchange.
+//! that r(dt) is the end position.
 
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::particles::BatchMut;
 use dusty_core::plugin::{
-    DragInput, ForceEnv, GasState, IntegratorConfig, ParticleIntegrator, Segment,
+    DragInput, ForceEnv, GasState, HeatInput, IntegratorConfig, ParticleIntegrator, Segment,
 };
+use dusty_core::species::Species;
+use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
-/// Config of `exponential` (no parameters).
-#[derive(Debug, Default, Serialize, Deserialize)]
+/// Stefan-Boltzmann constant (W/(m^2 K^4)).
+pub const SIGMA_SB: f64 = 5.670_374_419e-8;
+
+fn tol() -> Ratio {
+    Ratio::new(1e-3)
+}
+
+fn depth() -> u32 {
+    6
+}
+
+/// Config of `exponential`.
+///
+/// ```toml
+/// [integrator]
+/// type = "exponential"
+/// tolerance = 1e-3   # relative to the slip speed, for the step-halving error control
+/// max_depth = 6      # at most 2^6 sub-steps per step
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ExponentialConfig {}
+pub struct ExponentialConfig {
+    /// Error tolerance relative to the slip speed.
+    #[serde(default = "tol")]
+    pub tolerance: Ratio,
+    /// Most halvings of a step.
+    #[serde(default = "depth")]
+    pub max_depth: u32,
+}
+
+impl Default for ExponentialConfig {
+    fn default() -> Self {
+        Self {
+            tolerance: tol(),
+            max_depth: depth(),
+        }
+    }
+}
 
 #[typetag::serde(name = "exponential")]
 impl IntegratorConfig for ExponentialConfig {
-    fn build(&self, _ctx: &BuildCtx) -> Result<Box<dyn ParticleIntegrator>, ParamError> {
-        Ok(Box::new(Exponential))
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn ParticleIntegrator>, ParamError> {
+        let tolerance = ctx.positive("tolerance", self.tolerance.si())?;
+        if self.max_depth > 20 {
+            return Err(ctx.error(
+                "max_depth",
+                format!("must be at most 20, got {}", self.max_depth),
+            ));
+        }
+        Ok(Box::new(Exponential {
+            tolerance,
+            max_depth: self.max_depth,
+        }))
     }
 }
 dusty_core::register_plugin!(
     Integrator,
     "exponential",
-    "exact solution of linearised drag over the step; stable for stiff particles"
+    "exact solution of linearised drag over the step, error-controlled; stable for stiff particles"
 );
 
 /// phi1(z) = (1 - e^{-z}) / z, phi1(0) = 1.
@@ -82,8 +134,112 @@ pub fn phi2(z: f64) -> f64 {
 }
 
 /// The exponential integrator.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Exponential;
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exponential {
+    /// Error tolerance relative to the slip speed.
+    pub tolerance: f64,
+    /// Most halvings of a step.
+    pub max_depth: u32,
+}
+
+impl Default for Exponential {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-3,
+            max_depth: 6,
+        }
+    }
+}
+
+/// The exact step for constant (u, k, g).
+#[inline]
+fn exp_step(x0: Vec3, v0: Vec3, u: Vec3, k: f64, g: Vec3, dt: f64) -> (Vec3, Vec3) {
+    let z = k * dt;
+    let (p1, p2) = (phi1(z), phi2(z));
+    let w0 = v0 - u;
+    (
+        x0 + dt * (u + p1 * w0 + dt * p2 * g),
+        u + (-z).exp() * w0 + dt * p1 * g,
+    )
+}
+
+/// The drag input of a particle in a gas.
+#[inline]
+fn drag_input(s: &GasState, sp: &Species, v: &Vec3, tp: Option<f64>) -> DragInput {
+    let w = (s.velocity - v).norm();
+    DragInput {
+        re: s.density * w * sp.diameter / s.viscosity,
+        mach: w / s.sound_speed,
+        temp_ratio: tp.unwrap_or(s.temperature) / s.temperature,
+        gamma: s.gamma,
+    }
+}
+
+/// Drag rate k = 18 mu f / (rho_p d^2) (1/s).
+#[inline]
+fn rate(s: &GasState, sp: &Species, f: f64) -> f64 {
+    18.0 * s.viscosity * f / (sp.material.density * sp.diameter * sp.diameter)
+}
+
+impl Exponential {
+    /// (u, k) at a point and velocity, for one particle.
+    fn forcing(
+        &self,
+        env: &ForceEnv<'_>,
+        sp: &Species,
+        x: &Vec3,
+        v: &Vec3,
+        tp: Option<f64>,
+        stokes: bool,
+    ) -> (GasState, f64) {
+        let mut s = [GasState::default()];
+        env.sample_gas(std::slice::from_ref(x), &mut s);
+        let mut f = [1.0];
+        if !stokes {
+            env.drag_correction(&[drag_input(&s[0], sp, v, tp)], &mut f);
+        }
+        let k = rate(&s[0], sp, f[0]);
+        (s[0], k)
+    }
+
+    /// Predictor-corrector over `dt` from (x0, v0) with the start forcing (u0, k0), halving
+    /// where the error estimate is too large.
+    #[allow(clippy::too_many_arguments)]
+    fn substep(
+        &self,
+        env: &ForceEnv<'_>,
+        sp: &Species,
+        x0: Vec3,
+        v0: Vec3,
+        tp: Option<f64>,
+        start: (GasState, f64),
+        dt: f64,
+        depth: u32,
+        stokes: bool,
+    ) -> (Vec3, Vec3) {
+        let g = env.acceleration;
+        let (s0, k0) = start;
+        let (x1p, v1p) = exp_step(x0, v0, s0.velocity, k0, g, dt);
+        let (s1, k1) = self.forcing(env, sp, &x1p, &v1p, tp, stokes);
+        let (x1, v1) = exp_step(
+            x0,
+            v0,
+            0.5 * (s0.velocity + s1.velocity),
+            0.5 * (k0 + k1),
+            g,
+            dt,
+        );
+        let slip = (v0 - s0.velocity).norm().max((v1 - s1.velocity).norm());
+        let err = (v1 - v1p).norm();
+        if err <= self.tolerance * slip.max(1e-12) || depth >= self.max_depth {
+            return (x1, v1);
+        }
+        let h = 0.5 * dt;
+        let (xm, vm) = self.substep(env, sp, x0, v0, tp, start, h, depth + 1, stokes);
+        let mid = self.forcing(env, sp, &xm, &vm, tp, stokes);
+        self.substep(env, sp, xm, vm, tp, mid, h, depth + 1, stokes)
+    }
+}
 
 impl ParticleIntegrator for Exponential {
     fn advance(
@@ -111,36 +267,32 @@ impl ParticleIntegrator for Exponential {
             }
             return;
         };
+        let heat = !batch.temp.is_empty();
+        let temps: Vec<Option<f64>> = (0..n).map(|i| heat.then(|| batch.temp[i])).collect();
+        let tp = |i: usize| temps[i];
         // Gas states: once for a uniform field, else at every start position.
         let uniform = gas.uniform_state();
         let mut states = Vec::new();
         if uniform.is_none() {
             states.resize(n, GasState::default());
             env.sample_gas(batch.pos, &mut states);
-        } else {
+        } else if n > 0 {
             let mut one = [GasState::default()];
-            env.sample_gas(&batch.pos[..1.min(n)], &mut one[..1.min(n)]);
+            env.sample_gas(&batch.pos[..1], &mut one);
         }
-        let state = |i: usize| -> &GasState { uniform.as_ref().unwrap_or_else(|| &states[i]) };
-        // Drag factors f = C_D Re / 24.
+        let state = |i: usize| -> GasState { uniform.unwrap_or_else(|| states[i]) };
+        // Drag factors f = C_D Re / 24 at the start.
+        let stokes = env.drag.is_none_or(|d| d.is_stokes());
         let mut f = vec![1.0; n];
-        if !env.drag.is_some_and(|d| d.is_stokes()) {
+        if !stokes {
             let inputs: Vec<DragInput> = (0..n)
                 .map(|i| {
-                    let s = state(i);
-                    let sp = env.species.get(batch.species[i]);
-                    let w = (s.velocity - batch.vel[i]).norm();
-                    let tp = if batch.temp.is_empty() {
-                        s.temperature
-                    } else {
-                        batch.temp[i]
-                    };
-                    DragInput {
-                        re: s.density * w * sp.diameter / s.viscosity,
-                        mach: w / s.sound_speed,
-                        temp_ratio: tp / s.temperature,
-                        gamma: s.gamma,
-                    }
+                    drag_input(
+                        &state(i),
+                        env.species.get(batch.species[i]),
+                        &batch.vel[i],
+                        tp(i),
+                    )
                 })
                 .collect();
             env.drag_correction(&inputs, &mut f);
@@ -154,23 +306,63 @@ impl ParticleIntegrator for Exponential {
                 half_vorticity.iter_mut().for_each(|w| *w *= 0.5);
             }
         }
+        // Nusselt numbers at the start, for heat.
+        let mut nu = Vec::new();
+        if heat {
+            let inputs: Vec<HeatInput> = (0..n)
+                .map(|i| {
+                    let d = drag_input(
+                        &state(i),
+                        env.species.get(batch.species[i]),
+                        &batch.vel[i],
+                        tp(i),
+                    );
+                    HeatInput {
+                        re: d.re,
+                        mach: d.mach,
+                        prandtl: state(i).prandtl,
+                    }
+                })
+                .collect();
+            nu.resize(n, 2.0);
+            env.nusselt(&inputs, &mut nu);
+        }
+        let exact = uniform.is_some() && stokes;
         for i in 0..n {
             let s = state(i);
             let sp = env.species.get(batch.species[i]);
-            let k = 18.0 * s.viscosity * f[i] / (sp.material.density * sp.diameter * sp.diameter);
-            let z = k * dt;
-            let (p1, p2) = (phi1(z), phi2(z));
+            let k = rate(&s, sp, f[i]);
             let (x0, v0) = (batch.pos[i], batch.vel[i]);
-            let w0 = v0 - s.velocity;
-            let x1 = x0 + dt * (s.velocity + p1 * w0 + dt * p2 * g);
-            batch.vel[i] = s.velocity + (-z).exp() * w0 + dt * p1 * g;
+            let (x1, v1) = if exact {
+                exp_step(x0, v0, s.velocity, k, g, dt)
+            } else {
+                self.substep(env, sp, x0, v0, tp(i), (s, k), dt, 0, stokes)
+            };
             batch.pos[i] = x1;
+            batch.vel[i] = v1;
             if let Some(seg) = segments.as_deref_mut() {
                 seg[i] = Segment {
                     r0: x0,
                     r1: v0,
                     r2: (x1 - x0 - dt * v0) / (dt * dt),
                 };
+            }
+            if heat {
+                let t0 = batch.temp[i];
+                let mcp = sp.mass * sp.material.heat_capacity;
+                let kt = std::f64::consts::PI * sp.diameter * s.conductivity * nu[i] / mcp;
+                let z = kt * dt;
+                let mut t1 = s.temperature + (-z).exp() * (t0 - s.temperature);
+                if let Some(r) = env.radiation {
+                    let qr = sp.material.emissivity
+                        * SIGMA_SB
+                        * std::f64::consts::PI
+                        * sp.diameter
+                        * sp.diameter
+                        * (r.environment_temperature.powi(4) - t0.powi(4));
+                    t1 += qr / mcp * dt * phi1(z);
+                }
+                batch.temp[i] = t1.max(0.0);
             }
         }
         for (i, target) in half_vorticity.iter().enumerate() {

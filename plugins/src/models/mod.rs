@@ -1,5 +1,5 @@
 //! Collision models: `hard_sphere` (restitution and Coulomb friction, physics.md section 6).
 
-mod hard_sphere;
+pub mod hard_sphere;
 
 pub use hard_sphere::{HardSphere, HardSphereConfig, Restitution};

@@ -35,8 +35,9 @@ use super::contact_time;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
-use dusty_core::particles::{BatchMut, Particles, PermuteScratch};
-use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths};
+use dusty_core::particles::{BatchMut, ParticleState, Particles, PermuteScratch};
+use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
+use dusty_core::walls;
 use dusty_core::work::Work;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
@@ -53,7 +54,10 @@ pub struct DemParams {
     pub max_events: f64,
 }
 
-/// A predicted contact.
+/// The partner index of a wall event.
+const WALL: u32 = u32::MAX;
+
+/// A predicted contact (with a particle `j`, or with the obstacle when `j` is [`WALL`]).
 #[derive(Clone, Copy, Debug)]
 struct Event {
     t: f64,
@@ -545,6 +549,11 @@ impl Dem {
         for i in 0..n {
             tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
         }
+        if ctx.obstacle.is_some() {
+            for i in 0..n {
+                self.predict_wall(ctx, p, paths, i, 0.0);
+            }
+        }
 
         let initial_tests = tests;
         let t_initial = clock.elapsed().as_secs_f64();
@@ -554,8 +563,9 @@ impl Dem {
         let mut popped = 0usize;
         while let Some(ev) = self.heap.pop() {
             popped += 1;
-            let (i, j) = (ev.i as usize, ev.j as usize);
-            if self.count[i] != ev.ci || self.count[j] != ev.cj {
+            let i = ev.i as usize;
+            let wall = ev.j == WALL;
+            if self.count[i] != ev.ci || (!wall && self.count[ev.j as usize] != ev.cj) {
                 continue;
             }
             events += 1;
@@ -564,9 +574,20 @@ impl Dem {
                 Work::add(&ctx.env.work.events, popped);
                 return Err(self.collapse_error(ctx, p, cap));
             }
+            if wall {
+                self.hit_wall(ctx, p, paths, i, ev.t);
+                tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
+                self.predict_wall(ctx, p, paths, i, ev.t);
+                continue;
+            }
+            let j = ev.j as usize;
             self.collide(ctx, p, paths, &geom, i, j, ev.t);
             tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
             tests += self.predict(p, paths, &geom, j, ev.t, Partners::AllBut(i));
+            if ctx.obstacle.is_some() {
+                self.predict_wall(ctx, p, paths, i, ev.t);
+                self.predict_wall(ctx, p, paths, j, ev.t);
+            }
         }
         Work::add(&ctx.env.work.pair_tests, tests);
         Work::add(&ctx.env.work.events, popped);
@@ -776,6 +797,73 @@ impl Dem {
         // an approach slower than 1e-10 of the speeds cannot be resolved by a collision
         let v_eps = 1e-10 * (vi.abs().max() + vj.abs().max());
         contact_time(a0, a1, a2, d, g.dt - t, v_eps).map(|s| t + s)
+    }
+
+    /// Queues the first hit of particle `i` on the obstacle after step time `t` (with its
+    /// real radius: probe particles hit the body as real ones do).
+    fn predict_wall(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+    ) {
+        let Some(ob) = ctx.obstacle else { return };
+        Work::add(&ctx.env.work.wall_queries, 1);
+        let a = ctx.env.species.get(p.species[i]).radius;
+        // quick rejection: the path's box against the body's
+        let b = &self.bx[i];
+        let ab = ob.aabb();
+        let apart = (0..3).any(|k| {
+            b.lo[k] as f64 + self.origin[k] > ab.max[k] + a
+                || b.hi[k] as f64 + self.origin[k] < ab.min[k] - a
+        });
+        if apart {
+            return;
+        }
+        let seg = paths.segments[i].shifted(t - self.t0[i]);
+        if let Some(hit) = ob.first_hit(&seg, a, ctx.dt - t) {
+            self.heap.push(Event {
+                t: t + hit.s,
+                i: i as u32,
+                j: WALL,
+                ci: self.count[i],
+                cj: 0,
+            });
+        }
+    }
+
+    /// Bounces particle `i` on the obstacle at step time `t` and gives it its new path.
+    fn hit_wall(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        i: usize,
+        t: f64,
+    ) {
+        let (ob, wall) = (
+            ctx.obstacle.expect("obstacle"),
+            ctx.wall.expect("wall model"),
+        );
+        let (x, v, w, temp) = self.state_at(ctx, p, paths, i, t);
+        let hit = WallHit {
+            s: 0.0,
+            center: x,
+            point: ob.closest_point(&x),
+            normal: ob.normal_at(&x),
+        };
+        let st = ParticleState {
+            pos: x,
+            vel: v,
+            omega: w,
+            temp,
+            species: p.species[i],
+        };
+        let (v2, w2, ev) = walls::bounce(wall, &ctx.env, &st, &hit, ctx.time + t, i, p.weight);
+        ctx.log.wall(ev);
+        self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
 
     /// The state of particle `i` at step time `t` along its current path: position from

@@ -1,0 +1,222 @@
+//! `surface`: what the particles deliver to the obstacle, per band of polar angle theta
+//! from the stagnation point (the paper's figures 5 to 9), written to `surface.csv`:
+//!
+//! `theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real`
+//!
+//! - `area`: the band's surface (m^2);
+//! - `impacts`: computational impacts in the sampling window;
+//! - `intensity`: real impacts per unit area and time over the free-stream flux
+//!   N_inf = n V_inf;
+//! - `normal_velocity`: mean normal impact speed (weighted by real impacts) over V_inf;
+//! - `energy_flux`: kinetic energy delivered per unit area and time, sum of (1/2) m v^2
+//!   over real impacts, over Q_inf = (1/2) rho_p,inf V_inf^3;
+//! - `impacts_real`: real impacts (F-weighted).
+//!
+//! Sampling runs from `start` (s) to the end of the run. Pair collisions are counted near
+//! the surface (distance d <= `near` R) and away from it (the paper's figure 8), into
+//! `summary.json` as `collisions_near_surface` and `collisions_away` (computational) and
+//! their `_real` twins.
+
+use dusty_core::build::{BuildCtx, FreeStream, ParamError};
+use dusty_core::output::OutputDir;
+use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs};
+use dusty_core::units::{Angle, Ratio, Time};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+fn bands() -> u32 {
+    18
+}
+fn ninety() -> Angle {
+    Angle::new(std::f64::consts::FRAC_PI_2)
+}
+fn zero() -> Time {
+    Time::new(0.0)
+}
+fn near() -> Ratio {
+    Ratio::new(0.02)
+}
+
+/// Config of `surface`.
+///
+/// ```toml
+/// [[diagnostics]]
+/// type = "surface"
+/// bands = 18            # bands of theta from 0 to max_angle
+/// max_angle = "90 deg"
+/// start = "50 us"       # sampling starts here (skip the transient)
+/// near = 0.02           # near-surface distance, in obstacle radii
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceConfig {
+    /// Number of bands.
+    #[serde(default = "bands")]
+    pub bands: u32,
+    /// Largest polar angle (rad).
+    #[serde(default = "ninety")]
+    pub max_angle: Angle,
+    /// Start of sampling (s).
+    #[serde(default = "zero")]
+    pub start: Time,
+    /// Distance from the surface, in reference lengths, below which a pair collision is
+    /// "near the surface".
+    #[serde(default = "near")]
+    pub near: Ratio,
+}
+
+#[typetag::serde(name = "surface")]
+impl DiagnosticConfig for SurfaceConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn Diagnostic>, ParamError> {
+        if !(1..=10_000).contains(&self.bands) {
+            return Err(ctx.error(
+                "bands",
+                format!("must lie in [1, 10000], got {}", self.bands),
+            ));
+        }
+        let max = ctx.within("max_angle", self.max_angle.si(), 1e-6, std::f64::consts::PI)?;
+        let free = ctx.scene.free_stream.ok_or_else(|| {
+            ctx.error(
+                "",
+                "needs a particle stream to normalise by: give a species an `inflow`",
+            )
+        })?;
+        if !ctx.scene.has_obstacle {
+            return Err(ctx.error("", "needs an [obstacle]"));
+        }
+        Ok(Box::new(Surface {
+            max,
+            start: ctx.non_negative("start", self.start.si())?,
+            near: ctx.non_negative("near", self.near.si())?,
+            free,
+            count: vec![0; self.bands as usize],
+            weight: vec![0.0; self.bands as usize],
+            vn: vec![0.0; self.bands as usize],
+            energy: vec![0.0; self.bands as usize],
+            areas: Vec::new(),
+            sampled: 0.0,
+            near_count: [0, 0],
+            near_real: [0.0, 0.0],
+        }))
+    }
+}
+dusty_core::register_plugin!(
+    Diagnostic,
+    "surface",
+    "surface.csv: impact intensity, normal velocity and energy flux per polar-angle band"
+);
+
+/// The `surface` diagnostic.
+#[derive(Clone, Debug)]
+pub struct Surface {
+    max: f64,
+    start: f64,
+    near: f64,
+    free: FreeStream,
+    count: Vec<u64>,
+    weight: Vec<f64>,
+    vn: Vec<f64>,
+    energy: Vec<f64>,
+    areas: Vec<f64>,
+    sampled: f64,
+    /// pair collisions near, away (computational and real)
+    near_count: [u64; 2],
+    near_real: [f64; 2],
+}
+
+impl Diagnostic for Surface {
+    fn needs(&self) -> Needs {
+        Needs {
+            pair_events: true,
+            wall_events: true,
+            totals: false,
+        }
+    }
+
+    fn record(&mut self, frame: &Frame<'_>) {
+        let Some(ob) = frame.obstacle else { return };
+        let nb = self.count.len();
+        if self.areas.is_empty() {
+            self.areas = (0..nb)
+                .map(|b| {
+                    let lo = self.max * b as f64 / nb as f64;
+                    ob.band_area(lo, lo + self.max / nb as f64)
+                })
+                .collect();
+        }
+        if frame.step == 0 {
+            return;
+        }
+        let t1 = frame.time;
+        let t0 = t1 - frame.dt;
+        self.sampled += (t1 - t0.max(self.start)).max(0.0);
+        for e in &frame.log.walls {
+            if e.time < self.start {
+                continue;
+            }
+            let th = ob.polar_angle(&e.point);
+            if th >= self.max {
+                continue;
+            }
+            let b = ((th / self.max * nb as f64) as usize).min(nb - 1);
+            self.count[b] += 1;
+            self.weight[b] += e.weight;
+            self.vn[b] += e.weight * e.normal_speed;
+            self.energy[b] += e.weight * 0.5 * e.mass * e.speed * e.speed;
+        }
+        let limit = self.near * ob.reference_length();
+        for e in &frame.log.pairs {
+            if e.time < self.start {
+                continue;
+            }
+            let k = usize::from(ob.signed_distance(&e.position) > limit);
+            self.near_count[k] += 1;
+            self.near_real[k] += frame.particles.weight;
+        }
+    }
+
+    fn write(&self, out: &OutputDir) -> std::io::Result<()> {
+        let nb = self.count.len();
+        let n_inf = self.free.impact_flux();
+        let q_inf = self.free.energy_flux();
+        let v_inf = self.free.velocity.norm();
+        let t = self.sampled.max(f64::MIN_POSITIVE);
+        let rows: Vec<Vec<f64>> = (0..nb)
+            .map(|b| {
+                let lo = self.max * b as f64 / nb as f64;
+                let a = self.areas.get(b).copied().unwrap_or(f64::NAN);
+                let w = self.weight[b];
+                vec![
+                    lo.to_degrees(),
+                    (lo + self.max / nb as f64).to_degrees(),
+                    a,
+                    self.count[b] as f64,
+                    w / (a * t) / n_inf,
+                    if w > 0.0 { self.vn[b] / w / v_inf } else { 0.0 },
+                    self.energy[b] / (a * t) / q_inf,
+                    w,
+                ]
+            })
+            .collect();
+        out.write_csv(
+            "surface.csv",
+            "theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real",
+            &rows,
+        )
+    }
+
+    fn summary(&self, s: &mut serde_json::Map<String, serde_json::Value>) {
+        s.insert("collisions_near_surface".into(), json!(self.near_count[0]));
+        s.insert("collisions_away".into(), json!(self.near_count[1]));
+        s.insert(
+            "collisions_near_surface_real".into(),
+            json!(self.near_real[0]),
+        );
+        s.insert("collisions_away_real".into(), json!(self.near_real[1]));
+        s.insert("surface_sampled_time".into(), json!(self.sampled));
+        s.insert(
+            "surface_impacts".into(),
+            json!(self.count.iter().sum::<u64>()),
+        );
+    }
+}

@@ -1,0 +1,401 @@
+//! `shock_layer`: an analytic approximation of the supersonic flow around a sphere.
+//!
+//! The stream runs along +x at Mach M; the sphere of radius R sits at `center`.
+//!
+//! 1. The bow shock is Billig's correlation (Billig 1967; Anderson, *Hypersonic and
+//!    High-Temperature Gas Dynamics*, eqs. 5.36-5.38): standoff Delta/R = 0.143 exp(3.24/M^2),
+//!    shock radius at the axis R_c/R = 1.143 exp(0.54/(M - 1)^1.2), and the hyperbola
+//!    x(y) = R + Delta - R_c cot^2(beta) [sqrt(1 + y^2 tan^2(beta) / R_c^2) - 1],
+//!    beta = asin(1/M), x measured from the centre towards the stream, y from the axis.
+//! 2. Upstream of it the gas is the free stream. Just behind it the state follows from the
+//!    oblique-shock (Rankine-Hugoniot) relations for the local shock inclination: the normal
+//!    Mach number M sin(sigma) sets the jumps, the tangential velocity is kept.
+//! 3. Between shock and body, along the ray from the centre through a point, with
+//!    xi = (|P - c| - R) / (rho_s - R) in [0, 1] the fraction of the way from body (0) to
+//!    shock (1): the velocity is u = xi u_s + (1 - xi) u_t, where u_s is the post-shock
+//!    velocity of that ray and u_t its part tangent to the sphere at P (so the flow cannot
+//!    enter the body, stops at the stagnation point, and turns along the surface; on the
+//!    stagnation line the velocity falls linearly to zero, as in constant-density
+//!    shock-layer theory). Total enthalpy is conserved, T = T_0 - |u|^2 / (2 c_p), and the
+//!    pressure follows isentropically from the post-shock total pressure p_0s of the ray,
+//!    p = p_0s (T/T_0)^(gamma/(gamma - 1)); so the state is continuous from the shock to
+//!    the body, with the Rayleigh pitot pressure at the stagnation point.
+//!
+//! Limits: no boundary layer, no entropy layer, no wake. Points downstream of the sphere's
+//! equatorial plane take the state of the equatorial ray at their distance from the
+//! centre (a rough continuation); points inside the body take the stagnation state.
+//! The post-shock states are tabulated over 2049 ray angles from 0 to 90 degrees and
+//! interpolated linearly.
+
+use dusty_core::Vec3;
+use dusty_core::air;
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::plugin::{GasField, GasFieldConfig, GasState};
+use dusty_core::units::{Length, Pressure, Ratio, SpecificHeat, Temperature};
+use serde::{Deserialize, Serialize};
+
+fn gamma() -> Ratio {
+    Ratio::new(air::GAMMA)
+}
+fn r_air() -> SpecificHeat {
+    SpecificHeat::new(air::R_AIR)
+}
+fn prandtl() -> Ratio {
+    Ratio::new(air::PRANDTL)
+}
+
+/// Config of `shock_layer`.
+///
+/// ```toml
+/// [gas]
+/// type = "shock_layer"
+/// altitude = "10 km"
+/// mach = 6.0
+/// radius = "3 cm"        # the sphere's
+/// center = [0, 0, 0]
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShockLayerConfig {
+    /// Geopotential altitude in the ISA (m), instead of temperature and pressure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude: Option<Length>,
+    /// Free-stream temperature (K).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature: Option<Temperature>,
+    /// Free-stream pressure (Pa).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<Pressure>,
+    /// Free-stream Mach number, above 1.
+    pub mach: Ratio,
+    /// The sphere's radius R (m).
+    pub radius: Length,
+    /// The sphere's centre (m).
+    #[serde(default)]
+    pub center: [Length; 3],
+    /// Ratio of specific heats.
+    #[serde(default = "gamma")]
+    pub gamma: Ratio,
+    /// Specific gas constant (J/(kg K)).
+    #[serde(default = "r_air")]
+    pub gas_constant: SpecificHeat,
+    /// Prandtl number.
+    #[serde(default = "prandtl")]
+    pub prandtl: Ratio,
+}
+
+#[typetag::serde(name = "shock_layer")]
+impl GasFieldConfig for ShockLayerConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+        let gamma = self.gamma.si();
+        if gamma <= 1.0 {
+            return Err(ctx.error("gamma", format!("must exceed 1, got {gamma}")));
+        }
+        let r = ctx.positive("gas_constant", self.gas_constant.si())?;
+        let pr = ctx.positive("prandtl", self.prandtl.si())?;
+        let mach = self.mach.si();
+        if mach <= 1.05 {
+            return Err(ctx.error(
+                "mach",
+                format!("must exceed 1.05 for a detached bow shock, got {mach}"),
+            ));
+        }
+        let (t, p) = match (self.altitude, self.temperature, self.pressure) {
+            (Some(h), None, None) => air::isa(h.si()).ok_or_else(|| {
+                ctx.error(
+                    "altitude",
+                    format!(
+                        "must lie in the standard atmosphere, -610 m to {} m",
+                        air::ISA_TOP
+                    ),
+                )
+            })?,
+            (None, Some(t), Some(p)) => (
+                ctx.positive("temperature", t.si())?,
+                ctx.positive("pressure", p.si())?,
+            ),
+            _ => {
+                return Err(ctx.error(
+                    "altitude",
+                    "give `altitude`, or `temperature` and `pressure`",
+                ));
+            }
+        };
+        let radius = ctx.positive("radius", self.radius.si())?;
+        let center = Vec3::from_fn(|k, _| self.center[k].si());
+        Ok(Some(Box::new(ShockLayer::new(
+            t, p, mach, gamma, r, pr, radius, center,
+        ))))
+    }
+}
+dusty_core::register_plugin!(
+    GasField,
+    "shock_layer",
+    "analytic flow around a sphere: Billig's bow shock, oblique-shock jumps, a smooth subsonic layer"
+);
+
+/// Post-shock conditions on one ray from the centre.
+#[derive(Clone, Copy, Debug, Default)]
+struct RayState {
+    /// Distance from the centre to the shock along the ray (m).
+    rho_s: f64,
+    /// Post-shock velocity, axial and radial components (m/s).
+    ux: f64,
+    ur: f64,
+    /// Post-shock total pressure (Pa).
+    p0: f64,
+}
+
+/// The analytic shock-layer field.
+#[derive(Clone, Debug)]
+pub struct ShockLayer {
+    free: GasState,
+    center: Vec3,
+    radius: f64,
+    gamma: f64,
+    r: f64,
+    pr: f64,
+    cp: f64,
+    t0: f64,
+    /// Billig's standoff Delta (m), shock radius R_c (m), and beta.
+    standoff: f64,
+    rc: f64,
+    beta: f64,
+    table: Vec<RayState>,
+}
+
+const TABLE: usize = 2049;
+
+impl ShockLayer {
+    /// The field for a free stream at `t` (K), `p` (Pa), Mach `mach` along +x, perfect gas
+    /// (gamma, R, Pr), around a sphere of `radius` at `center`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        t: f64,
+        p: f64,
+        mach: f64,
+        gamma: f64,
+        r: f64,
+        pr: f64,
+        radius: f64,
+        center: Vec3,
+    ) -> Self {
+        let mut free = air::perfect_gas(t, p, Vec3::zeros(), gamma, r, pr, air::sutherland(t));
+        free.velocity = Vec3::new(mach * free.sound_speed, 0.0, 0.0);
+        let cp = gamma * r / (gamma - 1.0);
+        let v = free.velocity.x;
+        let t0 = t + v * v / (2.0 * cp);
+        let standoff = radius * 0.143 * (3.24 / (mach * mach)).exp();
+        let rc = radius * 1.143 * (0.54 / (mach - 1.0).powf(1.2)).exp();
+        let beta = (1.0 / mach).asin();
+        let mut s = Self {
+            free,
+            center,
+            radius,
+            gamma,
+            r,
+            pr,
+            cp,
+            t0,
+            standoff,
+            rc,
+            beta,
+            table: Vec::new(),
+        };
+        s.table = (0..TABLE)
+            .map(|k| s.ray(0.5 * std::f64::consts::PI * k as f64 / (TABLE - 1) as f64))
+            .collect();
+        s
+    }
+
+    /// The shock's distance upstream of the centre at distance `y` from the axis (m), and
+    /// its slope d/dy.
+    fn shock_x(&self, y: f64) -> (f64, f64) {
+        let cot2 = 1.0 / self.beta.tan().powi(2);
+        let tan2 = self.beta.tan().powi(2);
+        let q = (1.0 + y * y * tan2 / (self.rc * self.rc)).sqrt();
+        let x = self.radius + self.standoff - self.rc * cot2 * (q - 1.0);
+        let dx = -self.rc * cot2 * (y * tan2 / (self.rc * self.rc)) / q;
+        (x, dx)
+    }
+
+    /// The bow shock's standoff distance on the axis, Delta (m).
+    pub fn standoff(&self) -> f64 {
+        self.standoff
+    }
+
+    /// Post-shock state of the ray at angle `theta` from the stagnation direction (-x).
+    fn ray(&self, theta: f64) -> RayState {
+        // ray direction: axial -cos(theta), radial sin(theta); the shock point solves
+        // rho cos(theta) = x_shock(rho sin(theta)) (bisection: g is decreasing)
+        let (c, s) = (theta.cos(), theta.sin());
+        let g = |rho: f64| rho * c - self.shock_x(rho * s).0;
+        let (mut lo, mut hi) = (0.0, self.radius + self.standoff);
+        while g(hi) < 0.0 {
+            hi *= 2.0;
+            if hi > 1e6 * self.radius {
+                break;
+            }
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let rho_s = 0.5 * (lo + hi);
+        let (_, dxdy) = self.shock_x(rho_s * s);
+        // shock tangent in the meridian plane (axial, radial), pointing away from the axis:
+        // the shock's axial position is c_x - x(y), so d(axial)/dy = -dxdy >= 0
+        let tangent = Vec3::new(-dxdy, 1.0, 0.0).normalize();
+        let normal = Vec3::new(1.0, dxdy, 0.0).normalize(); // downstream
+        let v = self.free.velocity.x;
+        let (vn, vt) = (v * normal.x, v * tangent.x);
+        let mn = vn / self.free.sound_speed;
+        let (ux, ur, p2, t2) = if mn > 1.0 {
+            let j = air::normal_shock(mn, self.gamma);
+            let u = (vn / j.density_ratio) * normal + vt * tangent;
+            (
+                u.x,
+                u.y,
+                self.free.pressure * j.pressure_ratio,
+                self.free.temperature * j.temperature_ratio,
+            )
+        } else {
+            (v, 0.0, self.free.pressure, self.free.temperature)
+        };
+        let p0 = p2 * (self.t0 / t2).powf(self.gamma / (self.gamma - 1.0));
+        RayState { rho_s, ux, ur, p0 }
+    }
+
+    fn lookup(&self, theta: f64) -> RayState {
+        let x = theta.clamp(0.0, 0.5 * std::f64::consts::PI) / (0.5 * std::f64::consts::PI)
+            * (TABLE - 1) as f64;
+        let k = (x as usize).min(TABLE - 2);
+        let f = x - k as f64;
+        let (a, b) = (&self.table[k], &self.table[k + 1]);
+        RayState {
+            rho_s: a.rho_s + f * (b.rho_s - a.rho_s),
+            ux: a.ux + f * (b.ux - a.ux),
+            ur: a.ur + f * (b.ur - a.ur),
+            p0: a.p0 + f * (b.p0 - a.p0),
+        }
+    }
+
+    /// The state at one point.
+    pub fn at(&self, p: &Vec3) -> GasState {
+        let d = p - self.center;
+        let y = (d.y * d.y + d.z * d.z).sqrt();
+        // upstream of the shock: free stream
+        if d.x < -self.shock_x(y).0 {
+            return self.free;
+        }
+        let dist = d.norm();
+        let theta = if dist > 0.0 {
+            (-d.x / dist).clamp(-1.0, 1.0).acos()
+        } else {
+            0.0
+        };
+        let ray = self.lookup(theta);
+        let er = if y > 0.0 {
+            Vec3::new(0.0, d.y / y, d.z / y)
+        } else {
+            Vec3::zeros()
+        };
+        let u = if dist <= self.radius {
+            Vec3::zeros()
+        } else {
+            let xi = ((dist - self.radius) / (ray.rho_s - self.radius)).clamp(0.0, 1.0);
+            let us = Vec3::new(ray.ux, 0.0, 0.0) + ray.ur * er;
+            let e = d / dist;
+            let ut = us - us.dot(&e) * e;
+            xi * us + (1.0 - xi) * ut
+        };
+        let t = (self.t0 - u.norm_squared() / (2.0 * self.cp)).max(1e-3 * self.t0);
+        let pres = ray.p0 * (t / self.t0).powf(self.gamma / (self.gamma - 1.0));
+        let mut s = air::perfect_gas(t, pres, u, self.gamma, self.r, self.pr, air::sutherland(t));
+        s.velocity = u;
+        s
+    }
+}
+
+impl GasField for ShockLayer {
+    fn sample(&self, points: &[Vec3], out: &mut [GasState]) {
+        for (p, o) in points.iter().zip(out.iter_mut()) {
+            *o = self.at(p);
+        }
+    }
+
+    fn free_stream(&self) -> GasState {
+        self.free
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn m6() -> ShockLayer {
+        let (t, p) = air::isa(10_000.0).unwrap();
+        ShockLayer::new(t, p, 6.0, 1.4, air::R_AIR, 0.72, 0.03, Vec3::zeros())
+    }
+
+    #[test]
+    fn billig_standoff_and_normal_shock_on_the_axis() {
+        let f = m6();
+        // physics.md: Delta = 4.69 mm
+        assert!((f.standoff() - 4.69e-3).abs() < 0.01e-3, "{}", f.standoff());
+        let behind = f.at(&Vec3::new(-0.03 - 4.68e-3, 0.0, 0.0));
+        let ahead = f.at(&Vec3::new(-0.03 - 4.70e-3, 0.0, 0.0));
+        assert_eq!(ahead, f.free_stream());
+        // just behind the shock: Rankine-Hugoniot at M = 6 (physics.md)
+        assert!(
+            (behind.velocity.x / 341.1 - 1.0).abs() < 0.01,
+            "{:?}",
+            behind.velocity
+        );
+        assert!((behind.temperature / (7.9406 * 223.15) - 1.0).abs() < 0.01);
+        assert!((behind.density / (5.2683 * 0.41271) - 1.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn stagnation_point_has_pitot_pressure_and_no_velocity() {
+        let f = m6();
+        let s = f.at(&Vec3::new(-0.03 - 1e-12, 0.0, 0.0));
+        assert!(s.velocity.norm() < 1e-6);
+        // physics.md: T0 = 1829.8 K, p0 = 1.2376 MPa
+        assert!((s.temperature - 1829.8).abs() < 1.0, "{}", s.temperature);
+        assert!((s.pressure / 1.2376e6 - 1.0).abs() < 2e-3, "{}", s.pressure);
+    }
+
+    #[test]
+    fn the_flow_does_not_enter_the_body_and_turns_along_it() {
+        let f = m6();
+        for deg in [10.0f64, 30.0, 60.0, 85.0] {
+            let th = deg.to_radians();
+            let e = Vec3::new(-th.cos(), th.sin(), 0.0);
+            let s = f.at(&(0.030_000_01 * e));
+            assert!(
+                s.velocity.dot(&e).abs() < 1e-3 * s.velocity.norm().max(1.0),
+                "{deg}: {:?}",
+                s.velocity
+            );
+            assert!(s.velocity.y > 0.0, "{deg}: flows away from the axis");
+        }
+    }
+
+    #[test]
+    fn the_state_is_continuous_inside_the_layer() {
+        let f = m6();
+        let mut last = f.at(&Vec3::new(-0.0301, 0.004, 0.0));
+        for k in 1..100 {
+            let p = Vec3::new(-0.0301 - 4.4e-3 * k as f64 / 100.0, 0.004, 0.0);
+            let s = f.at(&p);
+            assert!((s.velocity - last.velocity).norm() < 20.0, "{k}");
+            assert!((s.temperature - last.temperature).abs() < 40.0, "{k}");
+            last = s;
+        }
+    }
+}

@@ -1,0 +1,129 @@
+//! `sphere`: a sphere of radius R at `center`. A particle of radius a touches it when its
+//! centre is at R + a from the sphere's centre: the contact time on the path
+//! r(s) = r0 + r1 s + r2 s^2 is the first root of |r(s) - c|^2 = (R + a)^2 with the
+//! particle approaching, found by the same solver as pair contacts (stable quadratic for
+//! straight paths, bracketed quartic for curved ones), exact to rounding, and a tangent
+//! path is no hit.
+//!
+//! Polar angles are measured from the stagnation point c - R x (the stream runs along +x):
+//! theta = acos(-(p - c).x / |p - c|); the band between theta1 and theta2 has the area
+//! 2 pi R^2 (cos theta1 - cos theta2).
+
+use crate::collisions::dem::contact_time;
+use dusty_core::Vec3;
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::math::Aabb;
+use dusty_core::plugin::{
+    Obstacle, ObstacleConfig, ObstacleParts, Segment, WallHit, WallModelConfig,
+};
+use dusty_core::registry::Plugin;
+use dusty_core::units::Length;
+use serde::{Deserialize, Serialize};
+
+/// Config of `sphere`.
+///
+/// ```toml
+/// [obstacle]
+/// type = "sphere"
+/// radius = "3 cm"
+/// center = [0, 0, 0]
+/// wall = { type = "restitution", normal = 0.5, tangential = 1.0 }
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereConfig {
+    /// Radius R (m).
+    pub radius: Length,
+    /// Centre (m).
+    #[serde(default)]
+    pub center: [Length; 3],
+    /// What a hit does.
+    pub wall: Plugin<dyn WallModelConfig>,
+}
+
+#[typetag::serde(name = "sphere")]
+impl ObstacleConfig for SphereConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<ObstacleParts, ParamError> {
+        let radius = ctx.positive("radius", self.radius.si())?;
+        let center = Vec3::from_fn(|k, _| self.center[k].si());
+        let wall = self.wall.build(&ctx.child("wall"))?;
+        Ok(ObstacleParts {
+            body: Box::new(SphereObstacle { center, radius }),
+            wall,
+        })
+    }
+}
+dusty_core::register_plugin!(
+    Obstacle,
+    "sphere",
+    "a sphere: radius, center; exact contact times"
+);
+
+/// A sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphereObstacle {
+    /// Centre (m).
+    pub center: Vec3,
+    /// Radius (m).
+    pub radius: f64,
+}
+
+impl Obstacle for SphereObstacle {
+    fn first_hit(&self, seg: &Segment, radius: f64, s_max: f64) -> Option<WallHit> {
+        let a0 = seg.r0 - self.center;
+        let v_eps = 1e-10 * seg.r1.norm();
+        let s = contact_time(a0, seg.r1, seg.r2, self.radius + radius, s_max, v_eps)?;
+        let center = seg.position(s);
+        let d = center - self.center;
+        let normal = d / d.norm();
+        Some(WallHit {
+            s,
+            center,
+            point: self.center + self.radius * normal,
+            normal,
+        })
+    }
+
+    fn signed_distance(&self, point: &Vec3) -> f64 {
+        (point - self.center).norm() - self.radius
+    }
+
+    fn closest_point(&self, point: &Vec3) -> Vec3 {
+        self.center + self.radius * self.normal_at(point)
+    }
+
+    fn normal_at(&self, point: &Vec3) -> Vec3 {
+        let d = point - self.center;
+        let n = d.norm();
+        if n == 0.0 { -Vec3::x() } else { d / n }
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb::new(
+            self.center - Vec3::repeat(self.radius),
+            self.center + Vec3::repeat(self.radius),
+        )
+    }
+
+    fn volume(&self) -> f64 {
+        4.0 / 3.0 * std::f64::consts::PI * self.radius.powi(3)
+    }
+
+    fn reference_length(&self) -> f64 {
+        self.radius
+    }
+
+    fn polar_angle(&self, point: &Vec3) -> f64 {
+        let d = point - self.center;
+        let n = d.norm();
+        if n == 0.0 {
+            0.0
+        } else {
+            (-d.x / n).clamp(-1.0, 1.0).acos()
+        }
+    }
+
+    fn band_area(&self, lo: f64, hi: f64) -> f64 {
+        2.0 * std::f64::consts::PI * self.radius * self.radius * (lo.cos() - hi.cos())
+    }
+}

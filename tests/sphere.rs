@@ -1,0 +1,279 @@
+//! The sphere scene: exact wall contact times, no particle inside the body for any
+//! method, inflow, and the impact statistics that ballistic particles must give.
+
+mod common;
+use common::{scratch, simulation, write_case};
+use dusty::Vec3;
+use dusty::plugin::{Obstacle, Segment};
+use dusty::plugins::obstacles::SphereObstacle;
+use proptest::prelude::*;
+
+const R: f64 = 0.03;
+
+/// The contact time of a straight path with the inflated sphere, from the impact
+/// parameter: s = (-(a0.e) - sqrt(D^2 - b^2)) / |v| with b = |a0 x e|, e = v / |v|.
+fn analytic(r0: Vec3, v: Vec3, d: f64) -> Option<f64> {
+    let e = v.normalize();
+    let along = -r0.dot(&e);
+    let b2 = r0.cross(&e).norm_squared();
+    if along <= 0.0 || b2 >= d * d {
+        return None;
+    }
+    Some((along - (d * d - b2).sqrt()) / v.norm())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 5000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn straight_contact_times_are_exact(
+        x in -0.2f64..-0.04, y in -0.05f64..0.05, z in -0.05f64..0.05,
+        speed in 10.0f64..3000.0, a in 1e-7f64..1e-4,
+        dir in (0.0f64..0.3, 0.0f64..1.0),
+    ) {
+        let sphere = SphereObstacle { center: Vec3::zeros(), radius: R };
+        let r0 = Vec3::new(x, y, z);
+        // aimed roughly at the sphere
+        let v = speed * (-r0.normalize() + 0.3 * dusty::math::unit_from_uniform(dir.0, dir.1)).normalize();
+        let got = sphere.first_hit(&Segment::linear(r0, v), a, 1.0).map(|h| h.s);
+        let want = analytic(r0, v, R + a);
+        match (got, want) {
+            (Some(g), Some(w)) => prop_assert!((g - w).abs() <= 1e-12 * w, "{} vs {}", g, w),
+            (None, None) => {}
+            _ => {
+                // only tangent paths may disagree, at the last bits of the impact parameter
+                let e = v.normalize();
+                let b = r0.cross(&e).norm();
+                prop_assert!((b - (R + a)).abs() < 1e-12 * R, "{:?} vs {:?}", got, want);
+            }
+        }
+    }
+
+    #[test]
+    fn grazing_contacts_are_exact(off in 1e-7f64..1e-3, x in -0.2f64..-0.05, speed in 100.0f64..2000.0) {
+        // impact parameter D (1 - off): a hit close to tangency (off = 1e-7 is 3 nm from it)
+        let sphere = SphereObstacle { center: Vec3::zeros(), radius: R };
+        let a = 5e-6;
+        let d = R + a;
+        let r0 = Vec3::new(x, d * (1.0 - off), 0.0);
+        let v = Vec3::new(speed, 0.0, 0.0);
+        let hit = sphere.first_hit(&Segment::linear(r0, v), a, 1.0).unwrap();
+        let w = analytic(r0, v, d).unwrap();
+        prop_assert!((hit.s - w).abs() <= 1e-12 * w, "{} vs {}", hit.s, w);
+        prop_assert!(((hit.center - sphere.center).norm() - d).abs() < 1e-12 * d);
+        // tangent (to the last bits) and beyond: no hit
+        let miss = Vec3::new(x, d * (1.0 + 1e-13), 0.0);
+        prop_assert!(sphere.first_hit(&Segment::linear(miss, v), a, 1.0).is_none());
+    }
+
+    #[test]
+    fn curved_contact_times_match_a_fine_bisection(
+        x in -0.1f64..-0.04, y in -0.03f64..0.03, g in -1e7f64..1e7,
+    ) {
+        let sphere = SphereObstacle { center: Vec3::zeros(), radius: R };
+        let a = 5e-6;
+        let seg = Segment { r0: Vec3::new(x, y, 0.0), r1: Vec3::new(1500.0, 0.0, 0.0), r2: Vec3::new(0.0, g, 0.0) };
+        let f = |s: f64| (seg.position(s) - sphere.center).norm() - (R + a);
+        let s_max = 1e-4;
+        match sphere.first_hit(&seg, a, s_max) {
+            Some(h) => {
+                prop_assert!(f(h.s).abs() < 1e-13, "distance at the hit {}", f(h.s));
+                // nothing earlier: sampled finely, the path stays outside before the hit
+                for k in 0..2000 {
+                    let s = h.s * k as f64 / 2000.0;
+                    prop_assert!(f(s) > -1e-13, "inside at {} before the hit at {}", s, h.s);
+                }
+            }
+            None => {
+                for k in 0..=4000 {
+                    let s = s_max * k as f64 / 4000.0;
+                    prop_assert!(f(s) > -1e-9, "missed a hit near {}", s);
+                }
+            }
+        }
+    }
+}
+
+fn sphere_case(collisions: &str, gas: &str, steps: u64, extra: &str) -> String {
+    format!(
+        r#"
+[run]
+dt = "0.1 us"
+steps = {steps}
+
+[domain]
+type = "box"
+min = ["-4 cm", "-4 cm", "-4 cm"]
+max = ["2 cm", "4 cm", "4 cm"]
+faces = {{ x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }}
+
+[particles]
+material = {{ density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }}
+diameter = "10 um"
+inflow = {{ volume_fraction = 1e-4 }}
+
+{gas}
+
+[collisions]
+{collisions}
+
+[obstacle]
+type = "sphere"
+radius = "3 cm"
+wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
+
+[output]
+every = {steps}
+
+{extra}
+"#
+    )
+}
+
+const SHOCK: &str = "[gas]\ntype = \"shock_layer\"\naltitude = \"10 km\"\nmach = 6.0\nradius = \"3 cm\"\n[forces]\ndrag = { type = \"henderson\" }";
+
+#[test]
+fn no_particle_is_ever_inside_the_body() {
+    let methods = [
+        "type = \"none\"\nfactor = 20000",
+        "type = \"dem_probe\"\nfactor = 20000\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
+        "type = \"dsmc_ntc\"\nfactor = 20000\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }\ncell_size = \"4 mm\"",
+    ];
+    for (k, m) in methods.iter().enumerate() {
+        let dir = scratch(&format!("sphere_inside_{k}"));
+        let path = write_case(&dir, "case.toml", &sphere_case(m, SHOCK, 400, ""));
+        let mut sim = simulation(&path, &dir.join("out"));
+        let a = 5e-6;
+        let mut worst = f64::INFINITY;
+        while !sim.done() {
+            sim.step().unwrap();
+            for p in &sim.particles.pos {
+                worst = worst.min(p.norm() - (R + a));
+            }
+        }
+        assert!(
+            sim.counts.wall_collisions > 1000,
+            "{m}: {} hits",
+            sim.counts.wall_collisions
+        );
+        assert!(worst >= -1e-12 * R, "{m}: a particle {worst:e} m inside");
+    }
+}
+
+#[test]
+fn inflow_enters_at_the_exact_mean_rate_without_a_gap() {
+    // No obstacle, no gas: a box fed through x_min at 100 m/s; after 40 steps the particles
+    // fill x_min..x_min + 40 v dt uniformly, and their number is rate * t within one.
+    let text = r#"
+[run]
+dt = "1 us"
+steps = 40
+
+[domain]
+type = "box"
+min = [0, 0, 0]
+max = [0.01, 0.002, 0.002]
+faces = { x_min = "inflow", x_max = "outflow", y = "periodic", z = "periodic" }
+
+[particles]
+material = { density = 3987.0, heat_capacity = 753.0 }
+diameter = "10 um"
+inflow = { volume_fraction = 1e-3, velocity = [100.0, 0, 0] }
+"#;
+    let dir = scratch("sphere_inflow");
+    let path = write_case(&dir, "case.toml", text);
+    let mut sim = simulation(&path, &dir.join("out"));
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    let vp = std::f64::consts::PI * 1e-15 / 6.0;
+    let rate = 1e-3 / vp * 100.0 * 0.002 * 0.002; // per second
+    let want = rate * 40e-6;
+    let n = sim.particles.len() as f64;
+    assert!((n - want).abs() <= 1.0, "{n} particles, expected {want}");
+    // uniform in x over the 4 mm filled: 8 slices, chi-square with 7 dof below 24.3
+    let mut bins = [0.0; 8];
+    for p in &sim.particles.pos {
+        assert!(p.x >= 0.0 && p.x <= 4e-3 + 1e-12, "{}", p.x);
+        bins[((p.x / 0.5e-3) as usize).min(7)] += 1.0;
+    }
+    let e = n / 8.0;
+    let chi2: f64 = bins.iter().map(|b| (b - e) * (b - e) / e).sum();
+    assert!(chi2 < 24.3, "{bins:?}");
+}
+
+/// Ballistic particles (the gas moving with them: no drag) on a sphere: a band
+/// [t1, t2] of polar angle receives the flux n V cos(theta) over its area, so
+/// intensity = (cos t1 + cos t2) / 2, and every particle arrives at speed V with normal
+/// component V cos(theta): normal_velocity = (2/3) (c1^3 - c2^3) / (c1^2 - c2^2), and
+/// energy_flux = intensity (derived). Checked within 4 standard errors of the samples.
+#[test]
+fn ballistic_particles_give_the_ballistic_impact_statistics() {
+    let gas = "[gas]\ntype = \"uniform\"\naltitude = \"10 km\"\nvelocity = [\"1796.8 m/s\", 0, 0]";
+    // the first particles reach the equator (x = 0, 4 cm from the inflow) after 22 us
+    let extra = "[[diagnostics]]\ntype = \"surface\"\nstart = \"24 us\"\nbands = 9";
+    let dir = scratch("sphere_ballistic");
+    let path = write_case(
+        &dir,
+        "case.toml",
+        &sphere_case("type = \"none\"\nfactor = 400", gas, 420, extra),
+    );
+    let out = dir.join("out");
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.clone()),
+        seed: None,
+    };
+    dusty::run(&path, &opts).unwrap();
+    let text = std::fs::read_to_string(out.join("surface.csv")).unwrap();
+    for line in text.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let (c1, c2) = (f[0].to_radians().cos(), f[1].to_radians().cos());
+        let count = f[3];
+        let intensity = 0.5 * (c1 + c2);
+        let vn = 2.0 / 3.0 * (c1.powi(3) - c2.powi(3)) / (c1 * c1 - c2 * c2);
+        let tol = 4.0 / count.sqrt();
+        assert!(count > 500.0, "{line}");
+        assert!(
+            (f[4] / intensity - 1.0).abs() < tol,
+            "intensity {line}: want {intensity}"
+        );
+        // the mean of cos(theta) over the band's impacts: spread about (c1 - c2) / sqrt(12)
+        let tol_vn = 4.0 * (c1 - c2) / (12.0 * count).sqrt() + 1e-9;
+        assert!(
+            (f[5] - vn).abs() < tol_vn,
+            "normal velocity {line}: want {vn}"
+        );
+        assert!((f[6] / f[4] - 1.0).abs() < 1e-6, "energy flux {line}");
+    }
+}
+
+#[test]
+fn the_shock_layer_slows_particles_before_the_stagnation_point() {
+    let extra = "[[diagnostics]]\ntype = \"surface\"\nstart = \"12 us\"\nbands = 18";
+    let dir = scratch("sphere_shock");
+    let path = write_case(
+        &dir,
+        "case.toml",
+        &sphere_case("type = \"none\"\nfactor = 2000", SHOCK, 300, extra),
+    );
+    let out = dir.join("out");
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.clone()),
+        seed: None,
+    };
+    dusty::run(&path, &opts).unwrap();
+    let text = std::fs::read_to_string(out.join("surface.csv")).unwrap();
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    // mean normal impact speed in the first band (0-5 degrees) over V_inf
+    println!(
+        "stagnation band: normal speed / V_inf = {:.4} ({} impacts)",
+        first[5], first[3]
+    );
+    assert!(first[5] > 0.75 && first[5] < 0.9, "{}", first[5]);
+}
