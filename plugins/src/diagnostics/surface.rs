@@ -183,12 +183,12 @@ impl Diagnostic for Surface {
         let t = self.sampled.max(f64::MIN_POSITIVE);
         let rows: Vec<Vec<f64>> = (0..nb)
             .map(|b| {
-                let lo = self.max * b as f64 / nb as f64;
+                let deg = self.max.to_degrees();
                 let a = self.areas.get(b).copied().unwrap_or(f64::NAN);
                 let w = self.weight[b];
                 vec![
-                    lo.to_degrees(),
-                    (lo + self.max / nb as f64).to_degrees(),
+                    deg * b as f64 / nb as f64,
+                    deg * (b + 1) as f64 / nb as f64,
                     a,
                     self.count[b] as f64,
                     w / (a * t) / n_inf,
