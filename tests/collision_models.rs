@@ -22,6 +22,7 @@ fn info() -> SceneInfo {
         has_gas: false,
         has_obstacle: false,
         free_stream: None,
+        steady: false,
     }
 }
 

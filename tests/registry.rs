@@ -15,7 +15,7 @@ fn exact_plugin_names_per_kind() {
         (Kind::Integrator, &["exponential"]),
         (
             Kind::CollisionDetector,
-            &["none", "dem_exact", "dem_probe", "dsmc_ntc"],
+            &["none", "dem_exact", "dem_probe", "dsmc_ntc", "trajectories"],
         ),
         (Kind::NormalSampler, &["bird", "centers", "isotropic"]),
         (Kind::CollisionModel, &["hard_sphere"]),

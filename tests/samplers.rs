@@ -23,6 +23,7 @@ fn sampler(table: &str) -> Box<dyn NormalSampler> {
         has_gas: false,
         has_obstacle: false,
         free_stream: None,
+        steady: false,
     };
     cfg.build(&BuildCtx::new(
         "collisions.sampler",

@@ -277,3 +277,74 @@ fn the_shock_layer_slows_particles_before_the_stagnation_point() {
     );
     assert!(first[5] > 0.75 && first[5] < 0.9, "{}", first[5]);
 }
+
+/// The discrete trajectories method and an unsteady collisionless run of the same scene
+/// (shock layer, Henderson drag) give the same surface statistics: band by band within
+/// four standard errors of the unsteady counts plus the trajectories' own discretisation
+/// (one tube in the band's count), where both have enough impacts. Both are cut at the
+/// same horizon (42 us): rebounded particles that hover in the stagnation region and hit
+/// again and again for hundreds of microseconds (the trajectories take 250 us to leave)
+/// add 5 % to the intensity at 20-30 degrees in the full steady solution, which an
+/// unsteady run of 42 us cannot have yet.
+#[test]
+fn trajectories_agree_with_the_unsteady_collisionless_run() {
+    let surface = "[[diagnostics]]\ntype = \"surface\"\nstart = \"24 us\"\nbands = 9";
+    let read = |dir: &std::path::Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join("surface.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let dir = scratch("sphere_dtm");
+    let dtm = write_case(
+        &dir,
+        "dtm.toml",
+        &sphere_case(
+            "type = \"trajectories\"\ngrid = [160, 160]",
+            SHOCK,
+            420,
+            surface,
+        ),
+    );
+    let unsteady = write_case(
+        &dir,
+        "unsteady.toml",
+        &sphere_case("type = \"none\"\nfactor = 400", SHOCK, 420, surface),
+    );
+    let opts = |o: &str| dusty::runner::RunOptions {
+        out: Some(dir.join(o)),
+        seed: None,
+    };
+    let t = std::time::Instant::now();
+    let rd = dusty::run(&dtm, &opts("dtm")).unwrap();
+    let t_dtm = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    dusty::run(&unsteady, &opts("unsteady")).unwrap();
+    let t_unsteady = t.elapsed().as_secs_f64();
+    println!(
+        "trajectories {t_dtm:.2} s ({} steps), unsteady {t_unsteady:.2} s",
+        rd.summary["steps"]
+    );
+
+    let (a, b) = (read(&dir.join("dtm")), read(&dir.join("unsteady")));
+    let mut compared = 0;
+    for (x, y) in a.iter().zip(&b) {
+        if y[3] < 300.0 || x[3] < 50.0 {
+            continue;
+        }
+        compared += 1;
+        let tol = 4.0 / y[3].sqrt() + 1.0 / x[3];
+        assert!((x[4] / y[4] - 1.0).abs() < tol, "intensity {x:?} vs {y:?}");
+        assert!(
+            (x[5] / y[5] - 1.0).abs() < tol,
+            "normal velocity {x:?} vs {y:?}"
+        );
+        assert!(
+            (x[6] / y[6] - 1.0).abs() < tol,
+            "energy flux {x:?} vs {y:?}"
+        );
+    }
+    assert!(compared >= 6, "{compared} bands compared");
+}

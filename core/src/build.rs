@@ -72,6 +72,8 @@ pub struct SceneInfo {
     pub has_obstacle: bool,
     /// The particle stream at the inflow, if a species has one.
     pub free_stream: Option<FreeStream>,
+    /// Whether the method is steady (weights are rates, 1/s).
+    pub steady: bool,
 }
 
 /// Context handed to `build`: where in the case file the config sits, and the scene so far.

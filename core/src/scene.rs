@@ -134,6 +134,7 @@ impl Scene {
             has_gas: false,
             has_obstacle: case.obstacle.is_some(),
             free_stream: None,
+            steady: false,
         };
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let run = ctx0.child("run");
@@ -178,6 +179,7 @@ impl Scene {
             has_gas,
             has_obstacle: case.obstacle.is_some(),
             free_stream: None,
+            steady: false,
         };
 
         let domain = case
@@ -383,6 +385,7 @@ impl Scene {
 
         // Diagnostics, which may normalise by the free stream.
         info.free_stream = free;
+        info.steady = det_cfg.steady();
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
         let diagnostics = case
             .diagnostics

@@ -43,6 +43,23 @@ pub struct Simulation {
     needs: Needs,
     /// Fractional particles carried per injector (starts at U(0, 1)).
     inflow_carry: Vec<f64>,
+    /// The detector placed the particles itself (a steady method): no inflow.
+    steady_start: bool,
+}
+
+/// A placeholder while the real detector is lent out.
+#[derive(Debug)]
+struct NoDetector;
+
+impl crate::plugin::CollisionDetector for NoDetector {
+    fn resolve(
+        &mut self,
+        _ctx: &mut StepCtx<'_>,
+        _particles: &mut Particles,
+        _paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        Ok(())
+    }
 }
 
 impl Simulation {
@@ -79,6 +96,14 @@ impl Simulation {
             scene.seed,
         )
         .map_err(RunError::new)?;
+        let mut scene = scene;
+        let steady_start = {
+            let Scene { detector, .. } = &mut scene;
+            let mut d = std::mem::replace(detector, Box::new(NoDetector));
+            let placed = d.initial_particles(&scene, &mut particles);
+            scene.detector = d;
+            placed
+        };
         let needs = scene
             .diagnostics
             .iter()
@@ -102,6 +127,7 @@ impl Simulation {
             left: Vec::new(),
             needs,
             inflow_carry: Vec::new(),
+            steady_start,
         };
         sim.inflow_carry = (0..sim.scene.injectors.len())
             .map(|k| {
@@ -149,6 +175,7 @@ impl Simulation {
     /// Whether every step is done.
     pub fn done(&self) -> bool {
         self.step >= self.scene.steps
+            || (self.step > 0 && self.scene.detector.finished(&self.particles))
     }
 
     /// Runs one step.
@@ -162,7 +189,7 @@ impl Simulation {
 
         let clock = std::time::Instant::now();
         // 1. inflow
-        if !scene.injectors.is_empty() {
+        if !scene.injectors.is_empty() && !self.steady_start {
             use rand::RngExt;
             for (k, inj) in scene.injectors.iter().enumerate() {
                 let expected = inj.rate * dt + self.inflow_carry[k];

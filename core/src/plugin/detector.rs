@@ -82,6 +82,25 @@ pub trait CollisionDetector: Send + fmt::Debug {
         false
     }
 
+    /// For steady methods (discrete trajectories): place the run's particles at t = 0,
+    /// instead of the scene's inflow, and set their weight. Returns whether it did; the
+    /// core then injects nothing.
+    fn initial_particles(
+        &mut self,
+        scene: &crate::scene::Scene,
+        particles: &mut Particles,
+    ) -> bool {
+        let _ = (scene, particles);
+        false
+    }
+
+    /// Whether the run is over before its last step (a steady method whose particles have
+    /// all left).
+    fn finished(&self, particles: &Particles) -> bool {
+        let _ = particles;
+        false
+    }
+
     /// Bytes of working memory the detector holds now (for benchmarks).
     fn memory_bytes(&self) -> usize {
         0
@@ -106,6 +125,12 @@ pub trait CollisionDetectorConfig: fmt::Debug + Send + Sync {
     /// fill needs it).
     fn weight(&self) -> f64 {
         1.0
+    }
+
+    /// True for a steady method, whose particles stand for rates: their weight is in real
+    /// particles per second, and surface statistics need no sampling time.
+    fn steady(&self) -> bool {
+        false
     }
 }
 super::plugin_kind!(CollisionDetectorConfig, CollisionDetector);

@@ -1,5 +1,6 @@
 //! Collision detectors: `none` (no inter-particle collisions), `dem_exact` and `dem_probe`
-//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC, engine in `dsmc/`).
+//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC, engine in `dsmc/`),
+//! `trajectories` (the steady discrete trajectories method).
 
 pub mod dem;
 mod dem_exact;
@@ -7,8 +8,10 @@ mod dem_probe;
 pub mod dsmc;
 mod dsmc_ntc;
 mod none;
+mod trajectories;
 
 pub use dem_exact::{DemDetector, DemExactConfig};
 pub use dem_probe::DemProbeConfig;
 pub use dsmc_ntc::{DsmcDetector, DsmcNtcConfig};
 pub use none::{NoCollisions, NoCollisionsConfig};
+pub use trajectories::{Trajectories, TrajectoriesConfig};

@@ -12,7 +12,8 @@
 //!   over real impacts, over Q_inf = (1/2) rho_p,inf V_inf^3;
 //! - `impacts_real`: real impacts (F-weighted).
 //!
-//! Sampling runs from `start` (s) to the end of the run. Pair collisions are counted near
+//! Sampling runs from `start` (s) to the end of the run; for a steady method
+//! (`trajectories`) the weights are already rates and every hit counts. Pair collisions are counted near
 //! the surface (distance d <= `near` R) and away from it (the paper's figure 8), into
 //! `summary.json` as `collisions_near_surface` and `collisions_away` (computational) and
 //! their `_real` twins.
@@ -97,6 +98,7 @@ impl DiagnosticConfig for SurfaceConfig {
             sampled: 0.0,
             near_count: [0, 0],
             near_real: [0.0, 0.0],
+            steady: ctx.scene.steady,
         }))
     }
 }
@@ -122,6 +124,8 @@ pub struct Surface {
     /// pair collisions near, away (computational and real)
     near_count: [u64; 2],
     near_real: [f64; 2],
+    /// Weights are rates (a steady method): no sampling time.
+    steady: bool,
 }
 
 impl Diagnostic for Surface {
@@ -151,7 +155,7 @@ impl Diagnostic for Surface {
         let t0 = t1 - frame.dt;
         self.sampled += (t1 - t0.max(self.start)).max(0.0);
         for e in &frame.log.walls {
-            if e.time < self.start {
+            if e.time < self.start && !self.steady {
                 continue;
             }
             let th = ob.polar_angle(&e.point);
@@ -180,7 +184,11 @@ impl Diagnostic for Surface {
         let n_inf = self.free.impact_flux();
         let q_inf = self.free.energy_flux();
         let v_inf = self.free.velocity.norm();
-        let t = self.sampled.max(f64::MIN_POSITIVE);
+        let t = if self.steady {
+            1.0
+        } else {
+            self.sampled.max(f64::MIN_POSITIVE)
+        };
         let rows: Vec<Vec<f64>> = (0..nb)
             .map(|b| {
                 let deg = self.max.to_degrees();

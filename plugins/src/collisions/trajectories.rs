@@ -1,0 +1,127 @@
+//! `trajectories`: the paper's discrete trajectories method, a steady solution without
+//! inter-particle collisions.
+//!
+//! The inflow face is cut into `grid = [n1, n2]` equal stream tubes; one trajectory starts
+//! at the centre of each at t = 0, with the inflow velocity, and carries the tube's
+//! discharge Q = n V_n A_tube (real particles per second; n the real number density of the
+//! inflow, V_n its velocity normal to the face, A_tube the tube's area). The trajectories
+//! are integrated through the gas, bounce on the obstacle like any particle, and the run
+//! ends when all have left the domain. Every hit counts with the weight Q, so the surface
+//! statistics are rates without a sampling time (the `surface` diagnostic sees a steady
+//! method and divides by 1 s). One trajectory per tube instead of a stream of random
+//! particles: noise-free, and far cheaper than an unsteady collisionless run, with which
+//! it must agree.
+
+use dusty_core::Vec3;
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::RunError;
+use dusty_core::particles::{ParticleState, Particles};
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, StepCtx, StepPaths};
+use dusty_core::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+fn grid() -> [u32; 2] {
+    [100, 100]
+}
+
+/// Config of `trajectories`.
+///
+/// ```toml
+/// [collisions]
+/// type = "trajectories"
+/// grid = [200, 200]   # stream tubes along the inflow face's two axes
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoriesConfig {
+    /// Stream tubes along the two axes of the inflow face (in x-y-z order of the axes
+    /// other than the face's).
+    #[serde(default = "grid")]
+    pub grid: [u32; 2],
+}
+
+#[typetag::serde(name = "trajectories")]
+impl CollisionDetectorConfig for TrajectoriesConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
+        if self.grid.contains(&0) {
+            return Err(ctx.error(
+                "grid",
+                format!("both counts must be at least 1, got {:?}", self.grid),
+            ));
+        }
+        Ok(Box::new(Trajectories { grid: self.grid }))
+    }
+
+    fn steady(&self) -> bool {
+        true
+    }
+}
+dusty_core::register_plugin!(
+    CollisionDetector,
+    "trajectories",
+    "discrete trajectories: steady, one trajectory per stream tube with its discharge rate"
+);
+
+/// The discrete trajectories method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trajectories {
+    /// Tubes per axis.
+    pub grid: [u32; 2],
+}
+
+impl CollisionDetector for Trajectories {
+    fn initial_particles(&mut self, scene: &Scene, particles: &mut Particles) -> bool {
+        let tubes = (self.grid[0] * self.grid[1]) as f64;
+        let mut weight = None;
+        for inj in &scene.injectors {
+            let (a1, a2) = ((inj.axis + 1) % 3, (inj.axis + 2) % 3);
+            let (h1, h2) = (
+                (inj.hi[a1] - inj.lo[a1]) / self.grid[0] as f64,
+                (inj.hi[a2] - inj.lo[a2]) / self.grid[1] as f64,
+            );
+            // with F = 1 the injector's rate is in real particles per second
+            let q = inj.rate / tubes;
+            match weight {
+                None => weight = Some(q),
+                Some(w) if (w - q).abs() > 1e-12 * w => {
+                    // tubes of different discharge cannot share one weight: keep the first
+                    // face's (documented: one inflow face)
+                    continue;
+                }
+                _ => {}
+            }
+            for k1 in 0..self.grid[0] {
+                for k2 in 0..self.grid[1] {
+                    let mut p = Vec3::zeros();
+                    p[inj.axis] = inj.plane;
+                    p[a1] = inj.lo[a1] + (k1 as f64 + 0.5) * h1;
+                    p[a2] = inj.lo[a2] + (k2 as f64 + 0.5) * h2;
+                    particles.push(ParticleState {
+                        pos: p,
+                        vel: inj.velocity,
+                        omega: Vec3::zeros(),
+                        temp: inj.temperature,
+                        species: inj.species,
+                    });
+                }
+            }
+        }
+        if let Some(w) = weight {
+            particles.weight = w;
+        }
+        true
+    }
+
+    fn finished(&self, particles: &Particles) -> bool {
+        particles.is_empty()
+    }
+
+    fn resolve(
+        &mut self,
+        _ctx: &mut StepCtx<'_>,
+        _particles: &mut Particles,
+        _paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        Ok(())
+    }
+}
