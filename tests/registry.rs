@@ -20,7 +20,10 @@ fn exact_plugin_names_per_kind() {
         (Kind::NormalSampler, &["bird", "centers", "isotropic"]),
         (Kind::CollisionModel, &["hard_sphere"]),
         (Kind::RestitutionLaw, &["constant", "thornton"]),
-        (Kind::Obstacle, &["sphere"]),
+        (
+            Kind::Obstacle,
+            &["compound", "cone", "cuboid", "cylinder", "mesh", "sphere"],
+        ),
         (Kind::WallModel, &["hard_sphere_wall", "restitution"]),
         (Kind::Diagnostic, &["collision_angles", "energy", "surface"]),
     ];
