@@ -5,17 +5,17 @@
 //! | folder         | kind                | plugins                  |
 //! |----------------|---------------------|--------------------------|
 //! | `domain/`      | domain              | `box`, `periodic_box`    |
-//! | `gas/`         | gas field           | `none`, `uniform`, `shock_layer` |
+//! | `gas/`         | gas field           | `none`, `uniform`, `shock_layer`, `grid` |
 //! | `drag/`        | drag law            | `stokes`, `henderson`, `loth` |
 //! | `heat/`        | heat law            | `ranz_marshall`, `kavanau` |
 //! | `integrator/`  | integrator          | `exponential`            |
 //! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe`, `dsmc_ntc` |
 //! | `samplers/`    | normal sampler      | `centers`, `isotropic`, `bird` |
-//! | `obstacles/`   | obstacle            | `sphere`                 |
+//! | `obstacles/`   | obstacle            | `sphere`, `cuboid`, `cylinder`, `cone`, `compound`, `mesh` |
 //! | `walls/`       | wall model          | `restitution`, `hard_sphere_wall` |
 //! | `models/`      | collision model     | `hard_sphere`            |
 //! | `restitution/` | restitution law     | `constant`, `thornton`   |
-//! | `diagnostics/` | diagnostic          | `energy`, `collision_angles` |
+//! | `diagnostics/` | diagnostic          | `energy`, `collision_angles`, `surface` |
 //!
 //! A binary that needs the plugins must name this crate in code (`use dusty_plugins as _;`
 //! or call [`link`]); otherwise the linker drops the registrations.
