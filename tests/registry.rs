@@ -25,7 +25,10 @@ fn exact_plugin_names_per_kind() {
             &["compound", "cone", "cuboid", "cylinder", "mesh", "sphere"],
         ),
         (Kind::WallModel, &["hard_sphere_wall", "restitution"]),
-        (Kind::Diagnostic, &["collision_angles", "energy", "surface"]),
+        (
+            Kind::Diagnostic,
+            &["collision_angles", "concentration", "energy", "surface"],
+        ),
     ];
     for (kind, want) in expected {
         assert_eq!(&names(*kind), want, "{kind}");

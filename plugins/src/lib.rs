@@ -15,7 +15,7 @@
 //! | `walls/`       | wall model          | `restitution`, `hard_sphere_wall` |
 //! | `models/`      | collision model     | `hard_sphere`            |
 //! | `restitution/` | restitution law     | `constant`, `thornton`   |
-//! | `diagnostics/` | diagnostic          | `energy`, `collision_angles`, `surface` |
+//! | `diagnostics/` | diagnostic          | `energy`, `collision_angles`, `surface`, `concentration` |
 //!
 //! A binary that needs the plugins must name this crate in code (`use dusty_plugins as _;`
 //! or call [`link`]); otherwise the linker drops the registrations.
