@@ -86,3 +86,39 @@ fn stiff_particles_relax_without_overshoot() {
     let e = max_velocity_error(1.23e-4, 20, 0.1e-6, "drag_stiff_small");
     assert!(e < 1e-9, "relative velocity error {e}");
 }
+
+/// Rubinow-Keller lift: over one step the lift acceleration a_L = (3/4) (rho_g / rho_p)
+/// (Omega_rel x w), Omega_rel = -omega_p in a gas at rest, w = u - v, acts as a constant
+/// acceleration, so the velocity differs from the lift-free step by exactly
+/// dt phi1(k dt) a_L; for backspin (omega along +z, motion along +x) it points up (+y).
+#[test]
+fn the_lift_on_a_spinning_particle_is_the_rubinow_keller_force() {
+    let d = 10e-6;
+    let dt = 1e-6;
+    let run = |lift: bool| {
+        let dir = scratch(if lift { "lift_on" } else { "lift_off" });
+        let text = case(dt, 1, d)
+            .replace("velocity = [20.0, -5.0, 0.0]", "velocity = [0.0, 0.0, 0.0]")
+            + &format!("[forces]\nrotation = true\nlift = {lift}\n");
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        for i in 0..sim.particles.len() {
+            sim.particles.vel[i] = Vec3::new(50.0, 0.0, 0.0);
+            sim.particles.omega[i] = Vec3::new(0.0, 0.0, 1e4);
+        }
+        sim.step().unwrap();
+        sim.particles.vel[0]
+    };
+    let (with, without) = (run(true), run(false));
+    let rho_g = 1e5 / (287.05 * 300.0);
+    let k = 18.0 * 1.8e-5 / (3987.0 * d * d);
+    let phi1 = -(-k * dt).exp_m1() / (k * dt);
+    let a = 0.75 * rho_g / 3987.0 * Vec3::new(0.0, 0.0, -1e4).cross(&Vec3::new(-50.0, 0.0, 0.0));
+    let want = dt * phi1 * a;
+    assert!(want.y > 0.0);
+    let got = with - without;
+    assert!(
+        (got - want).norm() < 1e-6 * want.norm(),
+        "{got:?} vs {want:?}"
+    );
+}

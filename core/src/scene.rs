@@ -112,6 +112,8 @@ pub struct Scene {
     pub gravity: Vec3,
     /// Whether rotation is tracked.
     pub rotation: bool,
+    /// Whether the Rubinow-Keller lift acts (with rotation and a gas).
+    pub lift: bool,
     /// The integrator.
     pub integrator: Box<dyn ParticleIntegrator>,
     /// The collision detector.
@@ -194,6 +196,12 @@ impl Scene {
             (Some(_), Some(d)) => Some(d.build(&ctx("forces.drag"))?),
             _ => None,
         };
+        if case.forces.lift && gas.is_none() {
+            return Err(ctx("forces").error(
+                "lift",
+                "the lift force needs a gas: add a [gas] other than `none`, or remove `lift`",
+            ));
+        }
         let heat = match &case.forces.heat {
             Some(h) => Some(h.build(&ctx("forces.heat"))?),
             None => None,
@@ -413,7 +421,9 @@ impl Scene {
             heat,
             radiation,
             gravity: Vec3::from_fn(|i, _| case.forces.gravity[i].si()),
+            lift: case.forces.lift,
             rotation: case.forces.rotation
+                || case.forces.lift
                 || detector.uses_spin()
                 || obstacle.as_ref().is_some_and(|o| o.wall.uses_spin()),
             integrator,
@@ -431,6 +441,7 @@ impl Scene {
             heat: self.heat.as_deref(),
             radiation: self.radiation,
             acceleration: self.gravity,
+            lift: self.lift,
             species: &self.species,
             work,
         }

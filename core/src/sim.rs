@@ -232,6 +232,7 @@ impl Simulation {
             heat: scene.heat.as_deref(),
             radiation: scene.radiation,
             acceleration: scene.gravity,
+            lift: scene.lift,
             species: &scene.species,
             work,
         };

@@ -30,7 +30,7 @@ pub struct Case {
     /// `[gas]`: the carrying gas; default `none` (vacuum).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gas: Option<Plugin<dyn GasFieldConfig>>,
-    /// `[forces]`: drag, heat, radiation, rotation, gravity.
+    /// `[forces]`: drag, heat, radiation, rotation, lift, gravity.
     #[serde(default)]
     pub forces: ForcesConfig,
     /// `[integrator]`: default `exponential`.
@@ -168,6 +168,10 @@ pub struct ForcesConfig {
     /// unless a collision or wall model uses spin.
     #[serde(default)]
     pub rotation: bool,
+    /// Rubinow-Keller lift F = pi a^3 rho_g (Omega_rel x (u - v)) on spinning particles;
+    /// turns rotation on; needs a gas. Default false.
+    #[serde(default)]
+    pub lift: bool,
     /// Uniform body acceleration, e.g. gravity (m/s^2); default zero.
     #[serde(default)]
     pub gravity: [Acceleration; 3],

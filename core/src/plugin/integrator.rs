@@ -76,6 +76,10 @@ pub struct ForceEnv<'a> {
     pub radiation: Option<Radiation>,
     /// Uniform body acceleration, e.g. gravity (m/s^2).
     pub acceleration: Vec3,
+    /// Whether the Rubinow-Keller lift acts on spinning particles (physics.md section 5):
+    /// F = pi a^3 rho_g (Omega_rel x w), Omega_rel = curl(u)/2 - omega_p, w = u - v; as an
+    /// acceleration (3/4) (rho_g / rho_p) (Omega_rel x w).
+    pub lift: bool,
     /// The species table.
     pub species: &'a SpeciesTable,
     /// Work counters.
@@ -90,6 +94,7 @@ impl fmt::Debug for ForceEnv<'_> {
             .field("heat", &self.heat.is_some())
             .field("radiation", &self.radiation)
             .field("acceleration", &self.acceleration)
+            .field("lift", &self.lift)
             .finish()
     }
 }

@@ -23,7 +23,11 @@
 //! q_r = eps sigma_SB pi d^2 (T_env^4 - T_p^4) is taken constant over it.
 //!
 //! Spin (if tracked) relaxes to half the gas vorticity at the Stokes rate
-//! k_w = 8 pi mu a^3 / I = 60 mu / (rho_p d^2).
+//! k_w = 8 pi mu a^3 / I = 60 mu / (rho_p d^2). With `[forces] lift`, the Rubinow-Keller
+//! lift F = pi a^3 rho_g (Omega_rel x w), Omega_rel = curl(u)/2 - omega_p, w = u - v,
+//! i.e. the acceleration (3/4) (rho_g / rho_p) (Omega_rel x w), is taken at the start of
+//! the step and added to the body acceleration g over it (it is weaker than drag by the
+//! factor rho_g |Omega_rel| / (rho_p k), so explicit treatment stays stable).
 //!
 //! The path polynomial given to the DEM is r(s) = x0 + v0 s + r2 s^2 with r2 chosen so
 //! that r(dt) is the end position.
@@ -216,8 +220,8 @@ impl Exponential {
         dt: f64,
         depth: u32,
         stokes: bool,
+        g: Vec3,
     ) -> (Vec3, Vec3) {
-        let g = env.acceleration;
         let (s0, k0) = start;
         let (x1p, v1p) = exp_step(x0, v0, s0.velocity, k0, g, dt);
         let (s1, k1) = self.forcing(env, sp, &x1p, &v1p, tp, stokes);
@@ -235,9 +239,9 @@ impl Exponential {
             return (x1, v1);
         }
         let h = 0.5 * dt;
-        let (xm, vm) = self.substep(env, sp, x0, v0, tp, start, h, depth + 1, stokes);
+        let (xm, vm) = self.substep(env, sp, x0, v0, tp, start, h, depth + 1, stokes, g);
         let mid = self.forcing(env, sp, &xm, &vm, tp, stokes);
-        self.substep(env, sp, xm, vm, tp, mid, h, depth + 1, stokes)
+        self.substep(env, sp, xm, vm, tp, mid, h, depth + 1, stokes, g)
     }
 }
 
@@ -328,15 +332,22 @@ impl ParticleIntegrator for Exponential {
             env.nusselt(&inputs, &mut nu);
         }
         let exact = uniform.is_some() && stokes;
+        let lift = env.lift && !batch.omega.is_empty();
         for i in 0..n {
             let s = state(i);
             let sp = env.species.get(batch.species[i]);
             let k = rate(&s, sp, f[i]);
             let (x0, v0) = (batch.pos[i], batch.vel[i]);
+            let g = if lift {
+                let rel = half_vorticity[i] - batch.omega[i];
+                g + 0.75 * s.density / sp.material.density * rel.cross(&(s.velocity - v0))
+            } else {
+                g
+            };
             let (x1, v1) = if exact {
                 exp_step(x0, v0, s.velocity, k, g, dt)
             } else {
-                self.substep(env, sp, x0, v0, tp(i), (s, k), dt, 0, stokes)
+                self.substep(env, sp, x0, v0, tp(i), (s, k), dt, 0, stokes, g)
             };
             batch.pos[i] = x1;
             batch.vel[i] = v1;
