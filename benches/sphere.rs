@@ -1,5 +1,6 @@
 //! The sphere scene without inter-particle collisions: particle-steps per second per core
-//! with each gas field (none, uniform, shock_layer with Henderson drag), on 1 and 2 threads,
+//! with each gas field (none, uniform, shock_layer with Henderson drag, and the same shock
+//! layer tabulated on a 0.25 mm x-r grid read by `grid`), on 1 and 2 threads,
 //! in the steady state (after the domain has filled); and the wall time of the whole
 //! `cases/sphere_m6.toml` (probe-particle DEM).
 //!
@@ -53,6 +54,42 @@ fn build(text: &str) -> Simulation {
     Simulation::new(p.scene).unwrap()
 }
 
+/// The shock layer tabulated on an x-r grid of 0.25 mm cells, as a CSV file; its path.
+fn shock_layer_csv() -> std::path::PathBuf {
+    use dusty::plugin::GasField;
+    let (t, p) = dusty::air::isa(10_000.0).unwrap();
+    let sl = dusty::plugins::gas::ShockLayer::new(
+        t,
+        p,
+        6.0,
+        dusty::air::GAMMA,
+        dusty::air::R_AIR,
+        dusty::air::PRANDTL,
+        0.03,
+        dusty::Vec3::zeros(),
+    );
+    let (nx, nr) = (241, 241);
+    let mut csv = String::from("x,r,T,p,rho,u,v\n");
+    let mut s = [dusty::plugin::GasState::default()];
+    for i in 0..nx {
+        for j in 0..nr {
+            let (x, r) = (
+                -0.04 + 0.06 * i as f64 / (nx - 1) as f64,
+                0.06 * j as f64 / (nr - 1) as f64,
+            );
+            sl.sample(&[dusty::Vec3::new(x, r, 0.0)], &mut s);
+            let g = s[0];
+            csv += &format!(
+                "{x:e},{r:e},{:e},{:e},{:e},{:e},{:e}\n",
+                g.temperature, g.pressure, g.density, g.velocity.x, g.velocity.y
+            );
+        }
+    }
+    let path = std::env::temp_dir().join(format!("dusty-bench-shock-{}.csv", std::process::id()));
+    std::fs::write(&path, csv).unwrap();
+    path
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -64,7 +101,7 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("sphere scene, collisionless, F = 1000 ({cores} cores); medians of 5");
     println!(
-        "{:<34} {:>7} {:>10} {:>16} {:>12}",
+        "{:<42} {:>7} {:>10} {:>16} {:>12}",
         "gas", "threads", "particles", "part-steps/s/core", "ns/part-step"
     );
     let gases = [
@@ -73,6 +110,13 @@ fn main() {
         (
             "shock_layer + henderson",
             "[gas]\ntype = \"shock_layer\"\naltitude = \"10 km\"\nmach = 6.0\nradius = \"3 cm\"\n[forces]\ndrag = { type = \"henderson\" }\n".to_string(),
+        ),
+        (
+            "grid (tabulated shock_layer) + henderson",
+            format!(
+                "[gas]\ntype = \"grid\"\nfile = {:?}\ngeometry = \"axisymmetric\"\n[forces]\ndrag = {{ type = \"henderson\" }}\n",
+                shock_layer_csv().display().to_string()
+            ),
         ),
     ];
     for (name, gas) in &gases {
@@ -97,7 +141,7 @@ fn main() {
                 }
                 let ns = median(per) * 1e9;
                 println!(
-                    "{:<34} {:>7} {:>10} {:>16.3e} {:>12.1}",
+                    "{:<42} {:>7} {:>10} {:>16.3e} {:>12.1}",
                     name,
                     threads,
                     sim.particles.len(),
