@@ -270,3 +270,48 @@ fn paper_figures_3_and_4_dem_against_the_three_samplers() {
         "bird dissipates as the DEM does"
     );
 }
+
+/// Regression: cells cut by the obstacle counted their whole volume, so pairs next to the
+/// wall collided too rarely. A sphere of R = 1.6 mm in the middle of the 5.4 mm periodic
+/// box, with cells of 1.08 mm (5 per axis) and elastic walls: the frequency per particle
+/// must be kinetic theory's at the density of the fluid volume, n = N / (L^3 - 4/3 pi R^3),
+/// as for DSMC without a body (-0.09 %; with whole cell volumes it was -4.5 %).
+#[test]
+fn cells_cut_by_the_body_collide_at_the_density_of_their_fluid_part() {
+    let (d, v, phi, size, r): (f64, f64, f64, f64, f64) = (1e-5, 100.0, 1e-3, 5.4e-3, 1.6e-3);
+    let n = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let nu = n * std::f64::consts::PI * d * d * 4.0 * v / 3.0;
+    let dt = 0.5 * d / v;
+    let steps = (0.25 / nu / dt).round() as u64;
+    let det = "type = \"dsmc_ntc\"\nsampler = { type = \"bird\" }\ncell_size = 1.08e-3\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
+    let obstacle = format!(
+        "[obstacle]\ntype = \"sphere\"\nradius = {r:e}\ncenter = [{c:e}, {c:e}, {c:e}]\nwall = {{ type = \"restitution\", normal = 1.0, tangential = 1.0 }}\n",
+        c = size / 2.0
+    );
+    let dir = scratch("dsmc_cut_cells");
+    let path = write_case(
+        &dir,
+        "case.toml",
+        &(case(size, d, phi, v, dt, steps, det) + &obstacle),
+    );
+    let mut sim = simulation(&path, &dir.join("out"));
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    let t = steps as f64 * dt;
+    let c = sim.counts.pair_collisions;
+    let n_real = sim.particles.len() as f64 * sim.particles.weight;
+    let measured = 2.0 * c as f64 * sim.particles.weight / n_real / t;
+    let fluid = size.powi(3) - 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let theory = n_real / fluid * std::f64::consts::PI * d * d * 4.0 * v / 3.0;
+    println!(
+        "{c} collisions, {measured:.1} /s against {theory:.1} /s ({:+.2} %); {} wall hits",
+        100.0 * (measured / theory - 1.0),
+        sim.counts.wall_collisions
+    );
+    assert!(sim.counts.wall_collisions > 1000);
+    assert!(
+        (measured / theory - 1.0).abs() < 0.02,
+        "{measured} vs {theory}"
+    );
+}

@@ -46,7 +46,7 @@ pub struct Case {
     #[serde(default)]
     pub output: OutputConfig,
     /// `[[diagnostics]]`: default `energy` and `collision_angles`, and `surface` with an
-    /// obstacle.
+    /// obstacle and an inflow.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diagnostics: Option<Vec<Plugin<dyn DiagnosticConfig>>>,
 }
@@ -239,7 +239,13 @@ impl Case {
         }
         if self.diagnostics.is_none() {
             let mut names = vec!["energy", "collision_angles"];
-            if self.obstacle.is_some() {
+            // `surface` normalises by the incoming stream: only with an inflow
+            let inflow = self
+                .particles
+                .iter()
+                .chain(&self.species)
+                .any(|s| s.inflow.is_some());
+            if self.obstacle.is_some() && inflow {
                 names.push("surface");
             }
             let list = names

@@ -50,6 +50,54 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
 
     /// Surface area (m^2) between polar angles `lo` and `hi` (rad).
     fn band_area(&self, lo: f64, hi: f64) -> f64;
+
+    /// The fraction of the box `cell` outside the body: 1 or 0 when the surface is farther
+    /// from the box's centre than its half diagonal (the signed distance decides), else the
+    /// fraction of the centres of 6 x 6 x 6 sub-boxes that lie outside (a cut box's
+    /// fraction to about 1/12, usually far better).
+    ///
+    /// ```
+    /// # use dusty_core::math::{Aabb, Vec3};
+    /// # use dusty_core::plugin::{Obstacle, Segment, WallHit};
+    /// # #[derive(Debug)] struct HalfSpace;
+    /// # impl Obstacle for HalfSpace {
+    /// #     fn first_hit(&self, _: &Segment, _: f64, _: f64) -> Option<WallHit> { None }
+    /// #     fn signed_distance(&self, p: &Vec3) -> f64 { -p.x }
+    /// #     fn closest_point(&self, p: &Vec3) -> Vec3 { Vec3::new(0.0, p.y, p.z) }
+    /// #     fn normal_at(&self, _: &Vec3) -> Vec3 { -Vec3::x() }
+    /// #     fn aabb(&self) -> Aabb { Aabb::new(Vec3::zeros(), Vec3::repeat(1.0)) }
+    /// #     fn volume(&self) -> f64 { 1.0 }
+    /// #     fn reference_length(&self) -> f64 { 1.0 }
+    /// #     fn polar_angle(&self, _: &Vec3) -> f64 { 0.0 }
+    /// #     fn band_area(&self, _: f64, _: f64) -> f64 { 0.0 }
+    /// # }
+    /// // the body fills x > 0: a unit box from x = -2/3 to 1/3 is two-thirds fluid
+    /// let cell = Aabb::new(Vec3::new(-2.0 / 3.0, 0.0, 0.0), Vec3::new(1.0 / 3.0, 1.0, 1.0));
+    /// assert!((HalfSpace.fluid_fraction(&cell) - 2.0 / 3.0).abs() < 1e-12);
+    /// assert_eq!(HalfSpace.fluid_fraction(&Aabb::new(Vec3::repeat(-3.0), Vec3::repeat(-2.0))), 1.0);
+    /// ```
+    fn fluid_fraction(&self, cell: &Aabb) -> f64 {
+        let c = 0.5 * (cell.min + cell.max);
+        let size = cell.max - cell.min;
+        let d = self.signed_distance(&c);
+        if d.abs() > 0.5 * size.norm() {
+            return if d > 0.0 { 1.0 } else { 0.0 };
+        }
+        const SUB: usize = 6;
+        let mut outside = 0usize;
+        for i in 0..SUB {
+            for j in 0..SUB {
+                for k in 0..SUB {
+                    let f = |m: usize| (m as f64 + 0.5) / SUB as f64;
+                    let p = cell.min + Vec3::new(f(i) * size.x, f(j) * size.y, f(k) * size.z);
+                    if self.signed_distance(&p) > 0.0 {
+                        outside += 1;
+                    }
+                }
+            }
+        }
+        outside as f64 / (SUB * SUB * SUB) as f64
+    }
 }
 
 /// A built obstacle: geometry and wall model.

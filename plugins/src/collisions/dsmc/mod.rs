@@ -11,6 +11,11 @@
 //! - an accepted pair gets its normal n from the sampler and collides through the
 //!   collision model, if it approaches along n (n.(v_j - v_i) < 0).
 //!
+//! V is the part of the cell outside the obstacle (`Obstacle::fluid_fraction`, computed
+//! once): a cell the body cuts holds its particles in that part only, and taking the whole
+//! cell would lower the collision rate next to the wall, where the reflected and incoming
+//! streams meet. Without an obstacle every cell has the full volume and nothing is stored.
+//!
 //! (sigma g)_max and the carried fraction are kept per cell across steps; a cell with
 //! fewer than two particles is skipped and keeps them. A cell's (sigma g)_max starts at
 //! pi (2 r_max)^2 times twice the largest speed in it, an upper bound of every pair, and
@@ -24,7 +29,8 @@
 //! (step, cell); every `sort_every` steps the store itself is reordered by cell, so that a
 //! cell's particles are neighbours in memory (a streaming pass per field with a ring of
 //! N/32 elements, see `Particles::permute_local`). Memory: the store plus 4 bytes per
-//! particle and about 36 bytes per cell, plus about 2 bytes per particle while reordering.
+//! particle and about 36 bytes per cell (44 with an obstacle), plus about 2 bytes per
+//! particle while reordering.
 
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
@@ -160,6 +166,9 @@ pub struct Dsmc {
     /// The collision model.
     pub model: Box<dyn CollisionModel>,
     grid: Option<CellGrid>,
+    /// 1 / fluid volume per cell (1/m^3; 0 for a cell inside the body); empty without an
+    /// obstacle.
+    inv_volume: Vec<f64>,
     sg_max: Vec<f64>,
     rem: Vec<f32>,
     start: Vec<u32>,
@@ -195,6 +204,7 @@ impl Dsmc {
             sampler,
             model,
             grid: None,
+            inv_volume: Vec::new(),
             sg_max: Vec::new(),
             rem: Vec::new(),
             start: Vec::new(),
@@ -212,6 +222,7 @@ impl Dsmc {
     /// Bytes of working memory (capacities).
     pub fn memory_bytes(&self) -> usize {
         self.sg_max.capacity() * 8
+            + self.inv_volume.capacity() * 8
             + self.rem.capacity() * 4
             + self.start.capacity() * 4
             + self.order.capacity() * 4
@@ -234,6 +245,25 @@ impl Dsmc {
         let periodic = ctx.domain.periods().map(|p| p.is_some());
         let grid = CellGrid::new(&bounds, periodic, n);
         let cells = grid.count();
+        if let Some(ob) = ctx.obstacle {
+            let w = Vec3::from_fn(|k, _| size[k] / n[k] as f64);
+            let bb = ob.aabb();
+            self.inv_volume = (0..cells)
+                .into_par_iter()
+                .map(|c| {
+                    let idx = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
+                    let lo = bounds.min + Vec3::from_fn(|k, _| idx[k] as f64 * w[k]);
+                    let cell = Aabb::new(lo, lo + w);
+                    let apart = (0..3).any(|k| cell.min[k] > bb.max[k] || cell.max[k] < bb.min[k]);
+                    let f = if apart { 1.0 } else { ob.fluid_fraction(&cell) };
+                    if f > 0.0 {
+                        1.0 / (f * grid.volume)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+        }
         self.sg_max = vec![0.0; cells];
         self.rem = vec![-1.0; cells]; // not yet drawn
         self.grid = Some(grid);
@@ -290,7 +320,8 @@ impl Dsmc {
         let model = self.model.as_ref();
         let remainder = self.remainder;
         let factor = self.factor;
-        let volume = grid.volume;
+        let full = 1.0 / grid.volume;
+        let inv_volume = &self.inv_volume;
         let vel = Disjoint::new(&mut p.vel);
         let omega = Disjoint::new(&mut p.omega);
         let spin = !p.omega.is_empty();
@@ -330,7 +361,8 @@ impl Dsmc {
                         *rem = rng.random::<f32>();
                     }
                     let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
-                    let mut expected = pairs * factor * *sg_max * dt / volume;
+                    let inv_v = inv_volume.get(c).copied().unwrap_or(full);
+                    let mut expected = pairs * factor * *sg_max * dt * inv_v;
                     match remainder {
                         Remainder::Carry => expected += *rem as f64,
                         Remainder::Random => expected += rng.random::<f64>(),
