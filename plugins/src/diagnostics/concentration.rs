@@ -5,8 +5,9 @@
 //! `x,y,z,fluid_fraction,number_density,volume_fraction,mass_density,relative` (3-D) or
 //! `x,r,...` (axisymmetric about the x axis through `center`), one row per cell centre:
 //!
-//! - `fluid_fraction`: the part of the cell outside the obstacle (4 x 4 x 4 sub-points in
-//!   the cells the surface crosses), so cells cut by the body are not diluted;
+//! - `fluid_fraction`: the part of the cell outside the obstacle (`Obstacle::fluid_fraction`;
+//!   for rings, 6 x 6 sub-points of the section weighted by r), so cells cut by the body are
+//!   not diluted;
 //! - `number_density` n = sum over steps and particles in the cell of F dt, over
 //!   (V_cell fluid_fraction T) with T the sampled time (1/m^3); for a steady method
 //!   (`trajectories`) F is a rate (1/s), the sum is the number resident, and T = 1;
@@ -295,47 +296,44 @@ impl Concentration {
             return vec![1.0; cells];
         };
         let h = Vec3::from_fn(|a, _| (self.hi[a] - self.lo[a]) / self.n[a] as f64);
-        let half_diag = if self.axisymmetric {
-            0.5 * (h.x * h.x + h.y * h.y).sqrt()
-        } else {
-            0.5 * h.norm()
-        };
-        let sub = 4;
         let mut out = Vec::with_capacity(cells);
         for k in 0..self.n[2] {
             for j in 0..self.n[1] {
                 for i in 0..self.n[0] {
                     let (c, _) = self.cell_geometry(i, j, k);
-                    let d = ob.signed_distance(&self.point(&c));
-                    if d.abs() > half_diag {
-                        out.push(if d > 0.0 { 1.0 } else { 0.0 });
-                        continue;
-                    }
-                    let (mut fluid, mut all) = (0.0, 0.0);
-                    let kz = if self.axisymmetric { 1 } else { sub };
-                    for a in 0..sub {
-                        for b in 0..sub {
-                            for e in 0..kz {
-                                let off =
-                                    |m: usize, w: f64| ((m as f64 + 0.5) / sub as f64 - 0.5) * w;
-                                let q = c + Vec3::new(
-                                    off(a, h.x),
-                                    off(b, h.y),
-                                    if self.axisymmetric { 0.0 } else { off(e, h.z) },
-                                );
-                                let w = if self.axisymmetric { q.y } else { 1.0 };
-                                all += w;
-                                if ob.signed_distance(&self.point(&q)) > 0.0 {
-                                    fluid += w;
-                                }
-                            }
-                        }
-                    }
-                    out.push(fluid / all);
+                    out.push(if self.axisymmetric {
+                        self.ring_fluid_fraction(ob, &c, &h)
+                    } else {
+                        ob.fluid_fraction(&dusty_core::math::Aabb::new(c - 0.5 * h, c + 0.5 * h))
+                    });
                 }
             }
         }
         out
+    }
+
+    /// The fluid fraction of the ring whose x-r section has centre `c` and sides `h`: by
+    /// the centre where the surface is farther than the half diagonal, else from 6 x 6
+    /// sub-points of the section weighted by r (the body is taken symmetric about the
+    /// axis: the section is read in the plane z = centre).
+    fn ring_fluid_fraction(&self, ob: &dyn Obstacle, c: &Vec3, h: &Vec3) -> f64 {
+        let d = ob.signed_distance(&self.point(c));
+        if d.abs() > 0.5 * (h.x * h.x + h.y * h.y).sqrt() {
+            return if d > 0.0 { 1.0 } else { 0.0 };
+        }
+        const SUB: usize = 6;
+        let off = |m: usize, w: f64| ((m as f64 + 0.5) / SUB as f64 - 0.5) * w;
+        let (mut fluid, mut all) = (0.0, 0.0);
+        for a in 0..SUB {
+            for b in 0..SUB {
+                let q = c + Vec3::new(off(a, h.x), off(b, h.y), 0.0);
+                all += q.y;
+                if ob.signed_distance(&self.point(&q)) > 0.0 {
+                    fluid += q.y;
+                }
+            }
+        }
+        fluid / all
     }
 }
 
