@@ -4,6 +4,7 @@
 //! that loss), angular momentum (orbital about the origin plus spin) is conserved with
 //! friction, and the normal relative velocity is reversed and scaled by the law's e.
 
+mod common;
 use dusty::Vec3;
 use dusty::build::{BuildCtx, SceneInfo};
 use dusty::plugin::{
@@ -111,7 +112,7 @@ fn collide(m: &dyn CollisionModel, im: &Impact) -> Impact {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(2000))]
 
     #[test]
     fn momentum_is_conserved((im, _) in impact(), e in 0.0f64..=1.0, f in 0.0f64..1.0) {

@@ -71,7 +71,7 @@ fn worst_overlap(sim: &Simulation, l: f64, dc: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(24))]
 
     /// Dense random systems, elastic to perfectly inelastic, with friction, probe factors
     /// and curved paths (a uniform gas with Stokes drag): after every step no pair overlaps

@@ -11,7 +11,7 @@ mod common;
 use common::{scratch, write_case};
 use dusty::Vec3;
 use dusty::plugin::{CollisionModel, Impact};
-use dusty::plugins::collisions::dem::linear;
+use dusty::plugins::collisions::dem::linear_eps;
 use dusty::plugins::models::HardSphere;
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -73,7 +73,11 @@ fn reference(sys: &System, e: f64, t_end: f64) -> (Vec<Collision>, Vec<Vec3>) {
         for i in 0..n {
             for j in i + 1..n {
                 let a0 = min_image(pos[j] - pos[i], sys.l);
-                if let Some(s) = linear(a0, vel[j] - vel[i], D, window) {
+                // dusty's approach-speed floor: a pair left touching by a near-plastic
+                // collision approaches at a rounding error (1e-17 m/s) that no collision
+                // can undo, and would be collided forever
+                let v_eps = 1e-10 * (vel[i].abs().max() + vel[j].abs().max());
+                if let Some(s) = linear_eps(a0, vel[j] - vel[i], D, window, v_eps) {
                     if best.is_none_or(|b| s < b.0) {
                         best = Some((s, i, j));
                     }
@@ -110,6 +114,12 @@ fn reference(sys: &System, e: f64, t_end: f64) -> (Vec<Collision>, Vec<Vec3>) {
         vel[i] = im[0].v1;
         vel[j] = im[0].v2;
         out.push((t, i as u64, j as u64));
+        assert!(
+            out.len() < 1000 * n,
+            "the reference is stuck: {} collisions of {n} particles by t = {t:e}, last {:?}",
+            out.len(),
+            &out[out.len() - 4..]
+        );
     }
     (out, vel)
 }
@@ -195,13 +205,16 @@ fn compare(sys: &System, e: f64, t_end: f64, steps: u64, tol: f64, name: &str) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(48))]
 
     #[test]
     fn dem_exact_finds_the_reference_collisions(
         n in prop_oneof![2usize..40, 64usize..120],
         seed in any::<u64>(),
-        e in prop_oneof![Just(1.0), Just(0.5), 0.0f64..1.0],
+        // e >= 0.2: below about 0.07 three particles in a row undergo inelastic collapse
+        // (collisions at times converging geometrically), whose count at the rounding
+        // limit is not a property of the method; `dem_physics` tests collapse itself
+        e in prop_oneof![Just(1.0), Just(0.5), 0.2f64..1.0],
         steps in 30u64..60,
         spread in prop_oneof![Just(0.0), Just(5.0)],
     ) {
@@ -236,6 +249,23 @@ fn first_collisions_agree_to_rounding() {
         let sys = system(30, 1000 + seed, 0.0);
         compare(&sys, 0.7, 1e-4, 5, 1e-12, &format!("dem_ref_short_{seed}"));
     }
+}
+
+#[test]
+fn a_near_plastic_pair_left_touching_is_not_collided_forever() {
+    // Found by the property test on CI: with e = 0.0093 pair (3, 97) is left overlapping by
+    // 3e-20 m and approaching at 3.5e-17 m/s, below what a velocity of 1 m/s can resolve;
+    // a reference without the approach-speed floor collided it forever.
+    let sys = system(105, 5203000863181279376, 0.0);
+    let t_end = 5e-4 * 20.0 / 105.0;
+    compare(
+        &sys,
+        9.268815577941458e-3,
+        t_end,
+        58,
+        1e-7,
+        "dem_ref_near_plastic",
+    );
 }
 
 #[test]

@@ -35,7 +35,7 @@ every = {steps}
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(16))]
 
     /// Every step conserves linear momentum to 1e-12 of sum m |v|, and energy for e = 1,
     /// f = 0, whatever the sampler, cells, remainder rule and friction.

@@ -3,6 +3,7 @@
 //! (b^2 uniform on [0, D^2], azimuth uniform); `isotropic` is uniform on the sphere.
 //! Statistical tests use fixed seeds and state their tolerance.
 
+mod common;
 use dusty::Vec3;
 use dusty::build::{BuildCtx, SceneInfo};
 use dusty::plugin::{NormalSampler, NormalSamplerConfig, PairGeometry};
@@ -62,7 +63,7 @@ fn draw(s: &dyn NormalSampler, pairs: &[PairGeometry], seed: u64) -> Vec<Vec3> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(500))]
 
     #[test]
     fn normals_are_unit_and_oriented_ones_approach(

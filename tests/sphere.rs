@@ -23,7 +23,7 @@ fn analytic(r0: Vec3, v: Vec3, d: f64) -> Option<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 5000, ..ProptestConfig::default() })]
+    #![proptest_config(common::prop_config(5000))]
 
     #[test]
     fn straight_contact_times_are_exact(

@@ -63,3 +63,19 @@ pub fn write_case(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Property-test settings: `cases` cases drawn from a fixed seed, so that every CI run
+/// tests the same cases and a failure is reproduced by running the test again. Set
+/// `PROPTEST_RNG_SEED` (a number) to explore other cases.
+pub fn prop_config(cases: u32) -> proptest::test_runner::Config {
+    use proptest::test_runner::{Config, RngSeed};
+    let rng_seed = match std::env::var("PROPTEST_RNG_SEED") {
+        Ok(_) => Config::default().rng_seed,
+        Err(_) => RngSeed::Fixed(0x5eed_d057),
+    };
+    Config {
+        cases,
+        rng_seed,
+        ..Config::default()
+    }
+}
