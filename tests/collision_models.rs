@@ -24,6 +24,7 @@ fn info() -> SceneInfo {
         has_obstacle: false,
         free_stream: None,
         steady: false,
+        angular_fraction: 1.0,
     }
 }
 

@@ -25,6 +25,7 @@ fn field(table: &str, dir: &Path) -> Result<Box<dyn GasField>, String> {
         has_obstacle: false,
         free_stream: None,
         steady: false,
+        angular_fraction: 1.0,
     };
     cfg.build(&BuildCtx::new("gas", dir, &info, false))
         .map(|f| f.expect("a gas"))

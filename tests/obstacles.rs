@@ -22,6 +22,7 @@ fn body(table: &str, dir: &Path) -> Box<dyn Obstacle> {
         has_obstacle: true,
         free_stream: None,
         steady: false,
+        angular_fraction: 1.0,
     };
     cfg.build(&BuildCtx::new("obstacle", dir, &info, false))
         .unwrap()

@@ -8,7 +8,7 @@ use dusty::registry::{Kind, Plugin, check, names, plugins, unknown_message};
 fn exact_plugin_names_per_kind() {
     dusty::init();
     let expected: &[(Kind, &[&str])] = &[
-        (Kind::Domain, &["box", "periodic_box"]),
+        (Kind::Domain, &["box", "periodic_box", "sector"]),
         (Kind::GasField, &["none", "grid", "shock_layer", "uniform"]),
         (Kind::DragLaw, &["henderson", "loth", "stokes"]),
         (Kind::HeatLaw, &["kavanau", "ranz_marshall"]),
@@ -95,7 +95,7 @@ fn unknown_name_names_the_kind_the_nearest_and_the_known() {
     );
     assert_eq!(
         unknown_message(Kind::Domain, "sphere"),
-        "unknown domain `sphere`; known: box, periodic_box"
+        "unknown domain `sphere`; known: box, periodic_box, sector"
     );
     let e = by_name(Kind::Integrator, "exponentail").unwrap_err();
     assert!(e.contains("did you mean `exponential`?"), "{e}");

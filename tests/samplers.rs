@@ -25,6 +25,7 @@ fn sampler(table: &str) -> Box<dyn NormalSampler> {
         has_obstacle: false,
         free_stream: None,
         steady: false,
+        angular_fraction: 1.0,
     };
     cfg.build(&BuildCtx::new(
         "collisions.sampler",

@@ -74,6 +74,9 @@ pub struct SceneInfo {
     pub free_stream: Option<FreeStream>,
     /// Whether the method is steady (weights are rates, 1/s).
     pub steady: bool,
+    /// The domain's part of a full turn about the x axis (1 but for a `sector`), once the
+    /// domain is built.
+    pub angular_fraction: f64,
 }
 
 /// Context handed to `build`: where in the case file the config sits, and the scene so far.

@@ -15,7 +15,7 @@
 
 use crate::math::{Aabb, Vec3, unit_from_uniform};
 use crate::particles::{ParticleState, Particles};
-use crate::plugin::Obstacle;
+use crate::plugin::{Domain, Obstacle};
 use crate::rng::{Purpose, Stream, stream};
 use rand::RngExt;
 
@@ -42,20 +42,29 @@ pub struct FillRequest {
 }
 
 /// Places the requested particles in `region` (periodic along the axes flagged in
-/// `periodic`; kept a contact radius away from non-periodic faces and from the obstacle).
+/// `periodic`; kept a contact radius away from non-periodic faces and from the obstacle),
+/// and, given a `domain` whose shape is not its bounding box (a `sector`), only where it
+/// `contains` them. The free volume is the domain's less the obstacle's share of it: the
+/// whole body in a box, its `angular_fraction` in a sector (exact for a body symmetric
+/// about the sector's axis).
 pub fn fill(
     particles: &mut Particles,
     requests: &[FillRequest],
     region: &Aabb,
     periodic: [bool; 3],
     obstacle: Option<&dyn Obstacle>,
+    domain: Option<&dyn Domain>,
     seed: u64,
 ) -> Result<(), String> {
     let total: usize = requests.iter().map(|r| r.count).sum();
     if total == 0 {
         return Ok(());
     }
-    let free_volume = region.volume() - obstacle.map_or(0.0, |o| o.volume());
+    let (volume, share) = domain.map_or((region.volume(), 1.0), |d| {
+        (d.volume(), d.angular_fraction())
+    });
+    let free_volume = volume - obstacle.map_or(0.0, |o| o.volume()) * share;
+    let outside = |p: &Vec3| domain.is_some_and(|d| !d.contains(p));
     let covered: f64 = requests
         .iter()
         .map(|r| r.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.contact_radius.powi(3))
@@ -95,7 +104,9 @@ pub fn fill(
                     let p = Vec3::from_fn(|k, _| {
                         rng.random_range(lo[k]..hi[k].max(lo[k] + f64::MIN_POSITIVE))
                     });
-                    if obstacle.is_some_and(|o| o.signed_distance(&p) <= req.contact_radius) {
+                    if obstacle.is_some_and(|o| o.signed_distance(&p) <= req.contact_radius)
+                        || outside(&p)
+                    {
                         continue;
                     }
                     if !grid.overlaps(&placed, &p, req.contact_radius) {
@@ -142,6 +153,7 @@ pub fn fill(
             r_max,
             total,
             obstacle,
+            &outside,
             seed,
         )?;
         let mut s = 0;
@@ -186,6 +198,7 @@ fn lattice_fill(
     r: f64,
     n: usize,
     obstacle: Option<&dyn Obstacle>,
+    outside: &dyn Fn(&Vec3) -> bool,
     seed: u64,
 ) -> Result<(), String> {
     let lo = inner_min(region, periodic, r);
@@ -211,7 +224,7 @@ fn lattice_fill(
                                 (j as f64 + b[1]) * step.y,
                                 (l as f64 + b[2]) * step.z,
                             );
-                        if obstacle.is_none_or(|o| o.signed_distance(&p) > r) {
+                        if obstacle.is_none_or(|o| o.signed_distance(&p) > r) && !outside(&p) {
                             sites.push(p);
                         }
                     }
@@ -263,7 +276,7 @@ fn lattice_fill(
             if (0..3).any(|k| !periodic[k] && (p[k] < lo[k] || p[k] > hi[k])) {
                 continue;
             }
-            if obstacle.is_some_and(|o| o.signed_distance(&p) <= r) {
+            if obstacle.is_some_and(|o| o.signed_distance(&p) <= r) || outside(&p) {
                 continue;
             }
             grid.remove(i, &old);
@@ -419,7 +432,16 @@ mod tests {
     fn fill_box(count: usize, r: f64, seed: u64) -> Particles {
         let region = Aabb::new(Vec3::zeros(), Vec3::repeat(1.0));
         let mut p = Particles::new(1.0, false, false);
-        fill(&mut p, &[request(count, r)], &region, [true; 3], None, seed).unwrap();
+        fill(
+            &mut p,
+            &[request(count, r)],
+            &region,
+            [true; 3],
+            None,
+            None,
+            seed,
+        )
+        .unwrap();
         p
     }
 
@@ -473,7 +495,16 @@ mod tests {
         let region = Aabb::new(Vec3::zeros(), Vec3::repeat(1.0));
         let mut p = Particles::new(1.0, false, false);
         let r = (0.7 / 100.0 / (4.0 / 3.0 * std::f64::consts::PI)).cbrt();
-        let e = fill(&mut p, &[request(100, r)], &region, [true; 3], None, 1).unwrap_err();
+        let e = fill(
+            &mut p,
+            &[request(100, r)],
+            &region,
+            [true; 3],
+            None,
+            None,
+            1,
+        )
+        .unwrap_err();
         assert!(e.contains("random close packing"), "{e}");
     }
 

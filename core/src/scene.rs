@@ -48,12 +48,8 @@ pub struct Injector {
     pub species: u16,
     /// The face's axis.
     pub axis: usize,
-    /// The face's coordinate along its axis (m).
-    pub plane: f64,
-    /// The domain's lower corner (m): the face spans the other two axes.
-    pub lo: Vec3,
-    /// The domain's upper corner (m).
-    pub hi: Vec3,
+    /// Whether it is the face at the axis' upper end.
+    pub upper: bool,
     /// Velocity of entering particles (m/s).
     pub velocity: Vec3,
     /// Their temperature (K).
@@ -137,6 +133,7 @@ impl Scene {
             has_obstacle: case.obstacle.is_some(),
             free_stream: None,
             steady: false,
+            angular_fraction: 1.0,
         };
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let run = ctx0.child("run");
@@ -182,12 +179,14 @@ impl Scene {
             has_obstacle: case.obstacle.is_some(),
             free_stream: None,
             steady: false,
+            angular_fraction: 1.0,
         };
 
         let domain = case
             .domain
             .build(&BuildCtx::new("domain", case_dir, &info, check_only))?;
         info.bounds = Some(domain.bounds());
+        info.angular_fraction = domain.angular_fraction();
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
 
         let gas = gas_cfg.build(&ctx("gas"))?;
@@ -246,7 +245,8 @@ impl Scene {
         let weight = detector.weight();
         let mut injectors = Vec::new();
         let mut free: Option<FreeStream> = None;
-        let free_volume = domain.volume() - obstacle.as_ref().map_or(0.0, |o| o.body.volume());
+        let free_volume = domain.volume()
+            - obstacle.as_ref().map_or(0.0, |o| o.body.volume()) * domain.angular_fraction();
         let mut total = 0.0;
         let mut sources = Vec::new();
         for (k, (path, s)) in configs.iter().enumerate() {
@@ -333,7 +333,6 @@ impl Scene {
                     }
                     let sp = species.get(k as u16);
                     let number = phi / (sp.volume() * weight); // computational, 1/m^3
-                    let b = domain.bounds();
                     for (axis, upper) in faces {
                         let inward = if upper { -1.0 } else { 1.0 };
                         let un = inward * velocity[axis];
@@ -348,14 +347,11 @@ impl Scene {
                                 ),
                             ));
                         }
-                        let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
-                        let area = (b.max[a1] - b.min[a1]) * (b.max[a2] - b.min[a2]);
+                        let area = domain.face_area(axis, upper);
                         injectors.push(Injector {
                             species: k as u16,
                             axis,
-                            plane: if upper { b.max[axis] } else { b.min[axis] },
-                            lo: b.min,
-                            hi: b.max,
+                            upper,
                             velocity,
                             temperature,
                             rate: number * un * area,

@@ -93,6 +93,7 @@ impl Simulation {
             &bounds,
             periodic,
             scene.obstacle.as_ref().map(|o| o.body.as_ref()),
+            Some(scene.domain.as_ref()),
             scene.seed,
         )
         .map_err(RunError::new)?;
@@ -201,13 +202,10 @@ impl Simulation {
                     crate::rng::Purpose::Inflow,
                     k as u64,
                 );
-                let (a1, a2) = ((inj.axis + 1) % 3, (inj.axis + 2) % 3);
                 particles.reserve(count as usize);
                 for _ in 0..count as usize {
-                    let mut p = Vec3::zeros();
-                    p[inj.axis] = inj.plane;
-                    p[a1] = inj.lo[a1] + (inj.hi[a1] - inj.lo[a1]) * rng.random::<f64>();
-                    p[a2] = inj.lo[a2] + (inj.hi[a2] - inj.lo[a2]) * rng.random::<f64>();
+                    let u = [rng.random::<f64>(), rng.random::<f64>()];
+                    let p = scene.domain.face_point(inj.axis, inj.upper, u);
                     // it crosses the face at a uniform time within the step
                     let tau = dt * rng.random::<f64>();
                     particles.push(crate::particles::ParticleState {

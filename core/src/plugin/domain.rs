@@ -78,6 +78,47 @@ pub trait Domain: Send + Sync + fmt::Debug {
         d
     }
 
+    /// Whether a particle centre at `p` (m) lies in the domain; default: in the bounding
+    /// box.
+    fn contains(&self, p: &Vec3) -> bool {
+        self.bounds().contains(p)
+    }
+
+    /// Area of the face of `axis` at its upper or lower end (m^2); default: the bounding
+    /// box's face.
+    fn face_area(&self, axis: usize, upper: bool) -> f64 {
+        let _ = upper;
+        let s = self.bounds().size();
+        s[(axis + 1) % 3] * s[(axis + 2) % 3]
+    }
+
+    /// The point of that face at coordinates `u` in [0, 1)^2, uniform in area when `u` is
+    /// uniform (inflow positions); default: the bounding box's face, `u[0]` along axis
+    /// (axis + 1) mod 3 and `u[1]` along (axis + 2) mod 3.
+    fn face_point(&self, axis: usize, upper: bool, u: [f64; 2]) -> Vec3 {
+        let b = self.bounds();
+        let (a1, a2) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut p = Vec3::zeros();
+        p[axis] = if upper { b.max[axis] } else { b.min[axis] };
+        p[a1] = b.min[a1] + (b.max[a1] - b.min[a1]) * u[0];
+        p[a2] = b.min[a2] + (b.max[a2] - b.min[a2]) * u[1];
+        p
+    }
+
+    /// The part of a full turn about the x axis that the domain spans: 1 for a box, the
+    /// opening angle over 2 pi for a `sector`. Diagnostics of a body symmetric about that
+    /// axis scale its areas and volumes by it.
+    fn angular_fraction(&self) -> f64 {
+        1.0
+    }
+
+    /// The part of the box `cell` (m), one of a grid over the bounding box, that lies in
+    /// the domain (collision cells). Default 1: a box domain's cells tile it.
+    fn cell_fraction(&self, cell: &Aabb) -> f64 {
+        let _ = cell;
+        1.0
+    }
+
     /// Applies the boundary conditions at the end of a step: wraps and reflects, and
     /// appends to `left` (empty on entry) the index of each particle that left, in
     /// increasing order. The caller removes those particles.

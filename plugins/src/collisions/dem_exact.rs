@@ -28,6 +28,14 @@ pub(crate) fn engine(
     tc: Time,
     max_events: Ratio,
 ) -> Result<Dem, ParamError> {
+    if ctx.scene.angular_fraction < 1.0 {
+        return Err(ctx.error(
+            "type",
+            "the DEM needs a box domain: a `sector`'s rotationally periodic sides would need \
+             rotated images of the particles near them, which the DEM does not make; use \
+             dsmc_ntc, none or trajectories in a sector",
+        ));
+    }
     let model = model.build(&ctx.child("model"))?;
     let tc = ctx.non_negative("tc", tc.si())?;
     let max_events = ctx.positive("max_events", max_events.si())?;

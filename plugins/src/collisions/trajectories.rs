@@ -74,11 +74,6 @@ impl CollisionDetector for Trajectories {
         let tubes = (self.grid[0] * self.grid[1]) as f64;
         let mut weight = None;
         for inj in &scene.injectors {
-            let (a1, a2) = ((inj.axis + 1) % 3, (inj.axis + 2) % 3);
-            let (h1, h2) = (
-                (inj.hi[a1] - inj.lo[a1]) / self.grid[0] as f64,
-                (inj.hi[a2] - inj.lo[a2]) / self.grid[1] as f64,
-            );
             // with F = 1 the injector's rate is in real particles per second
             let q = inj.rate / tubes;
             match weight {
@@ -92,10 +87,12 @@ impl CollisionDetector for Trajectories {
             }
             for k1 in 0..self.grid[0] {
                 for k2 in 0..self.grid[1] {
-                    let mut p = Vec3::zeros();
-                    p[inj.axis] = inj.plane;
-                    p[a1] = inj.lo[a1] + (k1 as f64 + 0.5) * h1;
-                    p[a2] = inj.lo[a2] + (k2 as f64 + 0.5) * h2;
+                    // the centre of tube (k1, k2) of equal-area tubes
+                    let u = [
+                        (k1 as f64 + 0.5) / self.grid[0] as f64,
+                        (k2 as f64 + 0.5) / self.grid[1] as f64,
+                    ];
+                    let p = scene.domain.face_point(inj.axis, inj.upper, u);
                     particles.push(ParticleState {
                         pos: p,
                         vel: inj.velocity,

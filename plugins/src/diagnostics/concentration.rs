@@ -8,6 +8,8 @@
 //! - `fluid_fraction`: the part of the cell outside the obstacle (`Obstacle::fluid_fraction`;
 //!   for rings, 6 x 6 sub-points of the section weighted by r), so cells cut by the body are
 //!   not diluted;
+//! - in a `sector` domain a ring holds the domain's part of a turn (Phi / 2 pi) of its
+//!   volume; a 3-D grid there reads 0 in cells outside the wedge;
 //! - `number_density` n = sum over steps and particles in the cell of F dt, over
 //!   (V_cell fluid_fraction T) with T the sampled time (1/m^3); for a steady method
 //!   (`trajectories`) F is a rate (1/s), the sum is the number resident, and T = 1;
@@ -157,10 +159,15 @@ impl DiagnosticConfig for ConcentrationConfig {
                     Some(r) => ctx.positive("r_max", r.si())?,
                     None => {
                         let b = need_bounds("r_max")?;
-                        (c.y - b.min.y)
-                            .min(b.max.y - c.y)
-                            .min(c.z - b.min.z)
-                            .min(b.max.z - c.z)
+                        if ctx.scene.angular_fraction < 1.0 {
+                            // a sector about the x axis: its radius
+                            b.max.y - c.y
+                        } else {
+                            (c.y - b.min.y)
+                                .min(b.max.y - c.y)
+                                .min(c.z - b.min.z)
+                                .min(b.max.z - c.z)
+                        }
                     }
                 };
                 (Vec3::new(x0, 0.0, 0.0), Vec3::new(x1, r, 1.0), c)
@@ -191,6 +198,7 @@ impl DiagnosticConfig for ConcentrationConfig {
         let cells = n.iter().product();
         Ok(Box::new(Concentration {
             axisymmetric: self.geometry == CellGeometry::Axisymmetric,
+            share: ctx.scene.angular_fraction,
             lo,
             hi,
             center,
@@ -217,6 +225,9 @@ dusty_core::register_plugin!(
 #[derive(Clone, Debug)]
 pub struct Concentration {
     axisymmetric: bool,
+    /// The domain's part of a full turn about x: a ring of a `sector` run holds that part
+    /// of its volume.
+    share: f64,
     /// Grid corners: (x, y, z), or (x, 0, -) to (x, r_max, -) when axisymmetric (m).
     lo: Vec3,
     hi: Vec3,
@@ -272,7 +283,10 @@ impl Concentration {
             );
         let v = if self.axisymmetric {
             // a ring from r_j to r_j + h_r
-            std::f64::consts::PI * h.x * ((c.y + 0.5 * h.y).powi(2) - (c.y - 0.5 * h.y).powi(2))
+            let full = std::f64::consts::PI
+                * h.x
+                * ((c.y + 0.5 * h.y).powi(2) - (c.y - 0.5 * h.y).powi(2));
+            full * self.share
         } else {
             h.x * h.y * h.z
         };

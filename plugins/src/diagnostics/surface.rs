@@ -3,7 +3,8 @@
 //!
 //! `theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real`
 //!
-//! - `area`: the band's surface (m^2);
+//! - `area`: the band's surface (m^2), in a `sector` domain its part in the wedge
+//!   (times Phi / 2 pi), so that the other columns are those of the whole body;
 //! - `impacts`: computational impacts in the sampling window;
 //! - `intensity`: real impacts per unit area and time over the free-stream flux
 //!   N_inf = n V_inf;
@@ -95,6 +96,7 @@ impl DiagnosticConfig for SurfaceConfig {
             vn: vec![0.0; self.bands as usize],
             energy: vec![0.0; self.bands as usize],
             areas: Vec::new(),
+            share: ctx.scene.angular_fraction,
             sampled: 0.0,
             near_count: [0, 0],
             near_real: [0.0, 0.0],
@@ -120,6 +122,9 @@ pub struct Surface {
     vn: Vec<f64>,
     energy: Vec<f64>,
     areas: Vec<f64>,
+    /// The domain's part of a full turn about x (`sector`: Phi / 2 pi): the band area the
+    /// particles can reach.
+    share: f64,
     sampled: f64,
     /// pair collisions near, away (computational and real)
     near_count: [u64; 2],
@@ -144,7 +149,7 @@ impl Diagnostic for Surface {
             self.areas = (0..nb)
                 .map(|b| {
                     let lo = self.max * b as f64 / nb as f64;
-                    ob.band_area(lo, lo + self.max / nb as f64)
+                    ob.band_area(lo, lo + self.max / nb as f64) * self.share
                 })
                 .collect();
         }

@@ -14,7 +14,10 @@
 //! V is the part of the cell outside the obstacle (`Obstacle::fluid_fraction`, computed
 //! once): a cell the body cuts holds its particles in that part only, and taking the whole
 //! cell would lower the collision rate next to the wall, where the reflected and incoming
-//! streams meet. Without an obstacle every cell has the full volume and nothing is stored.
+//! streams meet. In a `sector` domain the cells tile its bounding box and V is also
+//! scaled by the part of the cell inside the wedge (`Domain::cell_fraction`; the product
+//! of the two fractions, for the few cells both cut). Without an obstacle, in a box
+//! domain, every cell has the full volume and nothing is stored.
 //!
 //! (sigma g)_max and the carried fraction are kept per cell across steps; a cell with
 //! fewer than two particles is skipped and keeps them. A cell's (sigma g)_max starts at
@@ -245,17 +248,28 @@ impl Dsmc {
         let periodic = ctx.domain.periods().map(|p| p.is_some());
         let grid = CellGrid::new(&bounds, periodic, n);
         let cells = grid.count();
-        if let Some(ob) = ctx.obstacle {
+        let cut_domain = ctx.domain.angular_fraction() < 1.0;
+        if ctx.obstacle.is_some() || cut_domain {
             let w = Vec3::from_fn(|k, _| size[k] / n[k] as f64);
-            let bb = ob.aabb();
+            let (ob, domain) = (ctx.obstacle, ctx.domain);
             self.inv_volume = (0..cells)
                 .into_par_iter()
                 .map(|c| {
                     let idx = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
                     let lo = bounds.min + Vec3::from_fn(|k, _| idx[k] as f64 * w[k]);
                     let cell = Aabb::new(lo, lo + w);
-                    let apart = (0..3).any(|k| cell.min[k] > bb.max[k] || cell.max[k] < bb.min[k]);
-                    let f = if apart { 1.0 } else { ob.fluid_fraction(&cell) };
+                    let body = ob.map_or(1.0, |ob| {
+                        let bb = ob.aabb();
+                        let apart =
+                            (0..3).any(|k| cell.min[k] > bb.max[k] || cell.max[k] < bb.min[k]);
+                        if apart { 1.0 } else { ob.fluid_fraction(&cell) }
+                    });
+                    let f = body
+                        * if cut_domain {
+                            domain.cell_fraction(&cell)
+                        } else {
+                            1.0
+                        };
                     if f > 0.0 {
                         1.0 / (f * grid.volume)
                     } else {
