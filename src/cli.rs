@@ -1,4 +1,4 @@
-//! The `dusty` command line: `dusty run`, `dusty check`, `dusty plugins`.
+//! The `dusty` command line: `dusty run`, `dusty check`, `dusty sweep`, `dusty plugins`.
 //!
 //! It lives in the library so that a crate with its own plugins can ship the same command
 //! line with them linked in: `fn main() -> ExitCode { dusty::cli::main() }` in a binary
@@ -46,6 +46,17 @@ enum Command {
         /// The case file (TOML).
         case: PathBuf,
     },
+    /// Run one scene with a list of methods and seeds; error against run time in sweep.csv.
+    Sweep {
+        /// The sweep file (TOML; see the README).
+        sweep: PathBuf,
+        /// Output folder (default out/sweep_<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// List every registered plugin by kind.
     Plugins,
 }
@@ -67,6 +78,11 @@ pub fn main() -> ExitCode {
             seed,
         } => run(case, RunOptions { out, seed }, threads),
         Command::Check { case } => check(case),
+        Command::Sweep {
+            sweep,
+            out,
+            threads,
+        } => sweep_cmd(sweep, out, threads),
         Command::Plugins => {
             plugins();
             Ok(())
@@ -99,14 +115,34 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
     Ok(())
 }
 
-fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), dusty::error::Error> {
+fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, dusty::error::Error> {
     let threads =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
+    Ok(rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
-        .map_err(|e| dusty::error::RunError::new(format!("cannot start {threads} threads: {e}")))?;
-    pool.install(|| {
+        .map_err(|e| dusty::error::RunError::new(format!("cannot start {threads} threads: {e}")))?)
+}
+
+fn sweep_cmd(
+    file: PathBuf,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+) -> Result<(), dusty::error::Error> {
+    pool(threads)?.install(|| {
+        let r = dusty::sweep::sweep(&file, out.as_deref())?;
+        println!(
+            "{}: {} runs; {}",
+            file.display(),
+            r.runs,
+            r.out_dir.join("sweep.csv").display()
+        );
+        Ok(())
+    })
+}
+
+fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), dusty::error::Error> {
+    pool(threads)?.install(|| {
         let loaded = dusty::input::load(&case)?;
         let prepared = runner::prepare(loaded, &opts, false)?;
         let mut progress = Progress::new();

@@ -1,0 +1,189 @@
+//! `dusty sweep`: every column of sweep.csv, the reference's seed-to-seed noise floor,
+//! another seed of the reference method at that floor, a wrong method far above it, and
+//! bad sweep files as clear errors.
+
+mod common;
+use common::{dusty_out, scratch, write_case};
+
+const BOX: &str = r#"
+[run]
+dt = "0.1 us"
+steps = 150
+seed = 1
+
+[domain]
+type = "periodic_box"
+size = ["0.8 mm", "0.8 mm", "0.8 mm"]
+
+[particles]
+material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
+diameter = "10 um"
+fill = { volume_fraction = 5e-3, speed = "100 m/s", directions = "isotropic" }
+
+[collisions]
+type = "dem_exact"
+model = { type = "hard_sphere", restitution = 0.5 }
+"#;
+
+const SWEEP: &str = r#"
+case = "box.toml"
+seeds = [1, 2, 3]
+
+[reference]
+name = "dem_exact"
+
+[[runs]]
+name = "dem_exact"
+collisions = { type = "dem_exact", model = { type = "hard_sphere", restitution = 0.5 } }
+seeds = [7, 8]
+
+[[runs]]
+name = "probe"
+collisions = { type = "dem_probe", model = { type = "hard_sphere", restitution = 0.5 } }
+vary = { factor = [2, 4] }
+seeds = [1]
+
+[[runs]]
+name = "dsmc centers"
+collisions = { type = "dsmc_ntc", sampler = { type = "centers" }, cell_size = "0.2 mm", model = { type = "hard_sphere", restitution = 0.5 } }
+seeds = [1, 2]
+
+[[runs]]
+name = "none"
+collisions = { type = "none" }
+seeds = [1]
+"#;
+
+type Row = std::collections::HashMap<String, String>;
+
+fn rows(csv: &str) -> Vec<Row> {
+    let mut lines = csv.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            head.iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn f(r: &Row, k: &str) -> f64 {
+    r[k].parse()
+        .unwrap_or_else(|_| panic!("{k} = `{}` in {r:?}", r[k]))
+}
+
+#[test]
+fn a_box_sweep_has_every_column_and_errors_measured_against_the_noise_floor() {
+    let dir = scratch("sweep_box");
+    write_case(&dir, "box.toml", BOX);
+    let path = write_case(&dir, "sweep.toml", SWEEP);
+    let out = dir.join("out");
+    let r = dusty::sweep::sweep(&path, Some(&out)).unwrap();
+    assert_eq!(r.runs, 3 + 2 + 2 + 2 + 1);
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv, r.csv);
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "role,method,detector,parameters,seed,wall_s,cpu_s,peak_mem_bytes,particles,collisions,collisions_real,err_intensity,err_normal_velocity,err_energy_flux,err_dissipated,err_collisions,err_collisions_near,err_collisions_away,err_angles"
+    );
+    let rows = rows(&csv);
+    assert_eq!(rows.len(), r.runs + 1);
+    // every run kept its outputs
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), r.runs);
+    for row in &rows[..r.runs] {
+        assert!(f(row, "wall_s") > 0.0 && f(row, "cpu_s") >= 0.0, "{row:?}");
+        assert!(f(row, "peak_mem_bytes") > 1e6, "{row:?}");
+        assert!(f(row, "particles") > 0.0);
+        // the box has no surface: those errors are empty
+        for k in [
+            "err_intensity",
+            "err_normal_velocity",
+            "err_energy_flux",
+            "err_collisions_near",
+        ] {
+            assert_eq!(row[k], "", "{k} in {row:?}");
+        }
+    }
+    let by = |m: &str, role: &str| -> Vec<&Row> {
+        rows.iter()
+            .filter(|r| r["method"] == m && r["role"] == role)
+            .collect()
+    };
+    assert_eq!(by("dem_exact", "reference").len(), 3);
+    let floor = by("dem_exact", "noise_floor")[0];
+    let probes = by("probe", "run");
+    assert_eq!(probes[0]["parameters"], "factor=2");
+    assert!((f(probes[1], "particles") * 2.0 - f(probes[0], "particles")).abs() <= 2.0);
+    for k in ["err_dissipated", "err_collisions", "err_angles"] {
+        let fl = f(floor, k);
+        assert!(fl > 0.0 && fl < 0.1, "floor {k} = {fl}");
+        let same: f64 = by("dem_exact", "run").iter().map(|r| f(r, k)).sum::<f64>() / 2.0;
+        assert!(
+            same < 3.0 * fl,
+            "dem_exact, other seeds: {k} = {same}, floor {fl}"
+        );
+        // no collisions at all: exactly 100 % off
+        assert_eq!(f(by("none", "run")[0], k), 1.0);
+    }
+    // the `centers` sampler loses too much energy and has the wrong angles (the paper)
+    for k in ["err_dissipated", "err_angles"] {
+        let wrong: f64 = by("dsmc centers", "run")
+            .iter()
+            .map(|r| f(r, k))
+            .sum::<f64>()
+            / 2.0;
+        assert!(
+            wrong > 10.0 * f(floor, k),
+            "centers: {k} = {wrong}, floor {}",
+            f(floor, k)
+        );
+    }
+}
+
+#[test]
+fn bad_sweep_files_are_clear_errors() {
+    let dir = scratch("sweep_bad");
+    write_case(&dir, "box.toml", BOX);
+    let cases = [
+        (
+            "unknown.toml",
+            "case = \"box.toml\"\nsteps = 3\n",
+            "known: case, seeds, set, reference, runs",
+        ),
+        (
+            "nocase.toml",
+            "seeds = [1]\n",
+            "missing: the case file of the scene",
+        ),
+        (
+            "seeds.toml",
+            "case = \"box.toml\"\nseeds = [-1]\n",
+            "seeds are non-negative integers, got -1",
+        ),
+        (
+            "plugin.toml",
+            "case = \"box.toml\"\n[[runs]]\nname = \"x\"\ncollisions = { type = \"dsmc_ntcc\" }\n",
+            "did you mean `dsmc_ntc`?",
+        ),
+        (
+            "vary.toml",
+            "case = \"box.toml\"\n[[runs]]\nname = \"x\"\nvary = { factor = [2] }\n",
+            "needs a `collisions` table to vary",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let path = write_case(&dir, name, text);
+        let out = dusty_out(&[
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(want) && err.contains(name), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
