@@ -41,7 +41,7 @@ enum Command {
         #[arg(long)]
         seed: Option<u64>,
     },
-    /// Read and validate a case file without running it.
+    /// Read and validate a case file (or a sweep file, every run of it) without running it.
     Check {
         /// The case file (TOML).
         case: PathBuf,
@@ -98,6 +98,11 @@ pub fn main() -> ExitCode {
 }
 
 fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
+    if dusty::sweep::is_sweep_file(&case) {
+        let runs = dusty::sweep::check(&case)?;
+        println!("{}: valid sweep of {runs} runs", case.display());
+        return Ok(());
+    }
     let p = dusty::check(&case)?;
     let c = &p.case;
     let name = |o: Option<&str>| o.unwrap_or("none").to_string();

@@ -433,6 +433,24 @@ pub struct SweepReport {
 /// Runs the sweep in `path`, into `out` (default `out/sweep_<file stem>`), printing one
 /// line per run; `progress` gets (run, runs) after each.
 pub fn sweep(path: &Path, out: Option<&Path>) -> Result<SweepReport, Error> {
+    sweep_or_check(path, out, false)
+}
+
+/// Reads a sweep file and checks every run of it without running any (what `dusty check`
+/// does with a sweep file); the number of runs.
+pub fn check(path: &Path) -> Result<usize, Error> {
+    Ok(sweep_or_check(path, None, true)?.runs)
+}
+
+/// Whether a TOML file is a sweep file: it has a top-level `case` key.
+pub fn is_sweep_file(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| t.parse::<Table>().ok())
+        .is_some_and(|t| t.contains_key("case") && !t.contains_key("run"))
+}
+
+fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<SweepReport, Error> {
     dusty::init();
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(path, "", format!("cannot read the sweep file: {e}")))?;
@@ -519,9 +537,6 @@ pub fn sweep(path: &Path, out: Option<&Path>) -> Result<SweepReport, Error> {
         || PathBuf::from("out").join(format!("sweep_{stem}")),
         Path::to_path_buf,
     );
-    std::fs::create_dir_all(out_dir.join("runs"))
-        .map_err(|e| RunError::new(format!("cannot create {}: {e}", out_dir.display())))?;
-
     // check every job before running any
     let load = |text: &str, label: &str| -> Result<LoadedCase, Error> {
         Ok(LoadedCase {
@@ -578,8 +593,17 @@ pub fn sweep(path: &Path, out: Option<&Path>) -> Result<SweepReport, Error> {
         cases.push((text, label, opts, run_dir));
     }
 
-    let mut outcomes = Vec::new();
     let n = jobs.len();
+    if check_only {
+        return Ok(SweepReport {
+            out_dir,
+            runs: n,
+            csv: String::new(),
+        });
+    }
+    std::fs::create_dir_all(out_dir.join("runs"))
+        .map_err(|e| RunError::new(format!("cannot create {}: {e}", out_dir.display())))?;
+    let mut outcomes = Vec::new();
     for (k, (job, (text, label, opts, run_dir))) in jobs.into_iter().zip(cases).enumerate() {
         let loaded = load(&text, &label)?;
         let detector = loaded
