@@ -1,4 +1,5 @@
-//! The `dusty` command line: `dusty run`, `dusty check`, `dusty sweep`, `dusty plugins`.
+//! The `dusty` command line: `dusty run`, `dusty check`, `dusty sweep`, `dusty plot`,
+//! `dusty plugins`.
 //!
 //! It lives in the library so that a crate with its own plugins can ship the same command
 //! line with them linked in: `fn main() -> ExitCode { dusty::cli::main() }` in a binary
@@ -57,6 +58,11 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Draw the figures (PNG and SVG) of a run or sweep folder from its CSVs.
+    Plot {
+        /// The output folder of a run or a sweep.
+        dir: PathBuf,
+    },
     /// List every registered plugin by kind.
     Plugins,
 }
@@ -83,6 +89,20 @@ pub fn main() -> ExitCode {
             out,
             threads,
         } => sweep_cmd(sweep, out, threads),
+        Command::Plot { dir } => match dusty::plot::plot(&dir) {
+            Ok(files) => {
+                println!(
+                    "{}: {} figures (PNG and SVG)",
+                    dir.display(),
+                    files.len() / 2
+                );
+                Ok(())
+            }
+            Err(e) => Err(dusty::error::Error::Io {
+                path: dir,
+                source: e,
+            }),
+        },
         Command::Plugins => {
             plugins();
             Ok(())

@@ -15,6 +15,7 @@
 //! [`register_plugin!`]; see `examples/` and the README.
 
 pub mod cli;
+pub mod plot;
 pub mod sweep;
 
 pub use dusty_core as core;

@@ -709,6 +709,8 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
     let csv = format!("{COLUMNS}\n{}\n", rows.join("\n"));
     dusty::output::write_atomic(&out_dir.join("sweep.csv"), csv.as_bytes())
         .map_err(|e| RunError::new(format!("cannot write sweep.csv: {e}")))?;
+    crate::plot::plot(&out_dir)
+        .map_err(|e| RunError::new(format!("cannot draw the figures: {e}")))?;
     Ok(SweepReport {
         out_dir,
         runs: n,

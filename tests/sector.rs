@@ -61,6 +61,17 @@ bands = 9
         seed: None,
     };
     dusty::run(&path, &opts).unwrap();
+    // the run's surface figures (the paper's figures 5 to 7)
+    let figures = dusty::plot::plot(&out).unwrap();
+    for name in [
+        "surface_intensity",
+        "surface_normal_velocity",
+        "surface_energy_flux",
+    ] {
+        assert!(figures.contains(&out.join(format!("{name}.png"))), "{name}");
+    }
+    let svg = std::fs::read_to_string(out.join("surface_intensity.svg")).unwrap();
+    assert!(svg.contains("Impact intensity") && svg.contains("polar angle"));
     let csv = std::fs::read_to_string(out.join("surface.csv")).unwrap();
     for line in csv.lines().skip(1) {
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();

@@ -127,6 +127,63 @@ fn a_box_sweep_has_every_column_and_errors_measured_against_the_noise_floor() {
         // no collisions at all: exactly 100 % off
         assert_eq!(f(by("none", "run")[0], k), 1.0);
     }
+    // the figures, drawn when the sweep ends
+    for name in [
+        "error_vs_time_dissipated",
+        "error_vs_time_collisions",
+        "error_vs_time_angles",
+        "time_vs_factor",
+        "angles",
+        "dissipation",
+    ] {
+        let png = std::fs::read(out.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+        // IHDR: width and height, big-endian, at bytes 16..24
+        assert_eq!(
+            &png[16..24],
+            &[0, 0, 3, 232, 0, 0, 2, 138],
+            "{name}: 1000 x 650"
+        );
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{name}");
+    }
+    let svg = std::fs::read_to_string(out.join("error_vs_time_dissipated.svg")).unwrap();
+    for label in [
+        "dem_exact",
+        "probe",
+        "dsmc centers",
+        "Pareto front",
+        "noise floor",
+        "Error in dissipated against run time",
+    ] {
+        assert!(svg.contains(label), "{label} missing from the figure");
+    }
+    // `none` has error 1 and is drawn; every curve has its points as circles
+    assert!(svg.matches("<circle").count() >= 5);
+    let svg = std::fs::read_to_string(out.join("time_vs_factor.svg")).unwrap();
+    assert!(
+        svg.contains("probe") && !svg.contains("dsmc"),
+        "only the runs that vary F"
+    );
+    // `dusty plot` redraws them; on a run folder it draws that run's figures
+    let again = dusty_out(&["plot", out.to_str().unwrap()]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert!(String::from_utf8_lossy(&again.stdout).contains("6 figures"));
+    let first = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let files = dusty::plot::plot(&first).unwrap();
+    assert_eq!(files.len(), 4, "{files:?}"); // angles and dissipation, PNG and SVG
+    let empty = dusty_out(&["plot", dir.to_str().unwrap()]);
+    assert_eq!(empty.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&empty.stderr).contains("neither sweep.csv nor"));
     // the `centers` sampler loses too much energy and has the wrong angles (the paper)
     for k in ["err_dissipated", "err_angles"] {
         let wrong: f64 = by("dsmc centers", "run")
