@@ -34,7 +34,8 @@
 //!   ||a - a_ref|| / ||a_ref|| over the surface bands (intensity, normal velocity, energy
 //!   flux; empty without a `surface` output) and over the angle histogram's fractions, and
 //!   relative differences |a - a_ref| / |a_ref| of the dissipated energy (pairs and walls),
-//!   the real pair collisions, and those near and away from the surface;
+//!   the real pair collisions, and those near and away from the surface (a steady run,
+//!   `trajectories`, has no dissipated energy to compare: its weights are rates);
 //! - a reference run is compared with the mean of the other reference runs, and the
 //!   `noise_floor` row is the mean of those errors: what seed-to-seed scatter alone gives
 //!   (slightly above what a run against the mean of all would see: the leave-one-out mean
@@ -311,11 +312,17 @@ fn column(path: &Path, name: &str) -> Option<Vec<f64>> {
 fn measures(dir: &Path, summary: &Json) -> Measures {
     let num = |k: &str| summary.get(k).and_then(Json::as_f64);
     let surface = dir.join("surface.csv");
+    // a steady run's weights are rates: its dissipation is a power, not an energy
+    let steady = summary.get("steady").and_then(Json::as_bool) == Some(true);
     Measures {
         intensity: column(&surface, "intensity"),
         normal_velocity: column(&surface, "normal_velocity"),
         energy_flux: column(&surface, "energy_flux"),
-        dissipated: num("dissipated_pairs").unwrap_or(0.0) + num("dissipated_walls").unwrap_or(0.0),
+        dissipated: if steady {
+            f64::NAN
+        } else {
+            num("dissipated_pairs").unwrap_or(0.0) + num("dissipated_walls").unwrap_or(0.0)
+        },
         collisions_real: num("pair_collisions_real").unwrap_or(f64::NAN),
         near: num("collisions_near_surface_real"),
         away: num("collisions_away_real"),

@@ -27,7 +27,13 @@ fn exact_plugin_names_per_kind() {
         (Kind::WallModel, &["hard_sphere_wall", "restitution"]),
         (
             Kind::Diagnostic,
-            &["collision_angles", "concentration", "energy", "surface"],
+            &[
+                "collision_angles",
+                "concentration",
+                "energy",
+                "surface",
+                "vtk",
+            ],
         ),
     ];
     for (kind, want) in expected {

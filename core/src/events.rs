@@ -9,10 +9,15 @@ use serde::{Deserialize, Serialize};
 pub struct PairEvent {
     /// Time of contact (s since the start of the run).
     pub time: f64,
-    /// Index of the first particle in the store (valid during the step).
+    /// Index of the first particle in the store (valid during the step only: a detector
+    /// may reorder the store, and the boundaries remove particles).
     pub i: usize,
     /// Index of the second particle.
     pub j: usize,
+    /// Id of the first particle (`Particles::id`, valid for the whole run).
+    pub id_i: u64,
+    /// Id of the second particle.
+    pub id_j: u64,
     /// Midpoint of the two centres at contact (m).
     pub position: Vec3,
     /// Cosine of the angle between the relative velocity v_i - v_j before the collision and
@@ -30,8 +35,10 @@ pub struct PairEvent {
 pub struct WallEvent {
     /// Time of contact (s since the start of the run).
     pub time: f64,
-    /// Index of the particle in the store (valid during the step).
+    /// Index of the particle in the store (valid during the step only).
     pub i: usize,
+    /// Id of the particle (`Particles::id`).
+    pub id: u64,
     /// Contact point on the surface (m).
     pub point: Vec3,
     /// Outward unit normal of the surface at the contact point.

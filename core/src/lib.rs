@@ -41,6 +41,7 @@ pub mod scene;
 pub mod sim;
 pub mod species;
 pub mod units;
+pub mod vtk;
 pub mod walls;
 pub mod work;
 

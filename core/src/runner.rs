@@ -101,8 +101,16 @@ pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<Run
 
     let mut sim = Simulation::new(scene)?;
     let steps = sim.scene.steps;
+    let flush = |sim: &mut Simulation| -> Result<(), Error> {
+        for d in &mut sim.scene.diagnostics {
+            d.flush(&out).map_err(|e| io(e, &out_dir))?;
+        }
+        Ok(())
+    };
+    flush(&mut sim)?;
     while !sim.done() {
         sim.step()?;
+        flush(&mut sim)?;
         progress(sim.step, steps);
     }
     for d in &sim.scene.diagnostics {
@@ -126,6 +134,7 @@ fn summary(sim: &Simulation, case: &Case, wall_time: f64) -> Value {
     m.insert("threads".into(), json!(rayon::current_num_threads()));
     m.insert("steps".into(), json!(sim.step));
     m.insert("dt".into(), json!(sim.scene.dt));
+    m.insert("steady".into(), json!(sim.is_steady()));
     m.insert("time".into(), json!(sim.time()));
     m.insert("weight".into(), json!(sim.particles.weight));
     m.insert("particles_initial".into(), json!(sim.initial_count));

@@ -179,6 +179,12 @@ impl Simulation {
             || (self.step > 0 && self.scene.detector.finished(&self.particles))
     }
 
+    /// Whether the run is steady: the detector placed the particles itself and their
+    /// weights are rates (1/s), so sums of F-weighted quantities are rates too.
+    pub fn is_steady(&self) -> bool {
+        self.steady_start
+    }
+
     /// Runs one step.
     pub fn step(&mut self) -> Result<(), RunError> {
         let dt = self.scene.dt;
@@ -333,6 +339,7 @@ impl Simulation {
             counts: &self.counts,
             totals,
             obstacle: self.scene.obstacle.as_ref().map(|o| o.body.as_ref()),
+            gas: self.scene.gas.as_deref(),
         };
         for d in &mut self.scene.diagnostics {
             d.record(&frame);

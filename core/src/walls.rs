@@ -100,15 +100,15 @@ pub fn advance_one(
 }
 
 /// One bounce: applies the wall model to a particle in state `st` touching the wall at
-/// `hit`, and returns the new velocity and spin and the event (at absolute `time`; the
-/// index `i` is the particle's in the store).
+/// `hit`, and returns the new velocity and spin and the event (at absolute `time`; `who`
+/// is the particle's index in the store and its id).
 pub fn bounce(
     wall: &dyn WallModel,
     env: &ForceEnv<'_>,
     st: &ParticleState,
     hit: &WallHit,
     time: f64,
-    i: usize,
+    who: (usize, u64),
     weight: f64,
 ) -> (Vec3, Vec3, WallEvent) {
     let sp = env.species.get(st.species);
@@ -123,7 +123,8 @@ pub fn bounce(
     wall.reflect(&mut im);
     let ev = WallEvent {
         time,
-        i,
+        i: who.0,
+        id: who.1,
         point: hit.point,
         normal: hit.normal,
         normal_speed: (-st.vel.dot(&hit.normal)).max(0.0),
@@ -163,6 +164,7 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
     let weight = p.weight;
     let n = p.len();
     let species = &p.species;
+    let ids = &p.id;
     let segs = &paths.segments;
     let logs: Vec<(EventLog, Vec<(usize, ParticleState)>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
@@ -205,7 +207,7 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
                         &st,
                         &hit,
                         stage.time + t_hit,
-                        i,
+                        (i, ids[i]),
                         weight,
                     );
                     log.wall(ev);

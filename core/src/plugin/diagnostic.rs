@@ -53,6 +53,8 @@ pub struct Frame<'a> {
     pub totals: Option<Totals>,
     /// The obstacle, if any.
     pub obstacle: Option<&'a dyn Obstacle>,
+    /// The gas field, if any.
+    pub gas: Option<&'a dyn crate::plugin::GasField>,
 }
 
 /// A diagnostic: records frames and writes its files.
@@ -63,8 +65,16 @@ pub trait Diagnostic: Send + fmt::Debug {
     /// Records a frame: at t = 0 and after every step.
     fn record(&mut self, frame: &Frame<'_>);
 
-    /// Writes its files (atomically, through `out`).
+    /// Writes its files (atomically, through `out`), at the end of the run.
     fn write(&self, out: &OutputDir) -> std::io::Result<()>;
+
+    /// Writes what it has ready during the run (after each step, and once more before
+    /// [`write`](Diagnostic::write)): snapshot series that should not wait in memory.
+    /// Default: nothing.
+    fn flush(&mut self, out: &OutputDir) -> std::io::Result<()> {
+        let _ = out;
+        Ok(())
+    }
 
     /// Adds its entries to `summary.json`.
     fn summary(&self, summary: &mut serde_json::Map<String, serde_json::Value>) {

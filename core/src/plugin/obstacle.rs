@@ -51,6 +51,13 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
     /// Surface area (m^2) between polar angles `lo` and `hi` (rad).
     fn band_area(&self, lo: f64, hi: f64) -> f64;
 
+    /// A triangulation of the surface, vertices (m) and triangles as vertex indices
+    /// (counter-clockwise seen from outside), for output (the `surface` diagnostic's
+    /// `surface.vtp`); None where the body offers none.
+    fn surface_mesh(&self) -> Option<(Vec<Vec3>, Vec<[u32; 3]>)> {
+        None
+    }
+
     /// The fraction of the box `cell` outside the body: 1 or 0 when the surface is farther
     /// from the box's centre than its half diagonal (the signed distance decides), else the
     /// fraction of the centres of 6 x 6 x 6 sub-boxes that lie outside (a cut box's

@@ -1,6 +1,6 @@
 //! `concentration`: the time-averaged number density of real particles on a grid of
-//! cells, written to `concentration.csv` (and `concentration.vtk` for a 3-D grid, legacy
-//! ASCII structured points at the cell centres, for ParaView):
+//! cells, written to `concentration.csv` and `concentration.vtk` (legacy ASCII structured
+//! points at the cell centres, for ParaView; rings as the (x, r) plane with r along y):
 //!
 //! `x,y,z,fluid_fraction,number_density,volume_fraction,mass_density,relative` (3-D) or
 //! `x,r,...` (axisymmetric about the x axis through `center`), one row per cell centre:
@@ -29,7 +29,6 @@ use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs, Obstacle};
 use dusty_core::units::{Length, Time};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use std::fmt::Write;
 
 fn zero() -> Time {
     Time::new(0.0)
@@ -424,36 +423,38 @@ impl Diagnostic for Concentration {
             ),
             &rows,
         )?;
-        if !self.axisymmetric {
-            let h = Vec3::from_fn(|a, _| (self.hi[a] - self.lo[a]) / self.n[a] as f64);
-            let o = self.lo + 0.5 * h;
-            let mut s = format!(
-                "# vtk DataFile Version 3.0\ndusty concentration\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS {} {} {}\nORIGIN {:e} {:e} {:e}\nSPACING {:e} {:e} {:e}\nPOINT_DATA {}\n",
-                self.n[0],
-                self.n[1],
-                self.n[2],
-                o.x,
-                o.y,
-                o.z,
-                h.x,
-                h.y,
-                h.z,
-                rows.len()
-            );
-            for (name, col) in [
-                ("fluid_fraction", 3),
-                ("number_density", 4),
-                ("volume_fraction", 5),
-                ("mass_density", 6),
-                ("relative", 7),
-            ] {
-                let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
-                for r in &rows {
-                    let _ = writeln!(s, "{:e}", r[col]);
-                }
-            }
-            out.write("concentration.vtk", s.as_bytes())?;
-        }
+        // the VTK grid: cell centres as points; rings in the (x, r) plane, r along y
+        let h = Vec3::from_fn(|a, _| (self.hi[a] - self.lo[a]) / self.n[a] as f64);
+        let (o, spacing) = if self.axisymmetric {
+            (
+                Vec3::new(self.lo.x + 0.5 * h.x, self.lo.y + 0.5 * h.y, 0.0),
+                Vec3::new(h.x, h.y, 1.0),
+            )
+        } else {
+            (self.lo + 0.5 * h, h)
+        };
+        let base = if self.axisymmetric { 2 } else { 3 };
+        let cols: Vec<(&str, Vec<f64>)> = [
+            "fluid_fraction",
+            "number_density",
+            "volume_fraction",
+            "mass_density",
+            "relative",
+        ]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| (*name, rows.iter().map(|r| r[base + k]).collect()))
+        .collect();
+        let scalars: Vec<(&str, &[f64])> = cols.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+        let text = dusty_core::vtk::structured_points(
+            "dusty concentration",
+            self.n,
+            o,
+            spacing,
+            &scalars,
+            &[],
+        );
+        out.write("concentration.vtk", text.as_bytes())?;
         Ok(())
     }
 

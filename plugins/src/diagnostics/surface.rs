@@ -13,6 +13,10 @@
 //!   over real impacts, over Q_inf = (1/2) rho_p,inf V_inf^3;
 //! - `impacts_real`: real impacts (F-weighted).
 //!
+//! With it, `surface.vtp` (for ParaView): the body's triangulation (`Obstacle::surface_mesh`)
+//! with each triangle's band values as cell data (`band_theta_deg`, `intensity`,
+//! `normal_velocity`, `energy_flux`; NaN past `max_angle`).
+//!
 //! Sampling runs from `start` (s) to the end of the run; for a steady method
 //! (`trajectories`) the weights are already rates and every hit counts. Pair collisions are counted near
 //! the surface (distance d <= `near` R) and away from it (the paper's figure 8), into
@@ -96,6 +100,7 @@ impl DiagnosticConfig for SurfaceConfig {
             vn: vec![0.0; self.bands as usize],
             energy: vec![0.0; self.bands as usize],
             areas: Vec::new(),
+            mesh: None,
             share: ctx.scene.angular_fraction,
             sampled: 0.0,
             near_count: [0, 0],
@@ -110,6 +115,9 @@ dusty_core::register_plugin!(
     "surface.csv: impact intensity, normal velocity and energy flux per polar-angle band"
 );
 
+/// A triangulation (vertices, triangles) and each triangle's band.
+type BandMesh = (Vec<dusty_core::Vec3>, Vec<[u32; 3]>, Vec<usize>);
+
 /// The `surface` diagnostic.
 #[derive(Clone, Debug)]
 pub struct Surface {
@@ -122,6 +130,9 @@ pub struct Surface {
     vn: Vec<f64>,
     energy: Vec<f64>,
     areas: Vec<f64>,
+    /// The body's triangulation and each triangle's band (`usize::MAX` past `max_angle`),
+    /// from the first frame, for `surface.vtp`.
+    mesh: Option<BandMesh>,
     /// The domain's part of a full turn about x (`sector`: Phi / 2 pi): the band area the
     /// particles can reach.
     share: f64,
@@ -146,6 +157,21 @@ impl Diagnostic for Surface {
         let Some(ob) = frame.obstacle else { return };
         let nb = self.count.len();
         if self.areas.is_empty() {
+            self.mesh = ob.surface_mesh().map(|(v, t)| {
+                let band = t
+                    .iter()
+                    .map(|tri| {
+                        let c = tri.iter().map(|&k| v[k as usize]).sum::<dusty_core::Vec3>() / 3.0;
+                        let th = ob.polar_angle(&ob.closest_point(&c));
+                        if th >= self.max {
+                            usize::MAX
+                        } else {
+                            ((th / self.max * nb as f64) as usize).min(nb - 1)
+                        }
+                    })
+                    .collect();
+                (v, t, band)
+            });
             self.areas = (0..nb)
                 .map(|b| {
                     let lo = self.max * b as f64 / nb as f64;
@@ -215,7 +241,47 @@ impl Diagnostic for Surface {
             "surface.csv",
             "theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real",
             &rows,
-        )
+        )?;
+        if let Some((v, t, band)) = &self.mesh {
+            // per triangle: its band's values (NaN past max_angle)
+            let col = |k: usize| -> Vec<f64> {
+                band.iter()
+                    .map(|&b| rows.get(b).map_or(f64::NAN, |r| r[k]))
+                    .collect()
+            };
+            let (theta, intensity, vn, q) = (col(0), col(4), col(5), col(6));
+            let theta: Vec<f64> = theta
+                .iter()
+                .zip(band)
+                .map(|(lo, &b)| {
+                    if b == usize::MAX {
+                        f64::NAN
+                    } else {
+                        lo + 0.5 * self.max.to_degrees() / nb as f64
+                    }
+                })
+                .collect();
+            fn arr<'a>(name: &'a str, values: &'a [f64]) -> dusty_core::vtk::Array<'a> {
+                dusty_core::vtk::Array {
+                    name,
+                    components: 1,
+                    values,
+                }
+            }
+            let text = dusty_core::vtk::polydata(
+                v,
+                Some(t),
+                &[],
+                &[
+                    arr("band_theta_deg", &theta),
+                    arr("intensity", &intensity),
+                    arr("normal_velocity", &vn),
+                    arr("energy_flux", &q),
+                ],
+            );
+            out.write("surface.vtp", text.as_bytes())?;
+        }
+        Ok(())
     }
 
     fn summary(&self, s: &mut serde_json::Map<String, serde_json::Value>) {

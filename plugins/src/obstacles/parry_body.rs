@@ -45,6 +45,8 @@ pub struct ParryBody {
     aabb: Aabb,
     /// Cumulative surface area by polar angle: `areas[k]` between 0 and k pi / BINS.
     cumulative: Vec<f64>,
+    /// The surface triangles in the world frame (m), for output.
+    mesh: (Vec<Vec3>, Vec<[u32; 3]>),
 }
 
 impl std::fmt::Debug for ParryBody {
@@ -99,7 +101,9 @@ impl ParryBody {
         for k in 0..BINS {
             cumulative[k + 1] = cumulative[k] + bins[k];
         }
+        let world = vtx.iter().map(|&v| nv(pose.transform_point(v))).collect();
         Self {
+            mesh: (world, idx),
             shape,
             pose,
             reference,
@@ -298,5 +302,9 @@ impl Obstacle for ParryBody {
 
     fn band_area(&self, lo: f64, hi: f64) -> f64 {
         self.area_below(hi) - self.area_below(lo)
+    }
+
+    fn surface_mesh(&self) -> Option<(Vec<Vec3>, Vec<[u32; 3]>)> {
+        Some(self.mesh.clone())
     }
 }

@@ -126,4 +126,40 @@ impl Obstacle for SphereObstacle {
     fn band_area(&self, lo: f64, hi: f64) -> f64 {
         2.0 * std::f64::consts::PI * self.radius * self.radius * (lo.cos() - hi.cos())
     }
+
+    /// Rings of constant polar angle theta = k pi / 90 about the stream axis (the
+    /// stagnation point at theta = 0, upstream), 72 points per ring: 2 x 72 x 89 + ...
+    /// triangles, fans at the two poles.
+    fn surface_mesh(&self) -> Option<(Vec<Vec3>, Vec<[u32; 3]>)> {
+        const RINGS: usize = 90;
+        const AROUND: usize = 72;
+        let (c, r) = (self.center, self.radius);
+        let mut v = vec![c - r * Vec3::x()];
+        for k in 1..RINGS {
+            let th = std::f64::consts::PI * k as f64 / RINGS as f64;
+            for m in 0..AROUND {
+                let ph = std::f64::consts::TAU * m as f64 / AROUND as f64;
+                v.push(c + r * Vec3::new(-th.cos(), th.sin() * ph.cos(), th.sin() * ph.sin()));
+            }
+        }
+        v.push(c + r * Vec3::x());
+        let ring = |k: usize, m: usize| (1 + (k - 1) * AROUND + m % AROUND) as u32;
+        let mut t = Vec::new();
+        for m in 0..AROUND {
+            t.push([0, ring(1, m + 1), ring(1, m)]);
+        }
+        for k in 1..RINGS - 1 {
+            for m in 0..AROUND {
+                let (a, b) = (ring(k, m), ring(k, m + 1));
+                let (c2, d) = (ring(k + 1, m), ring(k + 1, m + 1));
+                t.push([a, b, d]);
+                t.push([a, d, c2]);
+            }
+        }
+        let last = (v.len() - 1) as u32;
+        for m in 0..AROUND {
+            t.push([last, ring(RINGS - 1, m), ring(RINGS - 1, m + 1)]);
+        }
+        Some((v, t))
+    }
 }

@@ -861,7 +861,15 @@ impl Dem {
             temp,
             species: p.species[i],
         };
-        let (v2, w2, ev) = walls::bounce(wall, &ctx.env, &st, &hit, ctx.time + t, i, p.weight);
+        let (v2, w2, ev) = walls::bounce(
+            wall,
+            &ctx.env,
+            &st,
+            &hit,
+            ctx.time + t,
+            (i, p.id[i]),
+            p.weight,
+        );
         ctx.log.wall(ev);
         self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
@@ -957,6 +965,8 @@ impl Dem {
             time: now,
             i,
             j,
+            id_i: p.id[i],
+            id_j: p.id[j],
             position: xi + 0.5 * d,
             cos_angle: if speed > 0.0 {
                 n.dot(&g_rel) / speed

@@ -341,6 +341,7 @@ impl Dsmc {
         let spin = !p.omega.is_empty();
         let pos = &p.pos;
         let spec = &p.species;
+        let ids = &p.id;
         let order = &self.order;
         let start = &self.start;
         let results: Vec<(EventLog, usize)> = self
@@ -445,6 +446,8 @@ impl Dsmc {
                             time: t_end,
                             i,
                             j,
+                            id_i: ids[i],
+                            id_j: ids[j],
                             position: pos[i] + 0.5 * dr,
                             cos_angle: -nv.dot(&g) / gm,
                             relative_speed: gm,
