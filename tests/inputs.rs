@@ -19,6 +19,15 @@ fn toml_files(dir: &str) -> Vec<String> {
 fn good_inputs_and_every_case_pass_check() {
     let mut files = toml_files("tests/inputs/good");
     files.extend(toml_files("cases"));
+    // the stress scenes, but the one whose point is to be refused (tests/stress.rs)
+    files.extend(
+        toml_files("cases/stress")
+            .into_iter()
+            .filter(|f| !f.ends_with("inside_obstacle.toml")),
+    );
+    let out = dusty_out(&["check", "cases/stress/inside_obstacle.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("starts inside the obstacle"));
     assert!(files.len() >= 6, "{files:?}");
     for f in files {
         let out = dusty_out(&["check", &f]);

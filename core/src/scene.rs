@@ -59,7 +59,7 @@ pub struct Injector {
 }
 
 /// Where the particles of one species come from.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Source {
     /// Species index.
     pub species: u16,
@@ -69,6 +69,8 @@ pub struct Source {
     pub fill: Option<FillSpec>,
     /// Inflow, if any.
     pub inflow: Option<InflowSpec>,
+    /// Particles from a file, if any (placed as given, before the fill).
+    pub file: Option<std::sync::Arc<crate::input::InitialParticles>>,
 }
 
 /// A built scene.
@@ -373,10 +375,43 @@ impl Scene {
                 }
                 None => None,
             };
-            if fill.is_none() && inflow.is_none() {
+            let file = match &s.file {
+                None => None,
+                Some(name) => {
+                    let parts = crate::input::read_particles(&case_dir.join(name), name)
+                        .map_err(|m| c.error("file", m))?;
+                    let a = species.get(k as u16).radius;
+                    for (p, line) in parts.pos.iter().zip(&parts.line) {
+                        if !domain.contains(p) {
+                            return Err(c.error(
+                                "file",
+                                format!(
+                                    "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m lies outside the domain",
+                                    p.x, p.y, p.z
+                                ),
+                            ));
+                        }
+                        if let Some(o) = &obstacle {
+                            let depth = a - o.body.signed_distance(p);
+                            if depth > 0.0 {
+                                return Err(c.error(
+                                    "file",
+                                    format!(
+                                        "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m starts inside the obstacle ({depth:e} m deep): move it at least its radius {a:e} m out of the body",
+                                        p.x, p.y, p.z
+                                    ),
+                                ));
+                            }
+                        }
+                    }
+                    total += parts.pos.len() as f64;
+                    Some(std::sync::Arc::new(parts))
+                }
+            };
+            if fill.is_none() && inflow.is_none() && file.is_none() {
                 return Err(c.error(
                     "fill",
-                    "missing: a species needs an initial `fill` or an `inflow`",
+                    "missing: a species needs an initial `fill`, a `file` or an `inflow`",
                 ));
             }
             sources.push(Source {
@@ -384,6 +419,7 @@ impl Scene {
                 temperature,
                 fill,
                 inflow,
+                file,
             });
         }
 

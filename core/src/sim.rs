@@ -69,6 +69,20 @@ impl Simulation {
         let rotation = scene.rotation;
         let temperature = scene.heat.is_some();
         let mut particles = Particles::new(weight, rotation, temperature);
+        for s in &scene.sources {
+            if let Some(f) = &s.file {
+                particles.reserve(f.pos.len());
+                for (p, v) in f.pos.iter().zip(&f.vel) {
+                    particles.push(crate::particles::ParticleState {
+                        pos: *p,
+                        vel: *v,
+                        omega: Vec3::zeros(),
+                        temp: s.temperature,
+                        species: s.species,
+                    });
+                }
+            }
+        }
         let scale = scene.detector.contact_scale();
         let bounds = scene.domain.bounds();
         let requests: Vec<FillRequest> = scene

@@ -96,6 +96,10 @@ pub struct SpeciesConfig {
     /// Inflow through the domain's `inflow` face.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inflow: Option<InflowConfig>,
+    /// Initial particles from a CSV file (relative to the case file): one computational
+    /// particle per row, header `x,y,z,vx,vy,vz` (m, m/s); see `input::read_particles`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
 }
 
 /// `material = { ... }` of a species.

@@ -5,8 +5,10 @@
 mod case;
 mod error;
 mod load;
+mod particles_file;
 
 pub use case::*;
 pub use error::InputError;
 pub(crate) use load::split_key_lines;
 pub use load::{LoadedCase, line_of_path, load, parse};
+pub use particles_file::{InitialParticles, parse_particles, read_particles};

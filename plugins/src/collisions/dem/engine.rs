@@ -454,7 +454,15 @@ impl Dem {
         let max_extent = self.extents.iter().copied().fold(0.0, f64::max);
         for k in 0..3 {
             if geom.periodic[k] && max_extent >= 0.5 * geom.period[k] {
-                return Err(too_long(max_extent, geom.period[k], k));
+                let d = 2.0 * self.rc_table.iter().copied().fold(0.0, f64::max);
+                return Err(too_long(
+                    max_extent,
+                    d,
+                    geom.period[k],
+                    k,
+                    self.params.factor,
+                    dt,
+                ));
             }
         }
         let n_big = if n < 200 { 0 } else { n / 20 };
@@ -1112,11 +1120,22 @@ pub fn path_box(seg: &Segment, span: f64, r: f64) -> (Vec3, Vec3) {
     (lo - Vec3::repeat(r), hi + Vec3::repeat(r))
 }
 
-fn too_long(extent: f64, l: f64, k: usize) -> RunError {
+/// The error for a path box (`extent`, m) of at least half the period `l` (m) along axis
+/// `k`: the contact distance `d` (m) alone, from the probe factor, or the step's travel.
+fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunError {
+    let axis = ["x", "y", "z"][k];
+    if d >= 0.5 * l {
+        let f_max = factor * (0.5 * l / d).powi(2);
+        return RunError::new(format!(
+            "the contact distance 2 r sqrt(F) = {d:e} m (probe factor F = {factor}) is at least \
+             half the period {l:e} m of the box along {axis}: a particle would touch its own \
+             image; lower the factor below {f_max:.3e} or enlarge the box"
+        ));
+    }
+    let dt_max = dt * (0.5 * l - d) / (extent - d);
     RunError::new(format!(
         "the step is too long for the periodic box: a particle's path over one step plus its \
-         contact diameter spans {extent:e} m, at least half the period {l:e} m along axis {}; \
-         shorten dt or enlarge the box",
-        ["x", "y", "z"][k]
+         contact diameter spans {extent:e} m, at least half the period {l:e} m along {axis}; \
+         shorten dt below about {dt_max:.3e} s or enlarge the box"
     ))
 }

@@ -1,0 +1,139 @@
+//! Initial particles from a CSV file (`[particles] file = "initial.csv"`): one
+//! computational particle per row, columns named in a header row, in SI units:
+//!
+//! ```text
+//! # comment lines start with '#'
+//! x,y,z,vx,vy,vz
+//! 0.001,0.002,0.003,10,0,0
+//! ```
+//!
+//! `x, y, z` (m) and `vx, vy, vz` (m/s) are required, in any order; other columns are
+//! ignored. Errors name the file, the line and the column.
+
+use crate::math::Vec3;
+use std::path::Path;
+
+/// Particles read from a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialParticles {
+    /// The file as the case names it.
+    pub file: String,
+    /// Positions (m).
+    pub pos: Vec<Vec3>,
+    /// Velocities (m/s).
+    pub vel: Vec<Vec3>,
+    /// The file's line of each particle (1-based), for messages.
+    pub line: Vec<usize>,
+}
+
+/// Reads `path` (shown as `shown` in messages).
+pub fn read_particles(path: &Path, shown: &str) -> Result<InitialParticles, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+    parse_particles(&text, shown)
+}
+
+/// Parses the text of a particles file.
+pub fn parse_particles(text: &str, shown: &str) -> Result<InitialParticles, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| (k + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let (hline, header) = lines
+        .next()
+        .ok_or_else(|| format!("{shown} is empty: it needs a header row `x,y,z,vx,vy,vz`"))?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let col = |n: &str| -> Result<usize, String> {
+        names.iter().position(|h| *h == n).ok_or_else(|| {
+            format!("{shown} line {hline}: no column `{n}`; the header needs x, y, z, vx, vy, vz, got `{header}`")
+        })
+    };
+    let idx = [
+        col("x")?,
+        col("y")?,
+        col("z")?,
+        col("vx")?,
+        col("vy")?,
+        col("vz")?,
+    ];
+    let mut out = InitialParticles {
+        file: shown.to_string(),
+        pos: Vec::new(),
+        vel: Vec::new(),
+        line: Vec::new(),
+    };
+    for (ln, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        let mut v = [0.0; 6];
+        for (k, &c) in idx.iter().enumerate() {
+            let name = ["x", "y", "z", "vx", "vy", "vz"][k];
+            let s = f
+                .get(c)
+                .ok_or_else(|| format!("{shown} line {ln}: no value in column `{name}`"))?;
+            let x: f64 = s.parse().map_err(|_| {
+                format!("{shown} line {ln}: `{s}` in column `{name}` is not a number")
+            })?;
+            if !x.is_finite() {
+                return Err(format!(
+                    "{shown} line {ln}: column `{name}` must be finite, got {s}"
+                ));
+            }
+            v[k] = x;
+        }
+        out.pos.push(Vec3::new(v[0], v[1], v[2]));
+        out.vel.push(Vec3::new(v[3], v[4], v[5]));
+        out.line.push(ln);
+    }
+    if out.pos.is_empty() {
+        return Err(format!("{shown} holds a header but no particles"));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_in_any_order_with_comments_and_extras() {
+        let p = parse_particles(
+            "# two\nvz,vy,vx,id,z,y,x\n3,2,1,7,0.3,0.2,0.1\n\n6,5,4,8,1,2,3\n",
+            "f.csv",
+        )
+        .unwrap();
+        assert_eq!(
+            p.pos,
+            vec![Vec3::new(0.1, 0.2, 0.3), Vec3::new(3.0, 2.0, 1.0)]
+        );
+        assert_eq!(
+            p.vel,
+            vec![Vec3::new(1.0, 2.0, 3.0), Vec3::new(4.0, 5.0, 6.0)]
+        );
+        assert_eq!(p.line, vec![3, 5]);
+    }
+
+    #[test]
+    fn bad_files_name_the_line_and_column() {
+        let e = parse_particles("x,y,z,vx,vy\n", "f.csv").unwrap_err();
+        assert_eq!(
+            e,
+            "f.csv line 1: no column `vz`; the header needs x, y, z, vx, vy, vz, got `x,y,z,vx,vy`"
+        );
+        let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3,4,5,NaN\n", "f.csv").unwrap_err();
+        assert_eq!(e, "f.csv line 2: column `vz` must be finite, got NaN");
+        let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3,4,five,6\n", "f.csv").unwrap_err();
+        assert_eq!(e, "f.csv line 2: `five` in column `vy` is not a number");
+        let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3\n", "f.csv").unwrap_err();
+        assert_eq!(e, "f.csv line 2: no value in column `vx`");
+        assert!(
+            parse_particles("", "f.csv")
+                .unwrap_err()
+                .contains("is empty")
+        );
+        assert!(
+            parse_particles("x,y,z,vx,vy,vz\n", "f.csv")
+                .unwrap_err()
+                .contains("no particles")
+        );
+    }
+}
