@@ -124,6 +124,9 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
         return Ok(());
     }
     let p = dusty::check(&case)?;
+    for w in &p.scene.warnings {
+        eprintln!("warning: {w}");
+    }
     let c = &p.case;
     let name = |o: Option<&str>| o.unwrap_or("none").to_string();
     println!(
@@ -170,6 +173,9 @@ fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), du
     pool(threads)?.install(|| {
         let loaded = dusty::input::load(&case)?;
         let prepared = runner::prepare(loaded, &opts, false)?;
+        for w in &prepared.scene.warnings {
+            eprintln!("warning: {w}");
+        }
         let mut progress = Progress::new();
         let report = runner::run(prepared, &mut |s, n| progress.update(s, n))?;
         progress.finish();

@@ -98,3 +98,33 @@ fn units_resolve_to_plain_si() {
     }
     assert!(!t.contains(" um") && !t.contains("mm"), "{t}");
 }
+
+/// Allowed but probably not meant: a step that crosses many DSMC cells or spans many
+/// drag relaxation times is a warning with the step to take, not an error; the
+/// ready-made cases give none.
+#[test]
+fn a_step_too_long_for_the_cells_or_the_drag_is_a_warning_with_the_step_to_take() {
+    let out = dusty_out(&["check", "cases/stress/stiff_drag.toml"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: the step of 4e-2 s spans 1.043e4 Stokes relaxation times"),
+        "{err}"
+    );
+    assert!(err.contains("take dt <= 3.834e-6 s"), "{err}");
+    assert!(
+        err.contains("crosses 48000.000 collision cells of 2.5000e-4 m"),
+        "{err}"
+    );
+    for f in [
+        "cases/sphere_m6.toml",
+        "cases/sphere_m6_dsmc_bird.toml",
+        "cases/box_dsmc_bird.toml",
+    ] {
+        let out = dusty_out(&["check", f]);
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("warning"),
+            "{f}"
+        );
+    }
+}

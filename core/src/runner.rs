@@ -135,6 +135,7 @@ fn summary(sim: &Simulation, case: &Case, wall_time: f64) -> Value {
     m.insert("steps".into(), json!(sim.step));
     m.insert("dt".into(), json!(sim.scene.dt));
     m.insert("steady".into(), json!(sim.is_steady()));
+    m.insert("warnings".into(), json!(sim.scene.warnings));
     m.insert("time".into(), json!(sim.time()));
     m.insert("weight".into(), json!(sim.particles.weight));
     m.insert("particles_initial".into(), json!(sim.initial_count));

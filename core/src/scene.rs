@@ -120,6 +120,9 @@ pub struct Scene {
     pub obstacle: Option<ObstacleParts>,
     /// The diagnostics.
     pub diagnostics: Vec<Box<dyn Diagnostic>>,
+    /// Advice on the inputs: a step that lets particles cross more than one collision
+    /// cell, or that spans many drag relaxation times (each with the step to take).
+    pub warnings: Vec<String>,
 }
 
 impl Scene {
@@ -436,7 +439,45 @@ impl Scene {
             .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
             .collect::<Result<Vec<_>, _>>()?;
 
+        // Warnings: what is allowed but probably not meant.
+        let mut warnings = Vec::new();
+        let v_max = sources
+            .iter()
+            .map(|s| {
+                let f = s.fill.map_or(0.0, |f| f.speed + f.drift.norm());
+                let i = s.inflow.map_or(0.0, |i| i.velocity.norm());
+                let p = s
+                    .file
+                    .as_ref()
+                    .map_or(0.0, |p| p.vel.iter().map(|v| v.norm()).fold(0.0, f64::max));
+                f.max(i).max(p)
+            })
+            .fold(free_stream.map_or(0.0, |g| g.velocity.norm()), f64::max);
+        if let Some(h) = detector.cell_width(&domain.bounds()) {
+            let cross = v_max * dt / h;
+            if cross > 1.0 {
+                warnings.push(format!(
+                    "a particle at {v_max:.4e} m/s crosses {cross:.3} collision cells of {h:.4e} m per step of {dt:e} s: pairs are then chosen from cells the particles only pass through; take dt <= {:.3e} s",
+                    h / v_max
+                ));
+            }
+        }
+        if let (Some(g), true) = (free_stream, drag.is_some()) {
+            for sp in species.iter() {
+                // Stokes relaxation time in the free stream
+                let tau = sp.material.density * sp.diameter * sp.diameter / (18.0 * g.viscosity);
+                if dt > 10.0 * tau {
+                    warnings.push(format!(
+                        "the step of {dt:e} s spans {:.3e} Stokes relaxation times of the {:.3e} m particles (tau = {tau:.3e} s in the free stream): the exponential integrator stays stable, but paths within a step are resolved only to first order; take dt <= {tau:.3e} s to resolve them",
+                        dt / tau,
+                        sp.diameter
+                    ));
+                }
+            }
+        }
+
         Ok(Scene {
+            warnings,
             dt,
             steps: case.run.steps,
             seed: case.run.seed,

@@ -70,6 +70,14 @@ pub trait CollisionDetector: Send + fmt::Debug {
         1.0
     }
 
+    /// The width (m) of its collision cells in a domain of bounding box `bounds`, if it
+    /// has cells a particle should not cross in one step (DSMC); for the warnings of
+    /// `Scene::warnings`.
+    fn cell_width(&self, bounds: &crate::math::Aabb) -> Option<f64> {
+        let _ = bounds;
+        None
+    }
+
     /// Factor on the particle radius for the collision distance and for the no-overlap
     /// rule of initial fills: sqrt(F) for probe particles, 1 otherwise.
     fn contact_scale(&self) -> f64 {

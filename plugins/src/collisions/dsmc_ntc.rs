@@ -116,6 +116,10 @@ impl CollisionDetector for DsmcDetector {
         self.0.factor
     }
 
+    fn cell_width(&self, bounds: &dusty_core::math::Aabb) -> Option<f64> {
+        Some(self.0.cell_width(bounds))
+    }
+
     fn memory_bytes(&self) -> usize {
         self.0.memory_bytes()
     }

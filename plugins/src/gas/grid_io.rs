@@ -228,7 +228,10 @@ pub fn parse_csv(text: &str, geometry: Geometry) -> Result<GridData, String> {
         coords[a] = distinct(&all);
     }
     let dims = [coords[0].len(), coords[1].len(), coords[2].len()];
-    let n = dims.iter().product::<usize>();
+    let n = dims
+        .iter()
+        .try_fold(1usize, |a, &d| a.checked_mul(d))
+        .unwrap_or(usize::MAX);
     if n != rows.len() {
         return Err(format!(
             "the {} rows do not form a full grid: the coordinates take {} x {}{} distinct values ({n} nodes)",
@@ -315,6 +318,13 @@ impl<'a> Tokens<'a> {
     }
 
     fn numbers(&mut self, n: usize, what: &str) -> Result<Vec<f64>, String> {
+        let left = self.items.len().saturating_sub(self.at);
+        if n > left {
+            let ln = self.items.last().map_or(0, |t| t.0);
+            return Err(format!(
+                "line {ln}: {what} needs {n} values, the file holds only {left} more"
+            ));
+        }
         (0..n).map(|_| self.number(what)).collect()
     }
 }
@@ -356,6 +366,16 @@ pub fn parse_vtk(text: &str, geometry: Geometry) -> Result<GridData, String> {
         .collect::<Result<_, _>>()?;
     if dims.contains(&0) {
         return Err(format!("line {ln}: DIMENSIONS must be positive"));
+    }
+    // every node needs at least one value per field: a file cannot hold more nodes than
+    // it has numbers (and a bad header must not make us allocate for them)
+    let left = tk.items.len().saturating_sub(tk.at);
+    let nodes = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+    if nodes.is_none_or(|n| n > left) || dims.iter().any(|&d| d > left) {
+        return Err(format!(
+            "line {ln}: DIMENSIONS {} {} {} promise more nodes than the {left} values the file holds",
+            dims[0], dims[1], dims[2]
+        ));
     }
     if geometry == Geometry::Axisymmetric && dims[2] != 1 {
         return Err(format!(

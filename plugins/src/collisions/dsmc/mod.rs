@@ -232,6 +232,20 @@ impl Dsmc {
             + self.hist.capacity() * 4
     }
 
+    /// The narrowest width (m) of the cells over a domain of bounding box `bounds`.
+    pub fn cell_width(&self, bounds: &Aabb) -> f64 {
+        let size = bounds.size();
+        (0..3)
+            .map(|k| {
+                let n = match self.cells {
+                    CellSpec::Count(n) => n[k].max(1) as f64,
+                    CellSpec::Size(h) => (size[k] / h).round().max(1.0),
+                };
+                size[k] / n
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     fn init_grid(&mut self, ctx: &StepCtx<'_>) -> Result<(), RunError> {
         let bounds = ctx.domain.bounds();
         let size = bounds.size();

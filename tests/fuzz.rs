@@ -1,0 +1,262 @@
+//! Fuzzing of every reader of user input: case files (parsed, then resolved and built as
+//! `dusty check` does), STL and OBJ meshes, CSV and VTK gas fields, and particle files.
+//! Each target starts from valid seed inputs and mutates them at random (byte flips,
+//! insertions, deletions, splices of its own text, numbers swapped for extreme ones); any
+//! input must give a value or an error, never a panic.
+//!
+//! In CI each target runs for `DUSTY_FUZZ_SECONDS` (default 2 s); a long run:
+//! `DUSTY_FUZZ_SECONDS=600 cargo test --release --test fuzz -- --nocapture --test-threads 1`.
+//! Regressions found by fuzzing are named after what they found, at the end.
+
+mod common;
+use common::root;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::time::{Duration, Instant};
+
+const EXTREMES: &[&str] = &[
+    "0",
+    "-0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "nan",
+    "inf",
+    "-inf",
+    "18446744073709551616",
+    "\"\"",
+    "\"1 um\"",
+    "\"-3 mm\"",
+    "\"1e999 m\"",
+    "[]",
+    "{}",
+    "true",
+    "4294967296",
+    "0.64",
+    "\"NaN K\"",
+];
+
+fn budget() -> Duration {
+    let s: f64 = std::env::var("DUSTY_FUZZ_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2.0);
+    Duration::from_secs_f64(s)
+}
+
+fn mutate(rng: &mut Xoshiro256PlusPlus, seed: &[u8]) -> Vec<u8> {
+    let mut v = seed.to_vec();
+    for _ in 0..rng.random_range(1..6) {
+        let n = v.len().max(1);
+        match rng.random_range(0..6) {
+            0 if !v.is_empty() => {
+                let k = rng.random_range(0..v.len());
+                v[k] ^= 1 << rng.random_range(0..8);
+            }
+            1 => {
+                let k = rng.random_range(0..=v.len());
+                v.insert(k, rng.random());
+            }
+            2 if !v.is_empty() => {
+                let k = rng.random_range(0..v.len());
+                let len = rng.random_range(1..=16.min(v.len() - k));
+                v.drain(k..k + len);
+            }
+            3 => {
+                // splice a piece of the seed somewhere else
+                let a = rng.random_range(0..n.min(seed.len().max(1)));
+                let b = (a + rng.random_range(1..64)).min(seed.len());
+                let k = rng.random_range(0..=v.len());
+                let piece = seed.get(a..b).unwrap_or(&[]).to_vec();
+                v.splice(k..k, piece);
+            }
+            _ => {
+                // replace a number by an extreme value
+                let text = String::from_utf8_lossy(&v).into_owned();
+                let starts: Vec<usize> = text
+                    .char_indices()
+                    .filter(|&(i, c)| {
+                        c.is_ascii_digit()
+                            && (i == 0 || !text.as_bytes()[i - 1].is_ascii_alphanumeric())
+                    })
+                    .map(|(i, _)| i)
+                    .collect();
+                if starts.is_empty() {
+                    continue;
+                }
+                let i = starts[rng.random_range(0..starts.len())];
+                let end = text[i..]
+                    .find(|c: char| {
+                        !(c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '+')
+                    })
+                    .map_or(text.len(), |e| i + e);
+                let x = EXTREMES[rng.random_range(0..EXTREMES.len())];
+                v = format!("{}{x}{}", &text[..i], &text[end..]).into_bytes();
+            }
+        }
+    }
+    v
+}
+
+/// Runs `target` on mutations of `seeds` for the time budget; panics with the input that
+/// made it panic. Returns the number of inputs tried.
+fn fuzz(name: &str, seeds: &[Vec<u8>], target: &dyn Fn(&[u8])) -> u64 {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(name.len() as u64 * 7919);
+    let clock = Instant::now();
+    let mut n = 0u64;
+    // the seeds themselves first
+    for s in seeds {
+        target(s);
+    }
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut found = None;
+    while clock.elapsed() < budget() {
+        let s = &seeds[rng.random_range(0..seeds.len())];
+        let input = mutate(&mut rng, s);
+        n += 1;
+        if catch_unwind(AssertUnwindSafe(|| target(&input))).is_err() {
+            found = Some(input);
+            break;
+        }
+    }
+    std::panic::set_hook(hook);
+    if let Some(input) = found {
+        let path = std::env::temp_dir().join(format!("dusty_fuzz_{name}.bin"));
+        std::fs::write(&path, &input).unwrap();
+        // run again with the hook in place, to show the panic
+        println!("{name}: panic on input saved to {}", path.display());
+        target(&input);
+    }
+    println!(
+        "fuzz {name}: {n} inputs in {:.1} s, no panic",
+        clock.elapsed().as_secs_f64()
+    );
+    n
+}
+
+fn read(rel: &str) -> Vec<u8> {
+    std::fs::read(root(rel)).unwrap()
+}
+
+#[test]
+fn case_files() {
+    let mut seeds = Vec::new();
+    for dir in ["cases", "tests/inputs/good", "tests/inputs/bad"] {
+        for e in std::fs::read_dir(root(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                seeds.push(std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let dir = common::scratch("fuzz_case");
+    // the files the cases name, beside them
+    for f in ["tests/inputs/good/flow_axi.csv", "cases/stress/grazing.csv"] {
+        let p = root(f);
+        std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+    }
+    let case_dir = dir.clone();
+    let n = fuzz("case_files", &seeds, &move |bytes| {
+        let Ok(text) = std::str::from_utf8(bytes) else {
+            return;
+        };
+        let Ok(case) = dusty::input::parse(text, "fuzz.toml") else {
+            return;
+        };
+        let loaded = dusty::input::LoadedCase {
+            case,
+            path: case_dir.join("fuzz.toml"),
+            text: text.to_string(),
+        };
+        let _ = dusty::runner::prepare(loaded, &dusty::runner::RunOptions::default(), true);
+    });
+    assert!(n > 0);
+}
+
+#[test]
+fn meshes() {
+    use dusty::plugins::obstacles::mesh_io::{parse_obj, parse_stl};
+    let cube_obj = b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n".to_vec();
+    let tet_stl = b"solid t\nfacet normal 0 0 -1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\nendloop\nendfacet\nfacet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\nfacet normal -1 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 1\nvertex 0 1 0\nendloop\nendfacet\nfacet normal 1 1 1\nouter loop\nvertex 1 0 0\nvertex 0 1 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid t\n".to_vec();
+    // a binary STL of the same tetrahedron
+    let mut bin = vec![0u8; 80];
+    bin.extend(4u32.to_le_bytes());
+    let tris = [
+        [[0.0f32, 0., 0.], [0., 1., 0.], [1., 0., 0.]],
+        [[0., 0., 0.], [1., 0., 0.], [0., 0., 1.]],
+        [[0., 0., 0.], [0., 0., 1.], [0., 1., 0.]],
+        [[1., 0., 0.], [0., 1., 0.], [0., 0., 1.]],
+    ];
+    for t in tris {
+        bin.extend([0u8; 12]);
+        for v in t {
+            for c in v {
+                bin.extend(c.to_le_bytes());
+            }
+        }
+        bin.extend([0u8; 2]);
+    }
+    let n = fuzz("meshes", &[cube_obj, tet_stl, bin], &|bytes| {
+        let _ = parse_obj(bytes);
+        let _ = parse_stl(bytes);
+    });
+    assert!(n > 0);
+}
+
+#[test]
+fn gas_fields() {
+    use dusty::plugins::gas::grid_io::{Geometry, parse_csv, parse_vtk};
+    let mut csv = String::from("x,r,u,v,rho,p,T\n");
+    for i in 0..4 {
+        for j in 0..3 {
+            csv += &format!(
+                "{},{},{},0,0.4,26000,223\n",
+                i as f64 * 0.01,
+                j as f64 * 0.01,
+                1800 - 100 * i
+            );
+        }
+    }
+    let vtk = "# vtk DataFile Version 3.0\nflow\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\nORIGIN 0 0 0\nSPACING 1 1 1\nPOINT_DATA 8\nSCALARS rho double 1\nLOOKUP_TABLE default\n1 1 1 1 1 1 1 1\nSCALARS p double 1\nLOOKUP_TABLE default\n1e5 1e5 1e5 1e5 1e5 1e5 1e5 1e5\nSCALARS T double 1\nLOOKUP_TABLE default\n300 300 300 300 300 300 300 300\nVECTORS velocity double\n1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0 1 0 0\n";
+    let seeds = vec![
+        csv.into_bytes(),
+        vtk.as_bytes().to_vec(),
+        read("tests/inputs/good/flow_axi.csv"),
+    ];
+    let n = fuzz("gas_fields", &seeds, &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        for g in [Geometry::ThreeD, Geometry::Axisymmetric] {
+            let _ = parse_csv(&text, g);
+            let _ = parse_vtk(&text, g);
+        }
+    });
+    assert!(n > 0);
+}
+
+#[test]
+fn particle_files() {
+    let seeds = vec![
+        read("cases/stress/grazing.csv"),
+        read("cases/stress/coincident.csv"),
+    ];
+    let n = fuzz("particle_files", &seeds, &|bytes| {
+        let _ = dusty::input::parse_particles(&String::from_utf8_lossy(bytes), "fuzz.csv");
+    });
+    assert!(n > 0);
+}
+
+/// Found by `gas_fields`: a VTK header with DIMENSIONS 4096 x 4096 x 256 and a handful
+/// of values made the reader allocate 32 GiB for the nodes and abort the process.
+#[test]
+fn a_vtk_header_promising_huge_dimensions_is_an_error_not_an_allocation() {
+    use dusty::plugins::gas::grid_io::{Geometry, parse_vtk};
+    let text = "# vtk DataFile Version 3.0\nflow\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4096 4096 256\nORIGIN 0 0 0\nSPACING 1 1 1\nPOINT_DATA 8\n";
+    let e = parse_vtk(text, Geometry::ThreeD).unwrap_err();
+    assert!(e.contains("promise more nodes than the"), "{e}");
+    let text = "# vtk DataFile Version 3.0\nflow\nASCII\nDATASET RECTILINEAR_GRID\nDIMENSIONS 2 1 1\nX_COORDINATES 99999999999 double\n0 1\n";
+    let e = parse_vtk(text, Geometry::ThreeD).unwrap_err();
+    assert!(e.contains("values"), "{e}");
+}
