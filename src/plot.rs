@@ -63,8 +63,8 @@ pub struct Figure {
     pub log_y: bool,
     /// The curves.
     pub series: Vec<Series>,
-    /// Labels of integer x positions (a categorical axis), if any.
-    pub x_names: Vec<String>,
+    /// Labels of integer y positions (a categorical axis, drawn as rows), if any.
+    pub y_names: Vec<String>,
 }
 
 fn register_font() {
@@ -144,38 +144,47 @@ where
             (lo - pad, hi + pad)
         }
     };
+    let categorical = !fig.y_names.is_empty();
     let (x0, x1) = range(all.iter().map(|p| p.0).collect());
-    let (y0, y1) = range(all.iter().map(|p| p.1).collect());
+    let (y0, y1) = if categorical {
+        (-0.5, fig.y_names.len() as f64 - 0.5)
+    } else {
+        range(all.iter().map(|p| p.1).collect())
+    };
+    let longest = fig.y_names.iter().map(|n| n.len()).max().unwrap_or(0) as u32;
     let mut chart = ChartBuilder::on(&root)
         .caption(&fig.title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(48)
-        .y_label_area_size(72)
+        .y_label_area_size(if categorical { 20 + 8 * longest } else { 72 })
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    let fmt_x = |v: &f64| {
-        if !fig.x_names.is_empty() {
+    let fmt_x = |v: &f64| tick(if fig.log_x { 10f64.powf(*v) } else { *v });
+    let fmt_y = |v: &f64| {
+        if categorical {
             let k = v.round();
-            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < fig.x_names.len() {
-                return fig.x_names[k as usize].clone();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < fig.y_names.len() {
+                return fig.y_names[k as usize].clone();
             }
             return String::new();
         }
-        tick(if fig.log_x { 10f64.powf(*v) } else { *v })
+        tick(if fig.log_y { 10f64.powf(*v) } else { *v })
     };
-    let fmt_y = |v: &f64| tick(if fig.log_y { 10f64.powf(*v) } else { *v });
-    chart
-        .configure_mesh()
-        .x_desc(&fig.x_label)
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
         .x_label_formatter(&fmt_x)
         .y_label_formatter(&fmt_y)
-        .x_labels(if fig.x_names.is_empty() {
-            8
+        .x_labels(8)
+        .y_labels(if categorical {
+            fig.y_names.len() + 1
         } else {
-            fig.x_names.len() * 4 + 1
+            8
         })
-        .label_style(("sans-serif", 14))
-        .draw()?;
+        .label_style(("sans-serif", 14));
+    if categorical {
+        mesh.disable_y_mesh();
+    }
+    mesh.draw()?;
     // the front first, under the coloured curves
     let mut order: Vec<usize> = (0..series.len()).collect();
     order.sort_by_key(|&i| series[i].2 != Kind::Front);
@@ -227,7 +236,11 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
+        .position(if categorical {
+            SeriesLabelPosition::MiddleMiddle
+        } else {
+            SeriesLabelPosition::UpperRight
+        })
         .draw()?;
     root.present()?;
     Ok(())
@@ -311,7 +324,7 @@ fn run_figures(runs: &[(String, PathBuf)], out: &Path) -> std::io::Result<Vec<Pa
         log_x: false,
         log_y: false,
         series: Vec::new(),
-        x_names: Vec::new(),
+        y_names: Vec::new(),
     };
     let curves = |file: &str, xs: &dyn Fn(&Path) -> Option<Vec<f64>>, col: &str| -> Vec<Series> {
         runs.iter()
@@ -389,9 +402,9 @@ fn run_figures(runs: &[(String, PathBuf)], out: &Path) -> std::io::Result<Vec<Pa
             get("collisions_near_surface_real"),
             get("collisions_away_real"),
         ) {
-            let x = names.len() as f64;
-            near.push((x, n));
-            away.push((x, a));
+            let y = names.len() as f64;
+            near.push((n, y));
+            away.push((a, y));
             names.push(label.clone());
         }
     }
@@ -399,11 +412,11 @@ fn run_figures(runs: &[(String, PathBuf)], out: &Path) -> std::io::Result<Vec<Pa
         let mut f = fig(
             "collisions_near_away",
             "Pair collisions near (d <= 0.02 R) and away from the surface",
-            "method",
-            "real collisions",
+            "real pair collisions",
+            "",
         );
-        f.log_y = true;
-        f.x_names = names;
+        f.log_x = true;
+        f.y_names = names;
         f.series = vec![
             Series {
                 label: "near the surface".into(),
@@ -577,7 +590,7 @@ fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
                 log_x: true,
                 log_y: true,
                 series,
-                x_names: Vec::new(),
+                y_names: Vec::new(),
             },
             dir,
         )?);
@@ -620,7 +633,7 @@ fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
                 log_x: true,
                 log_y: true,
                 series,
-                x_names: Vec::new(),
+                y_names: Vec::new(),
             },
             dir,
         )?);
