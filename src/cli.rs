@@ -30,8 +30,15 @@ struct Cli {
 enum Command {
     /// Run a case file and write its outputs.
     Run {
-        /// The case file (TOML).
-        case: PathBuf,
+        /// The case file (TOML); not with --resume.
+        #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+        case: Option<PathBuf>,
+        /// Go on with the interrupted run in this output folder, from its checkpoint.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "seed"])]
+        resume: Option<PathBuf>,
+        /// Write checkpoint.json every N steps (Ctrl-C writes one too).
+        #[arg(long, value_name = "N")]
+        checkpoint_every: Option<u64>,
         /// Output folder (instead of [output] dir).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -79,10 +86,18 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run {
             case,
+            resume,
+            checkpoint_every,
             out,
             threads,
             seed,
-        } => run(case, RunOptions { out, seed }, threads),
+        } => run(
+            case,
+            resume,
+            checkpoint_every.unwrap_or(0),
+            RunOptions { out, seed },
+            threads,
+        ),
         Command::Check { case } => check(case),
         Command::Sweep {
             sweep,
@@ -169,7 +184,43 @@ fn sweep_cmd(
     })
 }
 
-fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), dusty::error::Error> {
+/// Set by the SIGINT handler; the run loop stops after the current step.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn run(
+    case: Option<PathBuf>,
+    resume: Option<PathBuf>,
+    checkpoint_every: u64,
+    mut opts: RunOptions,
+    threads: Option<usize>,
+) -> Result<(), dusty::error::Error> {
+    let io = |path: PathBuf, source| dusty::error::Error::Io { path, source };
+    let (case, checkpoint) = match resume {
+        None => (case.expect("clap requires a case without --resume"), None),
+        Some(dir) => {
+            let file = dir.join("checkpoint.json");
+            let text = std::fs::read(&file).map_err(|e| io(file.clone(), e))?;
+            let c: dusty::checkpoint::Checkpoint = serde_json::from_slice(&text).map_err(|e| {
+                dusty::error::RunError::new(format!(
+                    "{} is not a dusty checkpoint: {e}",
+                    file.display()
+                ))
+            })?;
+            opts.out = Some(dir.clone());
+            (dir.join("case.toml"), Some(c))
+        }
+    };
+    // a second Ctrl-C while the checkpoint is written ends the process at once
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let control = runner::RunControl {
+        checkpoint_every,
+        stop: Some(&STOP),
+        resume: checkpoint,
+    };
     pool(threads)?.install(|| {
         let loaded = dusty::input::load(&case)?;
         let prepared = runner::prepare(loaded, &opts, false)?;
@@ -177,8 +228,9 @@ fn run(case: PathBuf, opts: RunOptions, threads: Option<usize>) -> Result<(), du
             eprintln!("warning: {w}");
         }
         let mut progress = Progress::new();
-        let report = runner::run(prepared, &mut |s, n| progress.update(s, n))?;
+        let report = runner::run_with(prepared, &control, &mut |s, n| progress.update(s, n));
         progress.finish();
+        let report = report?;
         let s = &report.summary;
         println!(
             "{}: {} steps, {} particles, {} pair and {} wall collisions, {:.2} s; outputs in {}",

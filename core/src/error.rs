@@ -33,6 +33,13 @@ pub enum Error {
     Input(crate::input::InputError),
     /// The run failed.
     Run(RunError),
+    /// The run was interrupted (SIGINT): its checkpoint and outputs so far are written.
+    Interrupted {
+        /// Steps done.
+        step: u64,
+        /// The output folder, to resume from.
+        dir: std::path::PathBuf,
+    },
     /// Reading or writing a file failed.
     Io {
         /// The file.
@@ -43,10 +50,12 @@ pub enum Error {
 }
 
 impl Error {
-    /// The process exit code for this error: 2 for bad input, 1 otherwise.
+    /// The process exit code for this error: 2 for bad input, 130 for an interrupted
+    /// run (128 + SIGINT), 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Input(_) => 2,
+            Error::Interrupted { .. } => 130,
             _ => 1,
         }
     }
@@ -57,6 +66,12 @@ impl fmt::Display for Error {
         match self {
             Error::Input(e) => write!(f, "{e}"),
             Error::Run(e) => write!(f, "{e}"),
+            Error::Interrupted { step, dir } => write!(
+                f,
+                "interrupted after step {step}: the checkpoint and the outputs so far are in {}; go on with `dusty run --resume {}`",
+                dir.display(),
+                dir.display()
+            ),
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
         }
     }

@@ -26,6 +26,7 @@
 
 pub mod air;
 pub mod build;
+pub mod checkpoint;
 pub mod error;
 pub mod events;
 pub mod fill;

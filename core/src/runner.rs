@@ -25,6 +25,18 @@ pub struct RunOptions {
     pub seed: Option<u64>,
 }
 
+/// How a run is driven beyond its case: checkpoints, interruption, restart.
+#[derive(Debug, Default)]
+pub struct RunControl<'a> {
+    /// Write `checkpoint.json` every this many steps (0: never).
+    pub checkpoint_every: u64,
+    /// When set (by a SIGINT handler), the run stops after the current step, writes its
+    /// checkpoint and outputs so far, and returns [`Error::Interrupted`].
+    pub stop: Option<&'a std::sync::atomic::AtomicBool>,
+    /// Go on from this checkpoint instead of from t = 0.
+    pub resume: Option<crate::checkpoint::Checkpoint>,
+}
+
 /// A case ready to run: resolved and built.
 #[derive(Debug)]
 pub struct Prepared {
@@ -84,6 +96,15 @@ pub struct RunReport {
 /// Runs a prepared case to its end and writes every output. `progress(step, steps)` is
 /// called after each step.
 pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<RunReport, Error> {
+    run_with(prepared, &RunControl::default(), progress)
+}
+
+/// Runs a prepared case under `control` (checkpoints, interruption, restart).
+pub fn run_with(
+    prepared: Prepared,
+    control: &RunControl<'_>,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunReport, Error> {
     let started = Instant::now();
     let Prepared {
         scene,
@@ -96,11 +117,45 @@ pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<Run
         source: e,
     };
     let out = OutputDir::create(&out_dir).map_err(|e| io(e, &out_dir))?;
-    out.write("case.toml", resolved_toml.as_bytes())
-        .map_err(|e| io(e, &out_dir.join("case.toml")))?;
+    if control.resume.is_none() {
+        out.write("case.toml", resolved_toml.as_bytes())
+            .map_err(|e| io(e, &out_dir.join("case.toml")))?;
+    }
 
     let mut sim = Simulation::new(scene)?;
+    if let Some(c) = &control.resume {
+        sim.restore(c).map_err(|e| {
+            crate::error::RunError::new(format!(
+                "cannot resume from {}: {e}",
+                out_dir.join("checkpoint.json").display()
+            ))
+        })?;
+    }
+    let resumed_at = control.resume.as_ref().map(|c| c.step);
     let steps = sim.scene.steps;
+    let save = |sim: &Simulation| -> Result<(), Error> {
+        let text = serde_json::to_vec(&sim.checkpoint()).expect("checkpoint serializes");
+        out.write("checkpoint.json", &text)
+            .map_err(|e| io(e, &out_dir.join("checkpoint.json")))
+    };
+    let finish = |sim: &Simulation, interrupted: bool| -> Result<Value, Error> {
+        for d in &sim.scene.diagnostics {
+            d.write(&out).map_err(|e| io(e, &out_dir))?;
+        }
+        let mut summary = summary(sim, &case, started.elapsed().as_secs_f64());
+        if let Some(m) = summary.as_object_mut() {
+            if let Some(k) = resumed_at {
+                m.insert("resumed_at_step".into(), json!(k));
+            }
+            if interrupted {
+                m.insert("interrupted".into(), json!(true));
+            }
+        }
+        let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
+        out.write("summary.json", text.as_bytes())
+            .map_err(|e| io(e, &out_dir.join("summary.json")))?;
+        Ok(summary)
+    };
     let flush = |sim: &mut Simulation| -> Result<(), Error> {
         for d in &mut sim.scene.diagnostics {
             d.flush(&out).map_err(|e| io(e, &out_dir))?;
@@ -112,14 +167,21 @@ pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<Run
         sim.step()?;
         flush(&mut sim)?;
         progress(sim.step, steps);
+        let stop = control
+            .stop
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst));
+        if stop || (control.checkpoint_every > 0 && sim.step % control.checkpoint_every == 0) {
+            save(&sim)?;
+        }
+        if stop && !sim.done() {
+            finish(&sim, true)?;
+            return Err(Error::Interrupted {
+                step: sim.step,
+                dir: out_dir.clone(),
+            });
+        }
     }
-    for d in &sim.scene.diagnostics {
-        d.write(&out).map_err(|e| io(e, &out_dir))?;
-    }
-    let summary = summary(&sim, &case, started.elapsed().as_secs_f64());
-    let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
-    out.write("summary.json", text.as_bytes())
-        .map_err(|e| io(e, &out_dir.join("summary.json")))?;
+    let summary = finish(&sim, false)?;
     Ok(RunReport { out_dir, summary })
 }
 

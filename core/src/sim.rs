@@ -193,6 +193,16 @@ impl Simulation {
             || (self.step > 0 && self.scene.detector.finished(&self.particles))
     }
 
+    /// The fractional particles carried per injector.
+    pub fn inflow_carry(&self) -> &[f64] {
+        &self.inflow_carry
+    }
+
+    /// Sets the carried fractions (a restart).
+    pub fn set_inflow_carry(&mut self, carry: Vec<f64>) {
+        self.inflow_carry = carry;
+    }
+
     /// Whether the run is steady: the detector placed the particles itself and their
     /// weights are rates (1/s), so sums of F-weighted quantities are rates too.
     pub fn is_steady(&self) -> bool {

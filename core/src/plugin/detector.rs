@@ -70,6 +70,19 @@ pub trait CollisionDetector: Send + fmt::Debug {
         1.0
     }
 
+    /// The state it carries from step to step, for checkpoints (JSON, every f64 exact);
+    /// `Null` for a detector that carries none. A restart restores it with
+    /// [`load_state`](CollisionDetector::load_state) before the next step.
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+
+    /// Restores what [`save_state`](CollisionDetector::save_state) gave.
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let _ = state;
+        Ok(())
+    }
+
     /// The width (m) of its collision cells in a domain of bounding box `bounds`, if it
     /// has cells a particle should not cross in one step (DSMC); for the warnings of
     /// `Scene::warnings`.

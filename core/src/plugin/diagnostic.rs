@@ -76,6 +76,19 @@ pub trait Diagnostic: Send + fmt::Debug {
         Ok(())
     }
 
+    /// What it has accumulated, for checkpoints (JSON, every f64 exact); `Null` for a
+    /// diagnostic that keeps nothing between frames.
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+
+    /// Restores what [`save_state`](Diagnostic::save_state) gave (after the frame at
+    /// t = 0 of the restarted run, which it replaces).
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let _ = state;
+        Ok(())
+    }
+
     /// Adds its entries to `summary.json`.
     fn summary(&self, summary: &mut serde_json::Map<String, serde_json::Value>) {
         let _ = summary;

@@ -94,6 +94,14 @@ dusty_core::register_plugin!(
 pub struct DemDetector(pub Dem);
 
 impl CollisionDetector for DemDetector {
+    fn save_state(&self) -> serde_json::Value {
+        self.0.save_state()
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        self.0.load_state(state)
+    }
+
     fn needs_segments(&self) -> bool {
         true
     }

@@ -112,6 +112,14 @@ dusty_core::register_plugin!(
 pub struct DsmcDetector(pub Dsmc);
 
 impl CollisionDetector for DsmcDetector {
+    fn save_state(&self) -> serde_json::Value {
+        self.0.save_state()
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        self.0.load_state(state)
+    }
+
     fn weight(&self) -> f64 {
         self.0.factor
     }

@@ -65,6 +65,20 @@ impl CollisionAngles {
 }
 
 impl Diagnostic for CollisionAngles {
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::json!(self.counts)
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let c: Vec<u64> = serde_json::from_value(state.clone())
+            .map_err(|e| format!("bad collision_angles state: {e}"))?;
+        if c.len() != self.counts.len() {
+            return Err("bad collision_angles state: bin count differs".into());
+        }
+        self.counts = c;
+        Ok(())
+    }
+
     fn needs(&self) -> Needs {
         Needs {
             pair_events: true,

@@ -351,6 +351,31 @@ impl Concentration {
 }
 
 impl Diagnostic for Concentration {
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::json!({
+            "number": self.number,
+            "volume": self.volume,
+            "mass": self.mass,
+            "outside": self.outside,
+            "sampled": self.sampled,
+        })
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let bad = |e: serde_json::Error| format!("bad concentration state: {e}");
+        let get = |k: &str| state[k].clone();
+        let number: Vec<f64> = serde_json::from_value(get("number")).map_err(bad)?;
+        if number.len() != self.number.len() {
+            return Err("bad concentration state: cell count differs".into());
+        }
+        self.number = number;
+        self.volume = serde_json::from_value(get("volume")).map_err(bad)?;
+        self.mass = serde_json::from_value(get("mass")).map_err(bad)?;
+        self.outside = serde_json::from_value(get("outside")).map_err(bad)?;
+        self.sampled = serde_json::from_value(get("sampled")).map_err(bad)?;
+        Ok(())
+    }
+
     fn needs(&self) -> Needs {
         Needs::default()
     }

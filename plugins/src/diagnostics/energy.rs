@@ -34,6 +34,16 @@ pub struct Energy {
 }
 
 impl Diagnostic for Energy {
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::json!(self.rows)
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        self.rows =
+            serde_json::from_value(state.clone()).map_err(|e| format!("bad energy state: {e}"))?;
+        Ok(())
+    }
+
     fn needs(&self) -> Needs {
         Needs {
             totals: true,

@@ -145,6 +145,35 @@ pub struct Surface {
 }
 
 impl Diagnostic for Surface {
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::json!({
+            "count": self.count,
+            "weight": self.weight,
+            "vn": self.vn,
+            "energy": self.energy,
+            "sampled": self.sampled,
+            "near_count": self.near_count,
+            "near_real": self.near_real,
+        })
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let bad = |e: serde_json::Error| format!("bad surface state: {e}");
+        let get = |k: &str| state[k].clone();
+        let count: Vec<u64> = serde_json::from_value(get("count")).map_err(bad)?;
+        if count.len() != self.count.len() {
+            return Err("bad surface state: band count differs".into());
+        }
+        self.count = count;
+        self.weight = serde_json::from_value(get("weight")).map_err(bad)?;
+        self.vn = serde_json::from_value(get("vn")).map_err(bad)?;
+        self.energy = serde_json::from_value(get("energy")).map_err(bad)?;
+        self.sampled = serde_json::from_value(get("sampled")).map_err(bad)?;
+        self.near_count = serde_json::from_value(get("near_count")).map_err(bad)?;
+        self.near_real = serde_json::from_value(get("near_real")).map_err(bad)?;
+        Ok(())
+    }
+
     fn needs(&self) -> Needs {
         Needs {
             pair_events: true,

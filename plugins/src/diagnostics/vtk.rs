@@ -195,6 +195,23 @@ impl Vtk {
 }
 
 impl Diagnostic for Vtk {
+    fn save_state(&self) -> serde_json::Value {
+        let mut c: Vec<(u64, u32)> = self.collisions.iter().map(|(&k, &v)| (k, v)).collect();
+        c.sort_by_key(|x| x.0);
+        serde_json::json!({ "collisions": c, "series": self.series })
+    }
+
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let bad = |e: serde_json::Error| format!("bad vtk state: {e}");
+        let c: Vec<(u64, u32)> =
+            serde_json::from_value(state["collisions"].clone()).map_err(bad)?;
+        self.collisions = c.into_iter().collect();
+        self.series = serde_json::from_value(state["series"].clone()).map_err(bad)?;
+        // the restarted run's frame at t = 0 is not part of this run's files
+        self.pending.clear();
+        Ok(())
+    }
+
     fn needs(&self) -> Needs {
         Needs {
             pair_events: self.particles,

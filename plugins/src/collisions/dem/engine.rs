@@ -337,6 +337,24 @@ pub struct Dem {
     recent: HashMap<u64, f64>,
 }
 
+impl Dem {
+    /// The state carried between steps: the TC model's last collision time per id
+    /// (sorted by id).
+    pub fn save_state(&self) -> serde_json::Value {
+        let mut recent: Vec<(u64, f64)> = self.recent.iter().map(|(&k, &v)| (k, v)).collect();
+        recent.sort_by_key(|r| r.0);
+        serde_json::json!({ "recent": recent })
+    }
+
+    /// Restores [`save_state`](Dem::save_state).
+    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let recent: Vec<(u64, f64)> = serde_json::from_value(state["recent"].clone())
+            .map_err(|e| format!("bad DEM state: {e}"))?;
+        self.recent = recent.into_iter().collect();
+        Ok(())
+    }
+}
+
 /// Geometry of one step, shared by the pair tests.
 #[derive(Clone, Copy)]
 struct StepGeom {

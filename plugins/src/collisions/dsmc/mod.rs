@@ -178,6 +178,8 @@ pub struct Dsmc {
     order: Vec<u32>,
     hist: Vec<u32>,
     since_sort: u32,
+    /// Cell state from a checkpoint, applied when the grid is built.
+    restored: Option<(Vec<f64>, Vec<f32>)>,
 }
 
 /// How the cells are given.
@@ -214,6 +216,7 @@ impl Dsmc {
             order: Vec::new(),
             hist: Vec::new(),
             since_sort: 0,
+            restored: None,
         }
     }
 
@@ -230,6 +233,30 @@ impl Dsmc {
             + self.start.capacity() * 4
             + self.order.capacity() * 4
             + self.hist.capacity() * 4
+    }
+
+    /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
+    /// steps since the last reordering (empty before the first step).
+    pub fn save_state(&self) -> serde_json::Value {
+        serde_json::json!({
+            "started": self.grid.is_some(),
+            "sg_max": self.sg_max,
+            "rem": self.rem,
+            "since_sort": self.since_sort,
+        })
+    }
+
+    /// Restores [`save_state`](Dsmc::save_state); the grid itself is rebuilt at the next
+    /// step, then these replace its fresh values.
+    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+        let bad = |e: serde_json::Error| format!("bad DSMC state: {e}");
+        if state["started"].as_bool() == Some(true) {
+            let sg: Vec<f64> = serde_json::from_value(state["sg_max"].clone()).map_err(bad)?;
+            let rem: Vec<f32> = serde_json::from_value(state["rem"].clone()).map_err(bad)?;
+            self.restored = Some((sg, rem));
+        }
+        self.since_sort = serde_json::from_value(state["since_sort"].clone()).map_err(bad)?;
+        Ok(())
     }
 
     /// The narrowest width (m) of the cells over a domain of bounding box `bounds`.
@@ -302,6 +329,15 @@ impl Dsmc {
     pub fn step(&mut self, ctx: &mut StepCtx<'_>, p: &mut Particles) -> Result<(), RunError> {
         if self.grid.is_none() {
             self.init_grid(ctx)?;
+            if let Some((sg, rem)) = self.restored.take() {
+                if sg.len() != self.sg_max.len() || rem.len() != self.rem.len() {
+                    return Err(RunError::new(
+                        "the checkpoint's DSMC cells do not match the case",
+                    ));
+                }
+                self.sg_max = sg;
+                self.rem = rem;
+            }
         }
         let grid = self.grid.clone().expect("grid");
         Work::add(&ctx.env.work.cell_list_builds, 1);
