@@ -2,6 +2,7 @@
 //! analytic flow around a sphere), and `grid` (a tabulated field from a file; its readers
 //! in `grid_io`).
 
+pub mod euler;
 mod grid;
 pub mod grid_io;
 mod none;
