@@ -4,3 +4,4 @@
 //! solver and the `euler_hll` gas field that will use them are not written yet.
 
 pub mod flux;
+pub mod solver;
