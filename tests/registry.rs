@@ -9,7 +9,10 @@ fn exact_plugin_names_per_kind() {
     dusty::init();
     let expected: &[(Kind, &[&str])] = &[
         (Kind::Domain, &["box", "periodic_box", "sector"]),
-        (Kind::GasField, &["none", "grid", "shock_layer", "uniform"]),
+        (
+            Kind::GasField,
+            &["none", "euler_hll", "grid", "shock_layer", "uniform"],
+        ),
         (Kind::DragLaw, &["henderson", "loth", "stokes"]),
         (Kind::HeatLaw, &["kavanau", "ranz_marshall"]),
         (Kind::Integrator, &["exponential"]),
@@ -97,7 +100,7 @@ fn unknown_name_names_the_kind_the_nearest_and_the_known() {
     dusty::init();
     assert_eq!(
         unknown_message(Kind::GasField, "unifrom"),
-        "unknown gas field `unifrom`; did you mean `uniform`? known: none, grid, shock_layer, uniform"
+        "unknown gas field `unifrom`; did you mean `uniform`? known: none, euler_hll, grid, shock_layer, uniform"
     );
     assert_eq!(
         unknown_message(Kind::Domain, "sphere"),

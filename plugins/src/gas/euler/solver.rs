@@ -356,6 +356,44 @@ mod tests {
         }
     }
 
+    /// Stagnation pressure, standoff / R, pitot pressure and Billig's standoff / R at
+    /// Mach `m` on 90 x 90 cells.
+    fn stagnation(m: f64) -> (f64, f64, f64, f64) {
+        let billig = 0.143 * (3.24 / (m * m)).exp();
+        let mut s = setup(m, [90, 90]);
+        s.x = [-(1.0 + 2.5 * billig) * 0.03, 0.005];
+        s.r_max = 0.045;
+        s.scheme = Scheme::Hll;
+        let sol = s.solve(30_000, 1e-6, &mut |_, _| {});
+        assert!(
+            *sol.residuals.last().unwrap() < 1e-6,
+            "M {m}: not converged"
+        );
+        let f = s.free_prim();
+        let row: Vec<(f64, Prim)> = (0..s.n[0])
+            .filter(|&i| !sol.solid[i])
+            .map(|i| (s.center(i, 0).0, sol.w[i]))
+            .collect();
+        let g: f64 = 1.4;
+        let pitot = f.p
+            * ((g + 1.0) * (g + 1.0) * m * m / (4.0 * g * m * m - 2.0 * (g - 1.0)))
+                .powf(g / (g - 1.0))
+            * (1.0 - g + 2.0 * g * m * m)
+            / (g + 1.0);
+        let rho2 = f.rho * (g + 1.0) * m * m / ((g - 1.0) * m * m + 2.0);
+        let x_shock = row
+            .windows(2)
+            .find(|w| w[1].1.rho > 0.5 * (f.rho + rho2))
+            .map(|w| 0.5 * (w[0].0 + w[1].0))
+            .unwrap();
+        (
+            row.last().unwrap().1.p,
+            (-0.03 - x_shock) / 0.03,
+            pitot,
+            billig,
+        )
+    }
+
     #[test]
     fn a_uniform_stream_without_a_body_stays_uniform() {
         let mut s = setup(2.0, [20, 10]);
@@ -369,15 +407,24 @@ mod tests {
         }
     }
 
-    /// On 90 x 90 cells of 0.5 mm (x in [-4, 0.5] cm, r < 4.5 cm), HLL with MUSCL and
-    /// Heun's stages, converged to a density residual of 1e-6 (about 5 400 iterations,
-    /// 6.5 s on 2 cores): the pressure at the stagnation point (the last fluid cell on the
-    /// axis, 0.25 mm from the wall) within 2 % of Rayleigh's pitot formula (measured
-    /// -1.5 %; -0.8 % on 180 x 180), the standoff within 5 % of Billig's
-    /// 0.143 exp(3.24 / M^2) R (measured -4.2 % on both grids), and the mass that enters
-    /// leaves (within 0.5 %: the outflow faces' fluxes are taken at the cell centres).
+    /// On 90 x 90 cells of 0.5 mm (r < 4.5 cm, x from 2.5 standoffs upstream of the
+    /// nose to 0.5 cm), HLL with MUSCL and Heun's stages, converged to a density residual
+    /// of 1e-6: the pressure at the stagnation point (the last fluid cell on the axis,
+    /// 0.25 mm from the wall) within 2 % of Rayleigh's pitot formula and the standoff
+    /// within 5 % of Billig's 0.143 exp(3.24 / M^2) R, at M = 3, 6 and 10 (measured:
+    /// pitot -1.4, -1.5, -1.0 %; standoff +4.4, -4.1, -0.2 %; at M = 6 on 180 x 180:
+    /// -0.8 % and -4.2 %), and at M = 6 the mass that enters leaves (within 0.5 %: the
+    /// outflow faces' fluxes are taken at the cell centres).
     #[test]
-    fn mach_6_on_the_sphere_gives_the_pitot_pressure_and_billigs_standoff() {
+    fn the_sphere_at_mach_3_6_10_gives_the_pitot_pressure_and_billigs_standoff() {
+        for m in [3.0, 10.0] {
+            let (p0, standoff, pitot, billig) = stagnation(m);
+            assert!((p0 / pitot - 1.0).abs() < 0.02, "M {m}: {p0} vs {pitot}");
+            assert!(
+                (standoff / billig - 1.0).abs() < 0.05,
+                "M {m}: {standoff} vs {billig}"
+            );
+        }
         let mut s = setup(6.0, [90, 90]);
         s.x = [-0.04, 0.005];
         s.r_max = 0.045;

@@ -1,0 +1,284 @@
+//! `euler_hll`: the gas flow around the sphere computed by dusty itself, with the
+//! axisymmetric Euler solver of `gas::euler` (HLL or HLLC, MUSCL, ghost-cell immersed
+//! boundary, local time steps to a steady state), then used as a tabulated axisymmetric
+//! `grid` field.
+//!
+//! The converged field is cached in `.dusty_cache/euler_<key>.csv` beside the case file
+//! (the `grid` CSV format, x,r,u,v,rho,p,T relative to `center`, with a `.vtk` twin for
+//! ParaView), keyed by a hash of every input of the solution: a second run loads it
+//! instead of solving. `dusty check` never solves: without a cache it checks the
+//! parameters and stands in the free stream.
+
+use super::euler::flux::Scheme;
+use super::euler::solver::{Setup, sphere};
+use super::grid::GridGas;
+use super::grid_io::{Geometry, read_grid};
+use super::uniform::UniformGas;
+use dusty_core::Vec3;
+use dusty_core::air;
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::plugin::{GasField, GasFieldConfig};
+use dusty_core::units::{Length, Ratio};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+
+fn default_cells() -> [u32; 2] {
+    [180, 180]
+}
+
+fn default_residual() -> Ratio {
+    Ratio::new(1e-6)
+}
+
+fn default_iterations() -> u32 {
+    40_000
+}
+
+/// The flux of `euler_hll`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FluxChoice {
+    /// HLL: robust at strong shocks (default).
+    #[default]
+    Hll,
+    /// HLLC: sharper contacts; may not converge as far at strong shocks (carbuncle).
+    Hllc,
+}
+
+/// Config of `euler_hll`.
+///
+/// ```toml
+/// [gas]
+/// type = "euler_hll"
+/// altitude = "10 km"
+/// mach = 6.0
+/// radius = "3 cm"      # the sphere, centred at `center`
+/// cells = [180, 180]   # along x and r
+/// ```
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EulerHllConfig {
+    /// Geopotential altitude in the ISA (m).
+    pub altitude: Length,
+    /// Free-stream Mach number (the stream along +x), above 1.5.
+    pub mach: Ratio,
+    /// The sphere's radius R (m).
+    pub radius: Length,
+    /// The sphere's centre (m).
+    #[serde(default)]
+    pub center: [Length; 3],
+    /// Cells along x and r.
+    #[serde(default = "default_cells")]
+    pub cells: [u32; 2],
+    /// The grid's x range relative to the centre (m); default [-(1 + 2.5 Delta/R) R,
+    /// 0.17 R] with Billig's standoff Delta.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[Length; 2]>,
+    /// The grid's radius (m); default 1.5 R.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_max: Option<Length>,
+    /// The flux: `hll` or `hllc`.
+    #[serde(default)]
+    pub flux: FluxChoice,
+    /// Converged when the density residual has fallen by this factor.
+    #[serde(default = "default_residual")]
+    pub residual: Ratio,
+    /// At most this many iterations; not converged by then is an error.
+    #[serde(default = "default_iterations")]
+    pub max_iterations: u32,
+}
+
+/// FNV-1a of the text.
+fn fnv(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+#[typetag::serde(name = "euler_hll")]
+impl GasFieldConfig for EulerHllConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+        let mach = self.mach.si();
+        if !(1.5..=30.0).contains(&mach) {
+            return Err(ctx.error("mach", format!("must lie in [1.5, 30], got {mach}")));
+        }
+        let (t, p) = air::isa(self.altitude.si()).ok_or_else(|| {
+            ctx.error(
+                "altitude",
+                format!(
+                    "must lie in the standard atmosphere, -610 m to {} m",
+                    air::ISA_TOP
+                ),
+            )
+        })?;
+        let radius = ctx.positive("radius", self.radius.si())?;
+        let center = Vec3::from_fn(|k, _| self.center[k].si());
+        let [nx, nr] = self.cells;
+        if !(8..=4000).contains(&nx) || !(8..=4000).contains(&nr) {
+            return Err(ctx.error(
+                "cells",
+                format!("each must lie in [8, 4000], got {:?}", self.cells),
+            ));
+        }
+        let standoff = 0.143 * (3.24 / (mach * mach)).exp();
+        let x = match self.x {
+            Some([a, b]) => [a.si(), b.si()],
+            None => [-(1.0 + 2.5 * standoff) * radius, 0.17 * radius],
+        };
+        if x[1].partial_cmp(&x[0]) != Some(std::cmp::Ordering::Greater)
+            || x[0] > -(1.0 + standoff) * radius
+        {
+            return Err(ctx.error(
+                "x",
+                format!(
+                    "must start upstream of the bow shock (below {:e} m) and increase, got {x:?}",
+                    -(1.0 + standoff) * radius
+                ),
+            ));
+        }
+        let r_max = match self.r_max {
+            Some(r) => ctx.positive("r_max", r.si())?,
+            None => 1.5 * radius,
+        };
+        let drop = ctx.positive("residual", self.residual.si())?;
+        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
+        let rho = p / (r_gas * t);
+        let u = mach * (gamma * r_gas * t).sqrt();
+        let setup = Setup {
+            n: [nx as usize, nr as usize],
+            x,
+            r_max,
+            gamma,
+            free: (rho, u, p),
+            body: sphere,
+            radius,
+            cfl: 0.4,
+            scheme: match self.flux {
+                FluxChoice::Hll => Scheme::Hll,
+                FluxChoice::Hllc => Scheme::Hllc,
+            },
+            second_order: true,
+            planar: false,
+        };
+        let key = fnv(&format!(
+            "euler_hll v1 {t:e} {p:e} {mach:e} {radius:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e}",
+            x[0], x[1], setup.scheme
+        ));
+        let dir = ctx.case_dir.join(".dusty_cache");
+        let file = dir.join(format!("euler_{key:016x}.csv"));
+        let grid = |data| {
+            Box::new(GridGas::new(
+                data,
+                Geometry::Axisymmetric,
+                center,
+                None,
+                gamma,
+                r_gas,
+                air::PRANDTL,
+                None,
+            )) as Box<dyn GasField>
+        };
+        if file.is_file() {
+            let data = read_grid(&file, Geometry::Axisymmetric).map_err(|e| {
+                ctx.error(
+                    "",
+                    format!("the cached field is unreadable ({e}): delete it"),
+                )
+            })?;
+            return Ok(Some(grid(data)));
+        }
+        if ctx.check_only {
+            let state = air::perfect_gas(
+                t,
+                p,
+                Vec3::new(u, 0.0, 0.0),
+                gamma,
+                r_gas,
+                air::PRANDTL,
+                air::sutherland(t),
+            );
+            return Ok(Some(Box::new(UniformGas { state })));
+        }
+        let clock = std::time::Instant::now();
+        let sol = setup.solve(self.max_iterations as usize, drop, &mut |it, res| {
+            if it % 1000 == 0 {
+                eprintln!("euler_hll: iteration {it}, density residual {res:.3e}");
+            }
+        });
+        let last = *sol.residuals.last().unwrap_or(&f64::INFINITY);
+        if last > drop {
+            return Err(ctx.error(
+                "max_iterations",
+                format!(
+                    "the flow did not converge: residual {last:.3e} after {} iterations, {drop:e} asked; raise max_iterations, coarsen `cells`, or take flux = \"hll\"",
+                    sol.iterations
+                ),
+            ));
+        }
+        eprintln!(
+            "euler_hll: converged in {} iterations, {:.1} s; cached in {}",
+            sol.iterations,
+            clock.elapsed().as_secs_f64(),
+            file.display()
+        );
+        // the cache: the grid CSV format, and a VTK twin
+        let mut csv = String::from("x,r,u,v,rho,p,T\n");
+        for j in 0..nr as usize {
+            for i in 0..nx as usize {
+                let (cx, cr) = setup.center(i, j);
+                let q = sol.w[i + nx as usize * j];
+                let _ = writeln!(
+                    csv,
+                    "{cx:e},{cr:e},{:e},{:e},{:e},{:e},{:e}",
+                    q.un,
+                    q.ut,
+                    q.rho,
+                    q.p,
+                    q.p / (q.rho * r_gas)
+                );
+            }
+        }
+        let write = || -> std::io::Result<()> {
+            std::fs::create_dir_all(&dir)?;
+            dusty_core::output::write_atomic(&file, csv.as_bytes())?;
+            let (hx, hr) = ((x[1] - x[0]) / nx as f64, r_max / nr as f64);
+            let col = |f: &dyn Fn(&super::euler::flux::Prim) -> f64| {
+                sol.w.iter().map(f).collect::<Vec<f64>>()
+            };
+            let (rho, pr, tt) = (
+                col(&|q| q.rho),
+                col(&|q| q.p),
+                col(&|q| q.p / (q.rho * r_gas)),
+            );
+            let solid: Vec<f64> = sol.solid.iter().map(|&s| s as u8 as f64).collect();
+            let vel: Vec<Vec3> = sol.w.iter().map(|q| Vec3::new(q.un, q.ut, 0.0)).collect();
+            let vtk = dusty_core::vtk::structured_points(
+                "dusty euler_hll field (x, r)",
+                [nx as usize, nr as usize, 1],
+                Vec3::new(x[0] + 0.5 * hx, 0.5 * hr, 0.0),
+                Vec3::new(hx, hr, 1.0),
+                &[
+                    ("density", &rho),
+                    ("pressure", &pr),
+                    ("temperature", &tt),
+                    ("solid", &solid),
+                ],
+                &[("velocity", &vel)],
+            );
+            dusty_core::output::write_atomic(&file.with_extension("vtk"), vtk.as_bytes())
+        };
+        write().map_err(|e| {
+            ctx.error(
+                "",
+                format!("cannot write the cache {}: {e}", file.display()),
+            )
+        })?;
+        let data = read_grid(&file, Geometry::Axisymmetric).map_err(|e| ctx.error("", e))?;
+        Ok(Some(grid(data)))
+    }
+}
+dusty_core::register_plugin!(
+    GasField,
+    "euler_hll",
+    "the flow around the sphere solved here: axisymmetric Euler, HLL/HLLC, cached"
+);
