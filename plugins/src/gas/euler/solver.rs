@@ -464,6 +464,33 @@ mod tests {
         );
         assert!((p0 / pitot - 1.0).abs() < 0.02);
         assert!((standoff / billig - 1.0).abs() < 0.05);
+        // the normal-shock jump on the axis: the state behind the captured shock, fitted
+        // linearly over the 3rd to 6th cells behind it and taken back to the shock,
+        // against Rankine-Hugoniot (within 2 % on these 0.5 mm cells; on 1, 0.5 and
+        // 0.25 mm cells: density +3.4, +0.4, -0.1 %, pressure +6.2, +1.3, +0.3 %,
+        // temperature +2.7, +0.9, +0.5 %)
+        let k = row.iter().position(|c| c.0 > x_shock).unwrap();
+        let pts = &row[k + 2..k + 6];
+        let fit = |f: &dyn Fn(&Prim) -> f64| {
+            let n = pts.len() as f64;
+            let mx = pts.iter().map(|q| q.0).sum::<f64>() / n;
+            let my = pts.iter().map(|q| f(&q.1)).sum::<f64>() / n;
+            let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (f(&q.1) - my)).sum();
+            let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+            my + sxy / sxx * (x_shock - mx)
+        };
+        let p2 = f.p * (1.0 + 2.0 * g / (g + 1.0) * (m * m - 1.0));
+        let (r, pp) = (fit(&|q| q.rho), fit(&|q| q.p));
+        let t = fit(&|q| q.p / q.rho) / (p2 / rho2);
+        println!(
+            "behind the shock: rho {:+.2} %, p {:+.2} %, T {:+.2} %",
+            100.0 * (r / rho2 - 1.0),
+            100.0 * (pp / p2 - 1.0),
+            100.0 * (t - 1.0)
+        );
+        assert!(
+            (r / rho2 - 1.0).abs() < 0.02 && (pp / p2 - 1.0).abs() < 0.02 && (t - 1.0).abs() < 0.02
+        );
         // mass balance: the free stream in through x_min, out through x_max and r_max
         let (hx, hr) = s.h();
         let tau = std::f64::consts::TAU;
