@@ -252,6 +252,19 @@ impl Setup {
             [f[0], f[2], f[1], f[3]] // back to (mass, x-momentum, r-momentum, energy)
         };
         let cfl = self.cfl;
+        // r faces, each computed once: rf[(j + 1) nx + i] between rows j and j + 1
+        let is_solid =
+            |i: usize, j: isize| j >= 0 && (j as usize) < nr && solid[idx(i, j as usize)];
+        let rf: Vec<[f64; 4]> = (0..(nr + 1) * nx)
+            .into_par_iter()
+            .map(|f| {
+                let (i, j) = (f % nx, f as isize / nx as isize - 1);
+                if is_solid(i, j) && is_solid(i, j + 1) {
+                    return [0.0; 4];
+                }
+                rflux(i as isize, j)
+            })
+            .collect();
         next.par_chunks_mut(nx)
             .enumerate()
             .map(|(j, row)| {
@@ -261,15 +274,26 @@ impl Setup {
                 } else {
                     ((j as f64 + 0.5) * hr, j as f64 * hr, (j as f64 + 1.0) * hr)
                 };
+                // x faces of the row, each once: xf[i] between cells i - 1 and i
+                let jj = j as isize;
+                let xf: Vec<[f64; 4]> = (0..=nx)
+                    .map(|i| {
+                        // a face between two solid cells is never used
+                        if i > 0 && i < nx && solid[idx(i - 1, j)] && solid[idx(i, j)] {
+                            [0.0; 4]
+                        } else {
+                            xflux(i as isize - 1, jj)
+                        }
+                    })
+                    .collect();
                 for (i, out) in row.iter_mut().enumerate() {
                     let c = idx(i, j);
                     if solid[c] {
                         *out = w[c];
                         continue;
                     }
-                    let (ii, jj) = (i as isize, j as isize);
-                    let (fw, fe) = (xflux(ii - 1, jj), xflux(ii, jj));
-                    let (fs, fn_) = (rflux(ii, jj - 1), rflux(ii, jj));
+                    let (fw, fe) = (xf[i], xf[i + 1]);
+                    let (fs, fn_) = (rf[j * nx + i], rf[(j + 1) * nx + i]);
                     let q = w[c];
                     let dt = cfl * hx.min(hr) / (q.un.hypot(q.ut) + q.sound(g));
                     let vol = rj * hx * hr;
