@@ -206,6 +206,15 @@ impl GasFieldConfig for EulerHllConfig {
             }
         });
         let last = *sol.residuals.last().unwrap_or(&f64::INFINITY);
+        if !last.is_finite() {
+            return Err(ctx.error(
+                "cells",
+                format!(
+                    "the flow solution diverged after {} iterations (a residual that is not finite); please report it with the case: take flux = \"hll\" or other cells meanwhile",
+                    sol.iterations
+                ),
+            ));
+        }
         if last > drop {
             return Err(ctx.error(
                 "max_iterations",

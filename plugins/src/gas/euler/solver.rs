@@ -163,7 +163,8 @@ impl Setup {
             if it % 100 == 0 {
                 report(it, res / r0);
             }
-            if res / r0 < drop {
+            if res / r0 < drop || !res.is_finite() {
+                // converged, or diverged (the caller sees a residual that is not finite)
                 break;
             }
         }
@@ -416,6 +417,21 @@ mod tests {
             pitot,
             billig,
         )
+    }
+
+    /// Regression: at CFL 0.8 the M = 6 solution blows up; the solver must stop at once
+    /// with a residual that is not finite, never run on and hand back garbage as a field.
+    #[test]
+    fn a_diverging_solution_stops_at_once_with_a_residual_that_is_not_finite() {
+        let mut s = setup(6.0, [90, 90]);
+        s.x = [-(1.0 + 2.5 * 0.1565) * 0.03, 0.005];
+        s.r_max = 0.045;
+        s.scheme = Scheme::Hll;
+        s.cfl = 0.8;
+        let sol = s.solve(30_000, 1e-6, &mut |_, _| {});
+        assert!(!sol.residuals.last().unwrap().is_finite());
+        assert!(sol.iterations < 30_000, "{}", sol.iterations);
+        println!("diverged at iteration {}", sol.iterations);
     }
 
     #[test]
