@@ -298,8 +298,9 @@ fn split(line: &str) -> Vec<String> {
     out
 }
 
-/// Column `name` of a CSV file as numbers.
-fn numbers(path: &Path, name: &str) -> Option<Vec<f64>> {
+/// Column `name` of a CSV file as numbers (None if the file, the column or a number is
+/// missing).
+pub(crate) fn numbers(path: &Path, name: &str) -> Option<Vec<f64>> {
     let (head, rows) = read_csv(path)?;
     let k = head.iter().position(|h| h == name)?;
     rows.iter()

@@ -299,25 +299,15 @@ fn peak_memory() -> f64 {
         .map_or(f64::NAN, |kb| kb * 1024.0)
 }
 
-/// A column of a CSV file by header name.
-fn column(path: &Path, name: &str) -> Option<Vec<f64>> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut lines = text.lines();
-    let idx = lines.next()?.split(',').position(|h| h == name)?;
-    lines
-        .map(|l| l.split(',').nth(idx).and_then(|x| x.parse().ok()))
-        .collect()
-}
-
 fn measures(dir: &Path, summary: &Json) -> Measures {
     let num = |k: &str| summary.get(k).and_then(Json::as_f64);
     let surface = dir.join("surface.csv");
     // a steady run's weights are rates: its dissipation is a power, not an energy
     let steady = summary.get("steady").and_then(Json::as_bool) == Some(true);
     Measures {
-        intensity: column(&surface, "intensity"),
-        normal_velocity: column(&surface, "normal_velocity"),
-        energy_flux: column(&surface, "energy_flux"),
+        intensity: crate::plot::numbers(&surface, "intensity"),
+        normal_velocity: crate::plot::numbers(&surface, "normal_velocity"),
+        energy_flux: crate::plot::numbers(&surface, "energy_flux"),
         dissipated: if steady {
             f64::NAN
         } else {
@@ -326,7 +316,7 @@ fn measures(dir: &Path, summary: &Json) -> Measures {
         collisions_real: num("pair_collisions_real").unwrap_or(f64::NAN),
         near: num("collisions_near_surface_real"),
         away: num("collisions_away_real"),
-        angles: column(&dir.join("collision_angles.csv"), "fraction"),
+        angles: crate::plot::numbers(&dir.join("collision_angles.csv"), "fraction"),
     }
 }
 

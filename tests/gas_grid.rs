@@ -381,11 +381,7 @@ bands = 18
         );
         let path = write_case(&dir, name, &text);
         let out = dir.join(name.replace(".toml", ""));
-        let opts = dusty::runner::RunOptions {
-            out: Some(out.clone()),
-            seed: None,
-        };
-        dusty::run(&path, &opts).unwrap();
+        common::run_case(&path, &out);
         let text = std::fs::read_to_string(out.join("surface.csv")).unwrap();
         let first: Vec<f64> = text
             .lines()

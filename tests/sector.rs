@@ -56,11 +56,7 @@ bands = 9
     let dir = scratch("sector_ballistic");
     let path = write_case(&dir, "case.toml", text);
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    dusty::run(&path, &opts).unwrap();
+    common::run_case(&path, &out);
     // the run's surface figures (the paper's figures 5 to 7)
     let figures = dusty::plot::plot(&out).unwrap();
     for name in [

@@ -219,11 +219,7 @@ fn ballistic_particles_give_the_ballistic_impact_statistics() {
         &sphere_case("type = \"none\"\nfactor = 400", gas, 420, extra),
     );
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    dusty::run(&path, &opts).unwrap();
+    common::run_case(&path, &out);
     let text = std::fs::read_to_string(out.join("surface.csv")).unwrap();
     for line in text.lines().skip(1) {
         let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
@@ -257,11 +253,7 @@ fn the_shock_layer_slows_particles_before_the_stagnation_point() {
         &sphere_case("type = \"none\"\nfactor = 2000", SHOCK, 300, extra),
     );
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    dusty::run(&path, &opts).unwrap();
+    common::run_case(&path, &out);
     let text = std::fs::read_to_string(out.join("surface.csv")).unwrap();
     let first: Vec<f64> = text
         .lines()

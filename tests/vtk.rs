@@ -94,11 +94,7 @@ every = 5
     let dir = scratch("vtk_particles");
     let path = write_case(&dir, "case.toml", text);
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    dusty::run(&path, &opts).unwrap();
+    common::run_case(&path, &out);
     let s = summary(&out);
     let n = s["particles"].as_u64().unwrap() as usize;
     // the series: steps 0, 5, ..., 20 at their times
@@ -210,11 +206,7 @@ gas = [24, 16, 16]
     let dir = scratch("vtk_sphere");
     let path = write_case(&dir, "case.toml", text);
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    dusty::run(&path, &opts).unwrap();
+    common::run_case(&path, &out);
     assert!(!out.join("particles.pvd").exists());
 
     // the sphere's triangulation: closed, outward, of area 4 pi R^2

@@ -79,3 +79,13 @@ pub fn prop_config(cases: u32) -> proptest::test_runner::Config {
         ..Config::default()
     }
 }
+
+/// Runs the case at `path` in this process, its outputs in `out`, and returns the report;
+/// panics with the error if the run fails.
+pub fn run_case(path: &Path, out: &Path) -> dusty::runner::RunReport {
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.to_path_buf()),
+        seed: None,
+    };
+    dusty::run(path, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}

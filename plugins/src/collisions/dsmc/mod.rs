@@ -259,27 +259,27 @@ impl Dsmc {
         Ok(())
     }
 
+    /// Cells per axis over a box of `size` (m): as given, or `size / cell_size` rounded.
+    fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
+        match self.cells {
+            CellSpec::Count(n) => n.map(|k| k.max(1)),
+            CellSpec::Size(h) => std::array::from_fn(|k| ((size[k] / h).round() as usize).max(1)),
+        }
+    }
+
     /// The narrowest width (m) of the cells over a domain of bounding box `bounds`.
     pub fn cell_width(&self, bounds: &Aabb) -> f64 {
         let size = bounds.size();
+        let n = self.cell_counts(&size);
         (0..3)
-            .map(|k| {
-                let n = match self.cells {
-                    CellSpec::Count(n) => n[k].max(1) as f64,
-                    CellSpec::Size(h) => (size[k] / h).round().max(1.0),
-                };
-                size[k] / n
-            })
+            .map(|k| size[k] / n[k] as f64)
             .fold(f64::INFINITY, f64::min)
     }
 
     fn init_grid(&mut self, ctx: &StepCtx<'_>) -> Result<(), RunError> {
         let bounds = ctx.domain.bounds();
         let size = bounds.size();
-        let n = match self.cells {
-            CellSpec::Count(n) => n,
-            CellSpec::Size(h) => std::array::from_fn(|k| ((size[k] / h).round() as usize).max(1)),
-        };
+        let n = self.cell_counts(&size);
         let total = n.iter().try_fold(1usize, |a, &b| a.checked_mul(b));
         if total.is_none_or(|t| t > 1 << 31) {
             return Err(RunError::new(format!(
