@@ -9,7 +9,7 @@ use dusty::plugin::{Obstacle, ObstacleConfig, Segment};
 use dusty::registry::Plugin;
 use std::path::Path;
 
-fn body(table: &str, dir: &Path) -> Box<dyn Obstacle> {
+fn body(table: &str, dir: &Path) -> std::sync::Arc<dyn Obstacle> {
     dusty::init();
     let v: toml::Value = toml::from_str::<toml::Table>(table).unwrap().into();
     let cfg = Plugin::<dyn ObstacleConfig>::from_value(v).unwrap();
@@ -23,6 +23,7 @@ fn body(table: &str, dir: &Path) -> Box<dyn Obstacle> {
         free_stream: None,
         steady: false,
         angular_fraction: 1.0,
+        obstacle: None,
     };
     cfg.build(&BuildCtx::new("obstacle", dir, &info, false))
         .unwrap()
@@ -161,6 +162,50 @@ fn a_ball_part_matches_the_analytic_sphere_on_curved_paths_and_in_band_areas() {
         );
         let (x, y) = (ball.band_area(lo, hi), sphere.band_area(lo, hi));
         assert!((x / y - 1.0).abs() < 0.01, "band {k}: {x} vs {y}");
+    }
+}
+
+/// Regression: the band areas of a cone were sampled at 8 rows of points per triangle,
+/// and its triangles run from apex to rim over 144 degrees of polar angle, so 5-degree
+/// bands came out with no area at all and the surface diagnostic wrote an infinite impact
+/// intensity. Each band of the parry cone (half-angle 20 degrees, apex upstream, polar
+/// angles about its centre) now matches the band of the exact cone, integrated along
+/// its generatrix and base, within 1 %.
+#[test]
+fn every_polar_band_of_a_cone_has_its_exact_area() {
+    let dir = scratch("obstacles_cone_bands");
+    let (r, h): (f64, f64) = (0.015, 0.020_606);
+    let o = body(
+        &format!(
+            "type = \"cone\"\nradius = {r}\nhalf_height = {h}\nrotation = [0, 0, \"90 deg\"]\n{WALL}"
+        ),
+        &dir,
+    );
+    // exact: the lateral surface from the apex (-h, 0) to the rim (h, r), then the base
+    // from the rim to the axis at x = h; polar angle from -x about the centre
+    let bands = 36;
+    let mut exact = vec![0.0; bands];
+    let n = 200_000;
+    let tau = std::f64::consts::TAU;
+    let slant = (4.0 * h * h + r * r).sqrt();
+    let mut put = |x: f64, rad: f64, da: f64| {
+        let th = rad.atan2(-x);
+        let k = ((th / std::f64::consts::PI * bands as f64) as usize).min(bands - 1);
+        exact[k] += da;
+    };
+    for k in 0..n {
+        let f = (k as f64 + 0.5) / n as f64;
+        let rad = f * r;
+        put(-h + 2.0 * h * f, rad, tau * rad * slant / n as f64);
+        put(h, rad, tau * rad * r / n as f64);
+    }
+    for (k, &e) in exact.iter().enumerate() {
+        let lo = (k as f64 * 5.0).to_radians();
+        let a = o.band_area(lo, lo + 5f64.to_radians());
+        assert!(
+            e > 0.0 && (a / e - 1.0).abs() < 0.01,
+            "band {k}: {a:e} vs {e:e}"
+        );
     }
 }
 

@@ -26,6 +26,7 @@ fn sampler(table: &str) -> Box<dyn NormalSampler> {
         free_stream: None,
         steady: false,
         angular_fraction: 1.0,
+        obstacle: None,
     };
     cfg.build(&BuildCtx::new(
         "collisions.sampler",

@@ -77,6 +77,9 @@ pub struct SceneInfo {
     /// The domain's part of a full turn about the x axis (1 but for a `sector`), once the
     /// domain is built.
     pub angular_fraction: f64,
+    /// The obstacle's geometry, once it is built (before the gas: a gas field may solve
+    /// the flow around it).
+    pub obstacle: Option<std::sync::Arc<dyn crate::plugin::Obstacle>>,
 }
 
 /// Context handed to `build`: where in the case file the config sits, and the scene so far.

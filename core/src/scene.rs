@@ -139,6 +139,7 @@ impl Scene {
             free_stream: None,
             steady: false,
             angular_fraction: 1.0,
+            obstacle: None,
         };
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let run = ctx0.child("run");
@@ -185,6 +186,7 @@ impl Scene {
             free_stream: None,
             steady: false,
             angular_fraction: 1.0,
+            obstacle: None,
         };
 
         let domain = case
@@ -192,6 +194,11 @@ impl Scene {
             .build(&BuildCtx::new("domain", case_dir, &info, check_only))?;
         info.bounds = Some(domain.bounds());
         info.angular_fraction = domain.angular_fraction();
+        let obstacle = match &case.obstacle {
+            Some(o) => Some(o.build(&BuildCtx::new("obstacle", case_dir, &info, check_only))?),
+            None => None,
+        };
+        info.obstacle = obstacle.as_ref().map(|o| o.body.clone());
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
 
         let gas = gas_cfg.build(&ctx("gas"))?;
@@ -239,10 +246,6 @@ impl Scene {
             .as_ref()
             .expect("resolved case")
             .build(&ctx("integrator"))?;
-        let obstacle = match &case.obstacle {
-            Some(o) => Some(o.build(&ctx("obstacle"))?),
-            None => None,
-        };
         let det_cfg = case.collisions.as_ref().expect("resolved case");
         let detector = det_cfg.build(&ctx("collisions"))?;
 

@@ -111,7 +111,7 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
 #[derive(Debug)]
 pub struct ObstacleParts {
     /// The geometry.
-    pub body: Box<dyn Obstacle>,
+    pub body: std::sync::Arc<dyn Obstacle>,
     /// What a hit does.
     pub wall: Box<dyn WallModel>,
 }

@@ -254,14 +254,25 @@ impl Diagnostic for Surface {
                 let deg = self.max.to_degrees();
                 let a = self.areas.get(b).copied().unwrap_or(f64::NAN);
                 let w = self.weight[b];
+                // per unit area; a band without surface has no flux (NaN should a hit be
+                // counted in one, which the band areas rule out to their accuracy)
+                let per_area = |x: f64| {
+                    if a > 0.0 {
+                        x / (a * t)
+                    } else if x == 0.0 {
+                        0.0
+                    } else {
+                        f64::NAN
+                    }
+                };
                 vec![
                     deg * b as f64 / nb as f64,
                     deg * (b + 1) as f64 / nb as f64,
                     a,
                     self.count[b] as f64,
-                    w / (a * t) / n_inf,
+                    per_area(w) / n_inf,
                     if w > 0.0 { self.vn[b] / w / v_inf } else { 0.0 },
-                    self.energy[b] / (a * t) / q_inf,
+                    per_area(self.energy[b]) / q_inf,
                     w,
                 ]
             })

@@ -1,7 +1,12 @@
-//! `euler_hll`: the gas flow around the sphere computed by dusty itself, with the
+//! `euler_hll`: the gas flow around the body computed by dusty itself, with the
 //! axisymmetric Euler solver of `gas::euler` (HLL or HLLC, MUSCL, ghost-cell immersed
-//! boundary, local time steps to a steady state), then used as a tabulated axisymmetric
-//! `grid` field.
+//! boundary, local time steps to a steady state, grid sequencing), then used as a
+//! tabulated axisymmetric `grid` field.
+//!
+//! The body is the case's `[obstacle]` (any obstacle plugin, as long as it is a body of
+//! revolution about the line through `center` along x: a sphere, a cone or cylinder turned
+//! along x, a mesh of revolution, a compound of them), or, with `radius`, a sphere of its
+//! own at `center`.
 //!
 //! The converged field is cached in `.dusty_cache/euler_<key>.csv` beside the case file
 //! (the `grid` CSV format, x,r,u,v,rho,p,T relative to `center`, with a `.vtk` twin for
@@ -10,14 +15,14 @@
 //! parameters and stands in the free stream.
 
 use super::euler::flux::Scheme;
-use super::euler::solver::{Setup, sphere};
+use super::euler::solver::{Body, Limiter, Setup, sphere};
 use super::grid::GridGas;
 use super::grid_io::{Geometry, read_grid};
 use super::uniform::UniformGas;
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::plugin::{GasField, GasFieldConfig};
+use dusty_core::plugin::{GasField, GasFieldConfig, Obstacle};
 use dusty_core::units::{Length, Ratio};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -27,7 +32,11 @@ fn default_cells() -> [u32; 2] {
 }
 
 fn default_residual() -> Ratio {
-    Ratio::new(1e-6)
+    Ratio::new(1e-5)
+}
+
+fn default_levels() -> u32 {
+    3
 }
 
 fn default_iterations() -> u32 {
@@ -52,8 +61,9 @@ pub enum FluxChoice {
 /// type = "euler_hll"
 /// altitude = "10 km"
 /// mach = 6.0
-/// radius = "3 cm"      # the sphere, centred at `center`
+/// center = [0, 0, 0]   # a point of the body's axis (along x)
 /// cells = [180, 180]   # along x and r
+/// # radius = "3 cm"    # a sphere of its own instead of the [obstacle]
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,16 +72,21 @@ pub struct EulerHllConfig {
     pub altitude: Length,
     /// Free-stream Mach number (the stream along +x), above 1.5.
     pub mach: Ratio,
-    /// The sphere's radius R (m).
-    pub radius: Length,
-    /// The sphere's centre (m).
+    /// The radius R of a sphere at `center` as the body (m); without it the body is the
+    /// case's `[obstacle]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<Length>,
+    /// A point of the axis of revolution, which runs along x (m); the field's (x, r) are
+    /// relative to it.
     #[serde(default)]
     pub center: [Length; 3],
     /// Cells along x and r.
     #[serde(default = "default_cells")]
     pub cells: [u32; 2],
-    /// The grid's x range relative to the centre (m); default [-(1 + 2.5 Delta/R) R,
-    /// 0.17 R] with Billig's standoff Delta.
+    /// The grid's x range relative to `center` (m); default from the body's front x_f and
+    /// its largest radius R: [x_f - 2.5 Delta, x_f + 1.17 R] with Billig's sphere standoff
+    /// Delta = 0.143 exp(3.24 / M^2) R (for a sphere: [-(R + 2.5 Delta), 0.17 R], past the
+    /// sonic line). Give it for a slender body, so that the grid covers its length.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<[Length; 2]>,
     /// The grid's radius (m); default 1.5 R.
@@ -80,12 +95,65 @@ pub struct EulerHllConfig {
     /// The flux: `hll` or `hllc`.
     #[serde(default)]
     pub flux: FluxChoice,
-    /// Converged when the density residual has fallen by this factor.
+    /// Converged when the density residual, the root mean square of d(rho)/dt over the
+    /// fluid cells in units of rho_inf u_inf / (x_max - x_min), is below this.
     #[serde(default = "default_residual")]
     pub residual: Ratio,
-    /// At most this many iterations; not converged by then is an error.
+    /// At most this many iterations on each grid; not converged by then is an error.
     #[serde(default = "default_iterations")]
     pub max_iterations: u32,
+    /// Grid sequencing: the flow is converged first on the grid coarsened by 2, 4, ...
+    /// (`levels` grids in all, none under 16 cells a side), each start of the next.
+    #[serde(default = "default_levels")]
+    pub levels: u32,
+}
+
+/// The body as the solver sees it: the obstacle's signed distance and normal in the
+/// half-plane z = 0 through `center`, after checking that it is a body of revolution about
+/// x there: at 64 points around it, its distance at 90, 180 and 270 degrees about the axis
+/// must agree within `tol` (m) with that at 0.
+fn revolved(body: &std::sync::Arc<dyn Obstacle>, center: Vec3, tol: f64) -> Result<Body, String> {
+    let bb = body.aabb();
+    let rad = (bb.max - center)
+        .abs()
+        .sup(&(bb.min - center).abs())
+        .yz()
+        .max();
+    for a in 0..8 {
+        for b in 0..8 {
+            let x = bb.min.x + (bb.max.x - bb.min.x) * (a as f64 + 0.5) / 8.0;
+            let r = 1.1 * rad * (b as f64 + 0.5) / 8.0;
+            let p0 = center + Vec3::new(x - center.x, r, 0.0);
+            let d0 = body.signed_distance(&p0);
+            for (cy, cz) in [(0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)] {
+                let p = center + Vec3::new(x - center.x, r * cy, r * cz);
+                let d = body.signed_distance(&p);
+                if (d - d0).abs() > tol {
+                    return Err(format!(
+                        "the obstacle is not a body of revolution about the x axis through                          `center` {:?} m: its surface is {d0:e} m from ({:e}, {r:e}, 0) but                          {d:e} m from ({:e}, {:e}, {:e}), turned about the axis (the solver is                          axisymmetric; set `center` on the body's axis, or turn the body along x)",
+                        center.as_slice(),
+                        x,
+                        p.x,
+                        p.y,
+                        p.z
+                    ));
+                }
+            }
+        }
+    }
+    let body = body.clone();
+    Ok(std::sync::Arc::new(move |x: f64, r: f64| {
+        let p = center + Vec3::new(x, r, 0.0);
+        let d = body.signed_distance(&p);
+        let n = body.normal_at(&p);
+        let len = n.x.hypot(n.y);
+        let n = if len > 0.0 {
+            [n.x / len, n.y / len]
+        } else {
+            [-1.0, 0.0]
+        };
+        (d, n)
+    }))
 }
 
 /// FNV-1a of the text.
@@ -111,8 +179,31 @@ impl GasFieldConfig for EulerHllConfig {
                 ),
             )
         })?;
-        let radius = ctx.positive("radius", self.radius.si())?;
         let center = Vec3::from_fn(|k, _| self.center[k].si());
+        // the body: a sphere of `radius`, or the obstacle; its front and largest radius
+        let obstacle = ctx.scene.obstacle.as_ref();
+        let (front, big) = match (self.radius, obstacle) {
+            (Some(r), _) => {
+                let r = ctx.positive("radius", r.si())?;
+                (-r, r)
+            }
+            (None, Some(o)) => {
+                let bb = o.aabb();
+                let big = (bb.max - center)
+                    .abs()
+                    .sup(&(bb.min - center).abs())
+                    .yz()
+                    .max();
+                (bb.min.x - center.x, big)
+            }
+            (None, None) => {
+                return Err(ctx.error(
+                    "radius",
+                    "missing: the flow needs a body, an [obstacle] (a body of revolution about \
+                     the x axis through `center`) or the radius of a sphere at `center`",
+                ));
+            }
+        };
         let [nx, nr] = self.cells;
         if !(8..=4000).contains(&nx) || !(8..=4000).contains(&nr) {
             return Err(ctx.error(
@@ -120,27 +211,36 @@ impl GasFieldConfig for EulerHllConfig {
                 format!("each must lie in [8, 4000], got {:?}", self.cells),
             ));
         }
-        let standoff = 0.143 * (3.24 / (mach * mach)).exp();
+        if !(1..=8).contains(&self.levels) {
+            return Err(ctx.error("levels", format!("must lie in [1, 8], got {}", self.levels)));
+        }
+        let standoff = 0.143 * (3.24 / (mach * mach)).exp() * big;
         let x = match self.x {
             Some([a, b]) => [a.si(), b.si()],
-            None => [-(1.0 + 2.5 * standoff) * radius, 0.17 * radius],
+            None => [front - 2.5 * standoff, front + 1.17 * big],
         };
-        if x[1].partial_cmp(&x[0]) != Some(std::cmp::Ordering::Greater)
-            || x[0] > -(1.0 + standoff) * radius
-        {
+        if x[1].partial_cmp(&x[0]) != Some(std::cmp::Ordering::Greater) || x[0] > front {
             return Err(ctx.error(
                 "x",
                 format!(
-                    "must start upstream of the bow shock (below {:e} m) and increase, got {x:?}",
-                    -(1.0 + standoff) * radius
+                    "must start upstream of the body (below {front:e} m, relative to `center`) \
+                     and increase, got {x:?}"
                 ),
             ));
         }
         let r_max = match self.r_max {
             Some(r) => ctx.positive("r_max", r.si())?,
-            None => 1.5 * radius,
+            None => 1.5 * big,
         };
         let drop = ctx.positive("residual", self.residual.si())?;
+        let (hx, hr) = ((x[1] - x[0]) / nx as f64, r_max / nr as f64);
+        let body = match (self.radius, obstacle) {
+            (Some(_), _) => sphere(-front),
+            (None, Some(o)) => {
+                revolved(o, center, 0.25 * hx.min(hr)).map_err(|e| ctx.error("center", e))?
+            }
+            (None, None) => unreachable!("checked above"),
+        };
         let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
         let rho = p / (r_gas * t);
         let u = mach * (gamma * r_gas * t).sqrt();
@@ -150,19 +250,31 @@ impl GasFieldConfig for EulerHllConfig {
             r_max,
             gamma,
             free: (rho, u, p),
-            body: sphere,
-            radius,
-            cfl: 0.4,
+            body,
+            cfl: 0.45,
             scheme: match self.flux {
                 FluxChoice::Hll => Scheme::Hll,
                 FluxChoice::Hllc => Scheme::Hllc,
             },
             second_order: true,
+            limiter: Limiter::VanAlbada,
             planar: false,
+            levels: self.levels as usize,
         };
+        // the body enters the key through its distance and normal at every cell centre
+        let mut shape: u64 = 0xcbf2_9ce4_8422_2325;
+        for j in 0..nr as usize {
+            for i in 0..nx as usize {
+                let (cx, cr) = setup.center(i, j);
+                let (d, n) = (setup.body)(cx, cr);
+                for v in [d, n[0], n[1]] {
+                    shape = (shape ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
         let key = fnv(&format!(
-            "euler_hll v1 {t:e} {p:e} {mach:e} {radius:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e}",
-            x[0], x[1], setup.scheme
+            "euler_hll v2 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x}",
+            x[0], x[1], setup.scheme, self.levels, shape
         ));
         let dir = ctx.case_dir.join(".dusty_cache");
         let file = dir.join(format!("euler_{key:016x}.csv"));
@@ -200,9 +312,12 @@ impl GasFieldConfig for EulerHllConfig {
             return Ok(Some(Box::new(UniformGas { state })));
         }
         let clock = std::time::Instant::now();
-        let sol = setup.solve(self.max_iterations as usize, drop, &mut |it, res| {
-            if it % 1000 == 0 {
-                eprintln!("euler_hll: iteration {it}, density residual {res:.3e}");
+        let sol = setup.solve(self.max_iterations as usize, drop, &mut |p| {
+            if p.iteration % 1000 == 0 {
+                eprintln!(
+                    "euler_hll: {} x {} cells, iteration {}, density residual {:.3e}",
+                    p.n[0], p.n[1], p.iteration, p.residual
+                );
             }
         });
         let last = *sol.residuals.last().unwrap_or(&f64::INFINITY);

@@ -78,23 +78,44 @@ impl ParryBody {
         let (vtx, idx) = surface;
         for t in &idx {
             let [a, b, c] = t.map(|k| nv(pose.transform_point(vtx[k as usize])));
-            let area = 0.5 * (b - a).cross(&(c - a)).norm();
-            // 36 points of a barycentric grid (the centroids of 36 sub-triangles' worth)
-            let m = 8;
-            let mut pts = Vec::new();
-            for i in 0..m {
-                for j in 0..m - i {
-                    let (u, v) = (
-                        (i as f64 + 1.0 / 3.0) / m as f64,
-                        (j as f64 + 1.0 / 3.0) / m as f64,
-                    );
-                    pts.push(a + u * (b - a) + v * (c - a));
+            // the triangle halved across its longest edge until each piece spans less
+            // than 1 degree of polar angle (a long thin triangle, a cone's from apex to
+            // rim or a base's from rim to rim, spans tens of degrees), each piece's area
+            // spread evenly over the polar angles it spans
+            let mut stack = vec![(a, b, c, 0u32)];
+            while let Some((a, b, c, depth)) = stack.pop() {
+                // the span over corners and edge midpoints (a chord of a disk about the
+                // axis has its extreme polar angle inside, not at its ends)
+                let th = [a, b, c, 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)]
+                    .map(|p| polar(&reference, &p));
+                let lo = th.iter().fold(f64::INFINITY, |m, &t| m.min(t));
+                let hi = th.iter().fold(f64::NEG_INFINITY, |m, &t| m.max(t));
+                if hi - lo < 1f64.to_radians() || depth >= 24 {
+                    let piece = 0.5 * (b - a).cross(&(c - a)).norm();
+                    let bin = |t: f64| t / std::f64::consts::PI * BINS as f64;
+                    let (x0, x1) = (bin(lo), bin(hi));
+                    let (k0, k1) = ((x0 as usize).min(BINS - 1), (x1 as usize).min(BINS - 1));
+                    if k0 == k1 {
+                        bins[k0] += piece;
+                    } else {
+                        for (k, slot) in bins.iter_mut().enumerate().take(k1 + 1).skip(k0) {
+                            let overlap = (x1.min(k as f64 + 1.0) - x0.max(k as f64)).max(0.0);
+                            *slot += piece * overlap / (x1 - x0);
+                        }
+                    }
+                    continue;
                 }
-            }
-            for p in &pts {
-                let th = polar(&reference, p);
-                let k = ((th / std::f64::consts::PI * BINS as f64) as usize).min(BINS - 1);
-                bins[k] += area / pts.len() as f64;
+                let (ab, bc, ca) = ((b - a).norm(), (c - b).norm(), (a - c).norm());
+                let (a, b, c) = if ab >= bc && ab >= ca {
+                    (a, b, c)
+                } else if bc >= ca {
+                    (b, c, a)
+                } else {
+                    (c, a, b)
+                };
+                let m = 0.5 * (a + b);
+                stack.push((a, m, c, depth + 1));
+                stack.push((m, b, c, depth + 1));
             }
         }
         let mut cumulative = vec![0.0; BINS + 1];

@@ -37,7 +37,7 @@ pub fn parts(
     };
     let wall = wall.build(&ctx.child("wall"))?;
     Ok(ObstacleParts {
-        body: Box::new(ParryBody::new(shape, pose, surface, volume, length, r)),
+        body: std::sync::Arc::new(ParryBody::new(shape, pose, surface, volume, length, r)),
         wall,
     })
 }

@@ -48,7 +48,7 @@ impl ObstacleConfig for SphereConfig {
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         let wall = self.wall.build(&ctx.child("wall"))?;
         Ok(ObstacleParts {
-            body: Box::new(SphereObstacle { center, radius }),
+            body: std::sync::Arc::new(SphereObstacle { center, radius }),
             wall,
         })
     }
