@@ -87,6 +87,7 @@ fn speeds(l: &Prim, r: &Prim, gamma: f64) -> (f64, f64) {
 }
 
 /// The numerical flux between left state `l` and right state `r` (normal from l to r).
+#[inline]
 pub fn flux(l: &Prim, r: &Prim, gamma: f64, scheme: Scheme) -> [f64; 4] {
     let (sl, sr) = speeds(l, r, gamma);
     if sl >= 0.0 {
@@ -98,9 +99,10 @@ pub fn flux(l: &Prim, r: &Prim, gamma: f64, scheme: Scheme) -> [f64; 4] {
     let (ul, ur) = (l.conserved(gamma), r.conserved(gamma));
     let (fl, fr) = (l.flux(gamma), r.flux(gamma));
     match scheme {
-        Scheme::Hll => std::array::from_fn(|k| {
-            (sr * fl[k] - sl * fr[k] + sl * sr * (ur[k] - ul[k])) / (sr - sl)
-        }),
+        Scheme::Hll => {
+            let inv = 1.0 / (sr - sl);
+            std::array::from_fn(|k| (sr * fl[k] - sl * fr[k] + sl * sr * (ur[k] - ul[k])) * inv)
+        }
         Scheme::Hllc => {
             // contact speed S* (Toro eq. 10.37)
             let s = (r.p - l.p + l.rho * l.un * (sl - l.un) - r.rho * r.un * (sr - r.un))
