@@ -31,7 +31,12 @@
 //! thread count), cells processed in parallel in fixed blocks, one random stream per
 //! (step, cell); every `sort_every` steps the store itself is reordered by cell, so that a
 //! cell's particles are neighbours in memory (a streaming pass per field with a ring of
-//! N/32 elements, see `Particles::permute_local`). Memory: the store plus 4 bytes per
+//! N/32 elements, see `Particles::permute_local`); while a cell's trials run, the
+//! particles of the cell PREFETCH ahead are asked of the cache (between reorderings, those
+//! that moved in from other cells lie elsewhere in memory: at 1e6 particles the trials of
+//! the steps after a reordering cost 13, 30, 37, 43 ns a particle without, 13, 22, 26, 28
+//! with; a numbering of cells by 8^3 tiles, to keep the moved ones near, gained nothing
+//! and slowed the sort by a third). Memory: the store plus 4 bytes per
 //! particle and about 36 bytes per cell (44 with an obstacle), plus about 2 bytes per
 //! particle while reordering.
 
@@ -125,6 +130,21 @@ impl CellGrid {
         }
         (c[0] * self.n[1] + c[1]) * self.n[2] + c[2]
     }
+}
+
+/// Cells ahead whose particles are prefetched (see the trial loop).
+const PREFETCH: usize = 4;
+
+/// Asks the cache for the line at `p` (a hint: no effect on results; none off x86-64).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching has no architectural effect and cannot fault.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// A slice that parallel tasks write at disjoint indices.
@@ -407,6 +427,21 @@ impl Dsmc {
                 let mut attempts_total = 0usize;
                 for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
                     let c = blk * CELL_BLOCK + o;
+                    // the particles of the cell after next, asked for now: those that
+                    // came from other cells since the store was last reordered lie
+                    // elsewhere in memory, and their loads would otherwise stall the
+                    // trials one by one
+                    if c + PREFETCH < start.len() - 1 {
+                        let ahead =
+                            &order[start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize];
+                        for &i in ahead {
+                            // SAFETY: a prefetch reads nothing; the pointers are in bounds.
+                            unsafe {
+                                prefetch(vel.ptr.add(i as usize));
+                                prefetch(pos.as_ptr().add(i as usize));
+                            }
+                        }
+                    }
                     let list = &order[start[c] as usize..start[c + 1] as usize];
                     let nc = list.len();
                     if nc < 2 {
