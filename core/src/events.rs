@@ -102,6 +102,18 @@ impl EventLog {
         }
     }
 
+    /// Records a pair collision whose event `make` builds only if events are kept (a
+    /// method that collides millions of pairs a step saves the loads of ids and
+    /// positions when no diagnostic asks for them).
+    #[inline]
+    pub fn pair_with(&mut self, dissipated: f64, make: impl FnOnce() -> PairEvent) {
+        self.step.pair_collisions += 1;
+        self.step.dissipated_pairs += dissipated;
+        if self.keep_pairs {
+            self.pairs.push(make());
+        }
+    }
+
     /// Records a wall hit.
     #[inline]
     pub fn wall(&mut self, e: WallEvent) {

@@ -439,6 +439,7 @@ impl Dsmc {
                             unsafe {
                                 prefetch(vel.ptr.add(i as usize));
                                 prefetch(pos.as_ptr().add(i as usize));
+                                prefetch(spec.as_ptr().add(i as usize));
                             }
                         }
                     }
@@ -527,7 +528,8 @@ impl Dsmc {
                                 *omega.get(j) = im[0].w2;
                             }
                         }
-                        log.pair(PairEvent {
+                        let dissipated = weight * im[0].dissipated;
+                        log.pair_with(dissipated, || PairEvent {
                             time: t_end,
                             i,
                             j,
@@ -536,7 +538,7 @@ impl Dsmc {
                             position: pos[i] + 0.5 * dr,
                             cos_angle: -nv.dot(&g) / gm,
                             relative_speed: gm,
-                            dissipated: weight * im[0].dissipated,
+                            dissipated,
                         });
                     }
                 }
