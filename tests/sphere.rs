@@ -340,3 +340,32 @@ fn trajectories_agree_with_the_unsteady_collisionless_run() {
     }
     assert!(compared >= 6, "{compared} bands compared");
 }
+
+/// A steady run cut short: trajectories still in flight after the last step would still
+/// hit the body, so the run says so in `summary.json` (and on stderr), instead of
+/// handing back surface statistics that silently lack them; run to its end, it says
+/// nothing.
+#[test]
+fn a_steady_run_cut_short_warns_that_trajectories_were_still_in_flight() {
+    let dir = scratch("sphere_dtm_short");
+    for (steps, warned) in [(60, true), (2000, false)] {
+        let path = write_case(
+            &dir,
+            "dtm.toml",
+            &sphere_case("type = \"trajectories\"\ngrid = [20, 20]", SHOCK, steps, ""),
+        );
+        let out = dusty::run(
+            &path,
+            &dusty::runner::RunOptions {
+                out: Some(dir.join(format!("out{steps}"))),
+                seed: None,
+            },
+        )
+        .unwrap();
+        let w = out.summary["warnings"].as_array().unwrap();
+        let flying = w
+            .iter()
+            .any(|s| s.as_str().unwrap().contains("still in flight"));
+        assert_eq!(flying, warned, "{steps} steps: {w:?}");
+    }
+}

@@ -182,7 +182,26 @@ pub fn run_with(
         }
     }
     let summary = finish(&sim, false)?;
+    for w in run_warnings(&sim).iter().skip(sim.scene.warnings.len()) {
+        eprintln!("warning: {w}");
+    }
     Ok(RunReport { out_dir, summary })
+}
+
+/// The load-time warnings of the scene, and what the run itself found: a steady run
+/// (one trajectory per stream tube) that ended with trajectories still in flight has not
+/// counted their impacts.
+pub fn run_warnings(sim: &Simulation) -> Vec<String> {
+    let mut w = sim.scene.warnings.clone();
+    if sim.is_steady() && !sim.particles.is_empty() && sim.step >= sim.scene.steps {
+        w.push(format!(
+            "{} of the steady run's trajectories were still in flight after the last step \
+             ({}): the impacts they would still make are missing from the surface statistics; raise [run] steps",
+            sim.particles.len(),
+            sim.step
+        ));
+    }
+    w
 }
 
 /// The contents of `summary.json`.
@@ -197,7 +216,7 @@ fn summary(sim: &Simulation, case: &Case, wall_time: f64) -> Value {
     m.insert("steps".into(), json!(sim.step));
     m.insert("dt".into(), json!(sim.scene.dt));
     m.insert("steady".into(), json!(sim.is_steady()));
-    m.insert("warnings".into(), json!(sim.scene.warnings));
+    m.insert("warnings".into(), json!(run_warnings(sim)));
     m.insert("time".into(), json!(sim.time()));
     m.insert("weight".into(), json!(sim.particles.weight));
     m.insert("particles_initial".into(), json!(sim.initial_count));
