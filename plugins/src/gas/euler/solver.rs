@@ -875,6 +875,11 @@ mod tests {
     fn the_sphere_at_mach_3_6_10_gives_the_pitot_pressure_and_billigs_standoff() {
         for m in [3.0, 10.0] {
             let (p0, standoff, pitot, billig) = stagnation(m);
+            println!(
+                "M {m}: pitot {:+.2} %, standoff {:+.2} %",
+                100.0 * (p0 / pitot - 1.0),
+                100.0 * (standoff / billig - 1.0)
+            );
             assert!((p0 / pitot - 1.0).abs() < 0.02, "M {m}: {p0} vs {pitot}");
             assert!(
                 (standoff / billig - 1.0).abs() < 0.05,
