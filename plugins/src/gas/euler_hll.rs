@@ -130,9 +130,15 @@ fn revolved(body: &std::sync::Arc<dyn Obstacle>, center: Vec3, tol: f64) -> Resu
                 let d = body.signed_distance(&p);
                 if (d - d0).abs() > tol {
                     return Err(format!(
-                        "the obstacle is not a body of revolution about the x axis through                          `center` {:?} m: its surface is {d0:e} m from ({:e}, {r:e}, 0) but                          {d:e} m from ({:e}, {:e}, {:e}), turned about the axis (the solver is                          axisymmetric; set `center` on the body's axis, or turn the body along x)",
+                        "the obstacle is not a body of revolution about the x axis through `center` = {:?} m \
+                         (its surface is {d0:e} m from ({:e}, {:e}, {:e}) but {d:e} m from \
+                         ({:e}, {:e}, {:e}), the same point turned about that axis); set \
+                         `center` on the body's axis, or turn the body along x: the flow solver \
+                         is axisymmetric",
                         center.as_slice(),
-                        x,
+                        p0.x,
+                        p0.y,
+                        p0.z,
                         p.x,
                         p.y,
                         p.z
