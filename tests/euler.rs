@@ -55,6 +55,27 @@ fn caches(dir: &std::path::Path) -> Vec<String> {
     v
 }
 
+/// The cached fields beside a case in `dir`, in file-name order: each the values of its
+/// CSV, row by row (x, r, u, v, rho, p, T per cell, x fastest).
+fn cached_fields(dir: &std::path::Path) -> Vec<Vec<f64>> {
+    caches(dir)
+        .iter()
+        .filter(|f| f.ends_with(".csv"))
+        .map(|f| {
+            std::fs::read_to_string(dir.join(".dusty_cache").join(f))
+                .unwrap()
+                .lines()
+                .skip(1)
+                .flat_map(|l| {
+                    l.split(',')
+                        .map(|t| t.parse::<f64>().unwrap())
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        })
+        .collect()
+}
+
 #[test]
 fn the_field_is_solved_once_cached_by_its_inputs_and_loaded_after() {
     let dir = scratch("euler_cache");
@@ -266,19 +287,10 @@ wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
     ]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{err}");
-    let csv = caches(&dir)
-        .into_iter()
-        .find(|f| f.ends_with(".csv"))
-        .unwrap();
-    let text = std::fs::read_to_string(dir.join(".dusty_cache").join(csv)).unwrap();
     // (x, r, p) per cell, x fastest
-    let cells: Vec<[f64; 3]> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|t| t.parse().unwrap()).collect();
-            [v[0], v[1], v[5]]
-        })
+    let cells: Vec<[f64; 3]> = cached_fields(&dir)[0]
+        .chunks(7)
+        .map(|v| [v[0], v[1], v[5]])
         .collect();
     let (nx, nr) = (192, 100);
     assert_eq!(cells.len(), nx * nr);
@@ -364,22 +376,7 @@ fn the_obstacle_sphere_gives_the_field_of_a_sphere_of_radius() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let fields: Vec<Vec<f64>> = caches(&dir)
-        .iter()
-        .filter(|f| f.ends_with(".csv"))
-        .map(|f| {
-            std::fs::read_to_string(dir.join(".dusty_cache").join(f))
-                .unwrap()
-                .lines()
-                .skip(1)
-                .flat_map(|l| {
-                    l.split(',')
-                        .map(|t| t.parse::<f64>().unwrap())
-                        .collect::<Vec<_>>()
-                })
-                .collect()
-        })
-        .collect();
+    let fields = cached_fields(&dir);
     assert_eq!(fields.len(), 2);
     // each of x, r, u, v, rho, p, T against the largest value in its column
     let scale: Vec<f64> = (0..7)

@@ -114,11 +114,7 @@ pub struct EulerHllConfig {
 /// must agree within `tol` (m) with that at 0.
 fn revolved(body: &std::sync::Arc<dyn Obstacle>, center: Vec3, tol: f64) -> Result<Body, String> {
     let bb = body.aabb();
-    let rad = (bb.max - center)
-        .abs()
-        .sup(&(bb.min - center).abs())
-        .yz()
-        .max();
+    let rad = largest_radius(body.as_ref(), center);
     for a in 0..8 {
         for b in 0..8 {
             let x = bb.min.x + (bb.max.x - bb.min.x) * (a as f64 + 0.5) / 8.0;
@@ -162,11 +158,25 @@ fn revolved(body: &std::sync::Arc<dyn Obstacle>, center: Vec3, tol: f64) -> Resu
     }))
 }
 
-/// FNV-1a of the text.
-fn fnv(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+/// FNV-1a over `words` (bytes or 64-bit words), from `start` (the FNV offset basis for a
+/// fresh hash).
+fn fnv(start: u64, words: impl IntoIterator<Item = u64>) -> u64 {
+    words
+        .into_iter()
+        .fold(start, |h, w| (h ^ w).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// The FNV offset basis.
+const FNV_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The largest distance (m) of the body's bounding box from the x axis through `center`.
+fn largest_radius(body: &dyn Obstacle, center: Vec3) -> f64 {
+    let bb = body.aabb();
+    (bb.max - center)
+        .abs()
+        .sup(&(bb.min - center).abs())
+        .yz()
+        .max()
 }
 
 #[typetag::serde(name = "euler_hll")]
@@ -193,15 +203,10 @@ impl GasFieldConfig for EulerHllConfig {
                 let r = ctx.positive("radius", r.si())?;
                 (-r, r)
             }
-            (None, Some(o)) => {
-                let bb = o.aabb();
-                let big = (bb.max - center)
-                    .abs()
-                    .sup(&(bb.min - center).abs())
-                    .yz()
-                    .max();
-                (bb.min.x - center.x, big)
-            }
+            (None, Some(o)) => (
+                o.aabb().min.x - center.x,
+                largest_radius(o.as_ref(), center),
+            ),
             (None, None) => {
                 return Err(ctx.error(
                     "radius",
@@ -268,20 +273,23 @@ impl GasFieldConfig for EulerHllConfig {
             levels: self.levels as usize,
         };
         // the body enters the key through its distance and normal at every cell centre
-        let mut shape: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut shape = FNV_BASIS;
         for j in 0..nr as usize {
             for i in 0..nx as usize {
                 let (cx, cr) = setup.center(i, j);
                 let (d, n) = (setup.body)(cx, cr);
-                for v in [d, n[0], n[1]] {
-                    shape = (shape ^ v.to_bits()).wrapping_mul(0x0100_0000_01b3);
-                }
+                shape = fnv(shape, [d, n[0], n[1]].map(f64::to_bits));
             }
         }
-        let key = fnv(&format!(
+        let key = fnv(
+            FNV_BASIS,
+            format!(
             "euler_hll v2 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x}",
             x[0], x[1], setup.scheme, self.levels, shape
-        ));
+            )
+            .bytes()
+            .map(u64::from),
+        );
         let dir = ctx.case_dir.join(".dusty_cache");
         let file = dir.join(format!("euler_{key:016x}.csv"));
         let grid = |data| {
