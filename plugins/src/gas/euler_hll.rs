@@ -353,9 +353,15 @@ impl GasFieldConfig for EulerHllConfig {
                 ),
             ));
         }
+        let grids: Vec<String> = sol
+            .levels
+            .iter()
+            .map(|l| format!("{} x {}: {}", l.n[0], l.n[1], l.iterations))
+            .collect();
         eprintln!(
-            "euler_hll: converged in {} iterations, {:.1} s; cached in {}",
+            "euler_hll: converged in {} iterations ({}), residual {last:.2e}, {:.1} s; cached in {}",
             sol.iterations,
+            grids.join(", "),
             clock.elapsed().as_secs_f64(),
             file.display()
         );
