@@ -396,3 +396,52 @@ fn the_obstacle_sphere_gives_the_field_of_a_sphere_of_radius() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-9, "{worst}");
 }
+
+/// Regression: a flat-faced cylinder holds its bow shock about 0.55 R off its face, past
+/// the default grid's upstream end (2.5 sphere standoffs, 0.39 R); the solution then
+/// "converged" with the shock standing on the inflow boundary, a field with no right to
+/// be used. That is now an error naming `gas.x`, and nothing is cached; with the grid
+/// started further upstream the same body solves, its upstream column the free stream.
+#[test]
+fn a_bow_shock_that_reaches_the_inflow_boundary_is_an_error_naming_x() {
+    let dir = scratch("euler_flat_face");
+    let cylinder = |x: &str| {
+        case(40, 20_000)
+            .replace("radius = \"3 cm\"\ncells = [40, 40]", &format!("cells = [80, 60]\n{x}"))
+            .replace(
+                "type = \"sphere\"\nradius = \"3 cm\"",
+                "type = \"cylinder\"\nradius = \"1.5 cm\"\nhalf_height = \"2 cm\"\nrotation = [0, 0, \"90 deg\"]",
+            )
+    };
+    let run = |name: &str, text: &str| {
+        let path = write_case(&dir, name, text);
+        dusty_out(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ])
+    };
+    let short = run("short.toml", &cylinder(""));
+    let err = String::from_utf8_lossy(&short.stderr);
+    assert_eq!(short.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("the bow shock reaches the grid's upstream end") && err.contains("gas.x"),
+        "{err}"
+    );
+    assert!(caches(&dir).is_empty());
+    let long = run(
+        "long.toml",
+        &cylinder("x = [\"-4 cm\", \"-0.5 cm\"]\nr_max = \"3 cm\""),
+    );
+    assert!(
+        long.status.success(),
+        "{}",
+        String::from_utf8_lossy(&long.stderr)
+    );
+    let field = &cached_fields(&dir)[0];
+    let rho_inf = 0.41351;
+    for row in field.chunks(7 * 80) {
+        assert!((row[4] / rho_inf - 1.0).abs() < 1e-2, "{:?}", &row[..7]);
+    }
+}

@@ -353,6 +353,25 @@ impl GasFieldConfig for EulerHllConfig {
                 ),
             ));
         }
+        // the grid must hold the bow shock: the upstream column still the free stream
+        let upstream = (0..nr as usize)
+            .map(|j| j * nx as usize)
+            .filter(|&c| !sol.solid[c])
+            .map(|c| (sol.w[c].rho / rho - 1.0).abs())
+            .fold(0.0, f64::max);
+        if upstream > 0.01 {
+            return Err(ctx.error(
+                "x",
+                format!(
+                    "the bow shock reaches the grid's upstream end x = {:e} m (the density \
+                     there is up to {:.2} times the free stream's): the grid does not hold the \
+                     flow; start `x` further upstream (a flat-faced or blunt body holds its \
+                     shock farther off than a sphere, whose standoff sets the default)",
+                    x[0],
+                    1.0 + upstream
+                ),
+            ));
+        }
         let grids: Vec<String> = sol
             .levels
             .iter()
