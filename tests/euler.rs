@@ -4,7 +4,7 @@
 //! Billig's standoff at M = 3, 6 and 10.)
 
 mod common;
-use common::{dusty_out, scratch, write_case};
+use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, dusty_out, scratch, write_case};
 
 fn case(cells: u32, iterations: u32) -> String {
     format!(
@@ -13,17 +13,7 @@ fn case(cells: u32, iterations: u32) -> String {
 dt = "0.1 us"
 steps = 5
 
-[domain]
-type = "box"
-min = ["-4 cm", "-4 cm", "-4 cm"]
-max = ["2 cm", "4 cm", "4 cm"]
-faces = {{ x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }}
-
-[particles]
-material = {{ density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }}
-diameter = "10 um"
-inflow = {{ volume_fraction = 1e-4 }}
-
+{SPHERE_BOX_AND_PARTICLES}
 [gas]
 type = "euler_hll"
 altitude = "10 km"
@@ -36,11 +26,7 @@ max_iterations = {iterations}
 type = "none"
 factor = 10000
 
-[obstacle]
-type = "sphere"
-radius = "3 cm"
-wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
-"#
+{SPHERE_OBSTACLE}"#
     )
 }
 

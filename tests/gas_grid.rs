@@ -3,7 +3,7 @@
 //! and a sphere run on a grid exported from `shock_layer` that matches the analytic one.
 
 mod common;
-use common::{scratch, write_case};
+use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, scratch, write_case};
 use dusty::Vec3;
 use dusty::build::{BuildCtx, SceneInfo};
 use dusty::plugin::{GasField, GasFieldConfig, GasState};
@@ -352,27 +352,14 @@ fn a_sphere_run_on_a_tabulated_shock_layer_matches_the_analytic_one() {
 dt = "0.1 us"
 steps = 300
 seed = 11
-[domain]
-type = "box"
-min = ["-4 cm", "-4 cm", "-4 cm"]
-max = ["2 cm", "4 cm", "4 cm"]
-faces = {{ x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }}
-[particles]
-material = {{ density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }}
-diameter = "10 um"
-inflow = {{ volume_fraction = 1e-4 }}
-[gas]
+{SPHERE_BOX_AND_PARTICLES}[gas]
 {gas}
 [forces]
 drag = {{ type = "henderson" }}
 [collisions]
 type = "none"
 factor = 2000
-[obstacle]
-type = "sphere"
-radius = "3 cm"
-wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
-[output]
+{SPHERE_OBSTACLE}[output]
 every = 300
 [[diagnostics]]
 type = "surface"

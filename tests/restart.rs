@@ -3,7 +3,9 @@
 //! `dusty run` with a checkpoint and the outputs so far, exit code 130.
 
 mod common;
-use common::{comparable, dusty, scratch, summary, write_case};
+use common::{
+    SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, comparable, dusty, scratch, summary, write_case,
+};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -16,17 +18,7 @@ dt = "0.1 us"
 steps = 240
 seed = 5
 
-[domain]
-type = "box"
-min = ["-4 cm", "-4 cm", "-4 cm"]
-max = ["2 cm", "4 cm", "4 cm"]
-faces = {{ x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }}
-
-[particles]
-material = {{ density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }}
-diameter = "10 um"
-inflow = {{ volume_fraction = 1e-4 }}
-
+{SPHERE_BOX_AND_PARTICLES}
 [gas]
 type = "shock_layer"
 altitude = "10 km"
@@ -39,11 +31,7 @@ drag = {{ type = "henderson" }}
 [collisions]
 {collisions}
 
-[obstacle]
-type = "sphere"
-radius = "3 cm"
-wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
-
+{SPHERE_OBSTACLE}
 [[diagnostics]]
 type = "energy"
 

@@ -2,7 +2,7 @@
 //! method, inflow, and the impact statistics that ballistic particles must give.
 
 mod common;
-use common::{scratch, simulation, write_case};
+use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, scratch, simulation, write_case};
 use dusty::Vec3;
 use dusty::plugin::{Obstacle, Segment};
 use dusty::plugins::obstacles::SphereObstacle;
@@ -101,27 +101,13 @@ fn sphere_case(collisions: &str, gas: &str, steps: u64, extra: &str) -> String {
 dt = "0.1 us"
 steps = {steps}
 
-[domain]
-type = "box"
-min = ["-4 cm", "-4 cm", "-4 cm"]
-max = ["2 cm", "4 cm", "4 cm"]
-faces = {{ x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }}
-
-[particles]
-material = {{ density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }}
-diameter = "10 um"
-inflow = {{ volume_fraction = 1e-4 }}
-
+{SPHERE_BOX_AND_PARTICLES}
 {gas}
 
 [collisions]
 {collisions}
 
-[obstacle]
-type = "sphere"
-radius = "3 cm"
-wall = {{ type = "restitution", normal = 0.5, tangential = 1.0 }}
-
+{SPHERE_OBSTACLE}
 [output]
 every = {steps}
 

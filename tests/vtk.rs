@@ -3,7 +3,7 @@
 //! the gas field and the particle concentration on their grids.
 
 mod common;
-use common::{scratch, summary, write_case};
+use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, scratch, summary, write_case};
 use std::collections::HashMap;
 use std::path::Path;
 use vtkio::Vtk;
@@ -155,22 +155,13 @@ every = 5
 
 #[test]
 fn the_surface_gas_and_concentration_files_hold_what_the_csvs_hold() {
-    let text = r#"
+    let text = format!(
+        r#"
 [run]
 dt = "0.1 us"
 steps = 250
 
-[domain]
-type = "box"
-min = ["-4 cm", "-4 cm", "-4 cm"]
-max = ["2 cm", "4 cm", "4 cm"]
-faces = { x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }
-
-[particles]
-material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
-diameter = "10 um"
-inflow = { volume_fraction = 1e-4 }
-
+{SPHERE_BOX_AND_PARTICLES}
 [gas]
 type = "shock_layer"
 altitude = "10 km"
@@ -178,17 +169,13 @@ mach = 6.0
 radius = "3 cm"
 
 [forces]
-drag = { type = "henderson" }
+drag = {{ type = "henderson" }}
 
 [collisions]
 type = "none"
 factor = 2000
 
-[obstacle]
-type = "sphere"
-radius = "3 cm"
-wall = { type = "restitution", normal = 0.5, tangential = 1.0 }
-
+{SPHERE_OBSTACLE}
 [[diagnostics]]
 type = "surface"
 bands = 9
@@ -202,9 +189,10 @@ cells = [30, 20]
 type = "vtk"
 particles = false
 gas = [24, 16, 16]
-"#;
+"#
+    );
     let dir = scratch("vtk_sphere");
-    let path = write_case(&dir, "case.toml", text);
+    let path = write_case(&dir, "case.toml", &text);
     let out = dir.join("out");
     common::run_case(&path, &out);
     assert!(!out.join("particles.pvd").exists());

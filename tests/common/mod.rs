@@ -89,3 +89,27 @@ pub fn run_case(path: &Path, out: &Path) -> dusty::runner::RunReport {
     };
     dusty::run(path, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// The sphere scene's box (inflow at x_min = -4 cm, outflow elsewhere, to x = 2 cm and
+/// |y|, |z| = 4 cm) and its particles (Al2O3, 10 um, entering at the free-stream
+/// velocity at volume fraction 1e-4), as case-file tables.
+pub const SPHERE_BOX_AND_PARTICLES: &str = r#"
+[domain]
+type = "box"
+min = ["-4 cm", "-4 cm", "-4 cm"]
+max = ["2 cm", "4 cm", "4 cm"]
+faces = { x_min = "inflow", x_max = "outflow", y = "outflow", z = "outflow" }
+
+[particles]
+material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
+diameter = "10 um"
+inflow = { volume_fraction = 1e-4 }
+"#;
+
+/// The sphere of the scene, R = 3 cm at the origin, walls of normal restitution 0.5.
+pub const SPHERE_OBSTACLE: &str = r#"
+[obstacle]
+type = "sphere"
+radius = "3 cm"
+wall = { type = "restitution", normal = 0.5, tangential = 1.0 }
+"#;
