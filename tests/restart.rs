@@ -3,6 +3,7 @@
 //! `dusty run` with a checkpoint and the outputs so far, exit code 130.
 
 mod common;
+use common::SPHERE_SHOCK_LAYER;
 use common::{
     SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, comparable, dusty, scratch, summary, write_case,
 };
@@ -19,15 +20,7 @@ steps = 240
 seed = 5
 
 {SPHERE_BOX_AND_PARTICLES}
-[gas]
-type = "shock_layer"
-altitude = "10 km"
-mach = 6.0
-radius = "3 cm"
-
-[forces]
-drag = {{ type = "henderson" }}
-
+{SPHERE_SHOCK_LAYER}
 [collisions]
 {collisions}
 

@@ -2,7 +2,9 @@
 //! method, inflow, and the impact statistics that ballistic particles must give.
 
 mod common;
-use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, scratch, simulation, write_case};
+use common::{
+    SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, SPHERE_SHOCK_LAYER, scratch, simulation, write_case,
+};
 use dusty::Vec3;
 use dusty::plugin::{Obstacle, Segment};
 use dusty::plugins::obstacles::SphereObstacle;
@@ -116,7 +118,7 @@ every = {steps}
     )
 }
 
-const SHOCK: &str = "[gas]\ntype = \"shock_layer\"\naltitude = \"10 km\"\nmach = 6.0\nradius = \"3 cm\"\n[forces]\ndrag = { type = \"henderson\" }";
+const SHOCK: &str = SPHERE_SHOCK_LAYER;
 
 #[test]
 fn no_particle_is_ever_inside_the_body() {

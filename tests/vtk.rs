@@ -3,7 +3,9 @@
 //! the gas field and the particle concentration on their grids.
 
 mod common;
-use common::{SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, scratch, summary, write_case};
+use common::{
+    SPHERE_BOX_AND_PARTICLES, SPHERE_OBSTACLE, SPHERE_SHOCK_LAYER, scratch, summary, write_case,
+};
 use std::collections::HashMap;
 use std::path::Path;
 use vtkio::Vtk;
@@ -162,15 +164,7 @@ dt = "0.1 us"
 steps = 250
 
 {SPHERE_BOX_AND_PARTICLES}
-[gas]
-type = "shock_layer"
-altitude = "10 km"
-mach = 6.0
-radius = "3 cm"
-
-[forces]
-drag = {{ type = "henderson" }}
-
+{SPHERE_SHOCK_LAYER}
 [collisions]
 type = "none"
 factor = 2000

@@ -113,3 +113,16 @@ type = "sphere"
 radius = "3 cm"
 wall = { type = "restitution", normal = 0.5, tangential = 1.0 }
 "#;
+
+/// The sphere scene's gas, the analytic shock layer of Mach 6 at 10 km about R = 3 cm,
+/// and Henderson's drag in it.
+pub const SPHERE_SHOCK_LAYER: &str = r#"
+[gas]
+type = "shock_layer"
+altitude = "10 km"
+mach = 6.0
+radius = "3 cm"
+
+[forces]
+drag = { type = "henderson" }
+"#;
