@@ -205,12 +205,14 @@ impl DiagnosticConfig for ConcentrationConfig {
             start: ctx.non_negative("start", self.start.si())?,
             free: ctx.scene.free_stream,
             steady: ctx.scene.steady,
-            number: vec![0.0; cells],
-            volume: vec![0.0; cells],
-            mass: vec![0.0; cells],
+            sums: ConcentrationSums {
+                number: vec![0.0; cells],
+                volume: vec![0.0; cells],
+                mass: vec![0.0; cells],
+                outside: 0.0,
+                sampled: 0.0,
+            },
             fluid: Vec::new(),
-            outside: 0.0,
-            sampled: 0.0,
         }))
     }
 }
@@ -235,12 +237,19 @@ pub struct Concentration {
     start: f64,
     free: Option<FreeStream>,
     steady: bool,
-    /// Sums of F dt, F dt V_p, F dt m per cell.
+    /// What is summed over the sampling: the state a checkpoint keeps.
+    sums: ConcentrationSums,
+    /// Fluid fraction per cell, at the first frame.
+    fluid: Vec<f64>,
+}
+
+/// The sums of the `concentration` diagnostic: F dt, F dt V_p (m^3 s) and F dt m (kg s)
+/// per cell, F dt of the particles outside the grid, and the time sampled (s).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct ConcentrationSums {
     number: Vec<f64>,
     volume: Vec<f64>,
     mass: Vec<f64>,
-    /// Fluid fraction per cell, at the first frame.
-    fluid: Vec<f64>,
     outside: f64,
     sampled: f64,
 }
@@ -352,27 +361,16 @@ impl Concentration {
 
 impl Diagnostic for Concentration {
     fn save_state(&self) -> serde_json::Value {
-        serde_json::json!({
-            "number": self.number,
-            "volume": self.volume,
-            "mass": self.mass,
-            "outside": self.outside,
-            "sampled": self.sampled,
-        })
+        serde_json::to_value(&self.sums).unwrap_or_default()
     }
 
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad concentration state: {e}");
-        let get = |k: &str| state[k].clone();
-        let number: Vec<f64> = serde_json::from_value(get("number")).map_err(bad)?;
-        if number.len() != self.number.len() {
+        let sums: ConcentrationSums = serde_json::from_value(state.clone())
+            .map_err(|e| format!("bad concentration state: {e}"))?;
+        if sums.number.len() != self.sums.number.len() {
             return Err("bad concentration state: cell count differs".into());
         }
-        self.number = number;
-        self.volume = serde_json::from_value(get("volume")).map_err(bad)?;
-        self.mass = serde_json::from_value(get("mass")).map_err(bad)?;
-        self.outside = serde_json::from_value(get("outside")).map_err(bad)?;
-        self.sampled = serde_json::from_value(get("sampled")).map_err(bad)?;
+        self.sums = sums;
         Ok(())
     }
 
@@ -396,18 +394,18 @@ impl Diagnostic for Concentration {
         if dt <= 0.0 {
             return;
         }
-        self.sampled += dt;
+        self.sums.sampled += dt;
         let p = frame.particles;
         let w = p.weight * dt;
         for (pos, &s) in p.pos.iter().zip(&p.species) {
             let sp = frame.species.get(s);
             match self.cell(&self.coords(pos)) {
                 Some(c) => {
-                    self.number[c] += w;
-                    self.volume[c] += w * std::f64::consts::PI / 6.0 * sp.diameter.powi(3);
-                    self.mass[c] += w * sp.mass;
+                    self.sums.number[c] += w;
+                    self.sums.volume[c] += w * std::f64::consts::PI / 6.0 * sp.diameter.powi(3);
+                    self.sums.mass[c] += w * sp.mass;
                 }
-                None => self.outside += w,
+                None => self.sums.outside += w,
             }
         }
     }
@@ -416,10 +414,10 @@ impl Diagnostic for Concentration {
         let t = if self.steady {
             1.0
         } else {
-            self.sampled.max(f64::MIN_POSITIVE)
+            self.sums.sampled.max(f64::MIN_POSITIVE)
         };
         let n_inf = self.free.map_or(f64::NAN, |f| f.number_density);
-        let mut rows = Vec::with_capacity(self.number.len());
+        let mut rows = Vec::with_capacity(self.sums.number.len());
         let mut c = 0;
         for k in 0..self.n[2] {
             for j in 0..self.n[1] {
@@ -428,13 +426,19 @@ impl Diagnostic for Concentration {
                     let f = self.fluid.get(c).copied().unwrap_or(1.0);
                     let vol = v * f * t;
                     let per = |s: f64| if f > 0.0 { s / vol } else { 0.0 };
-                    let n = per(self.number[c]);
+                    let n = per(self.sums.number[c]);
                     let mut row = if self.axisymmetric {
                         vec![x.x, x.y]
                     } else {
                         vec![x.x, x.y, x.z]
                     };
-                    row.extend([f, n, per(self.volume[c]), per(self.mass[c]), n / n_inf]);
+                    row.extend([
+                        f,
+                        n,
+                        per(self.sums.volume[c]),
+                        per(self.sums.mass[c]),
+                        n / n_inf,
+                    ]);
                     rows.push(row);
                     c += 1;
                 }
@@ -487,9 +491,12 @@ impl Diagnostic for Concentration {
         let t = if self.steady {
             1.0
         } else {
-            self.sampled.max(f64::MIN_POSITIVE)
+            self.sums.sampled.max(f64::MIN_POSITIVE)
         };
-        s.insert("concentration_sampled_time".into(), json!(self.sampled));
-        s.insert("concentration_outside".into(), json!(self.outside / t));
+        s.insert(
+            "concentration_sampled_time".into(),
+            json!(self.sums.sampled),
+        );
+        s.insert("concentration_outside".into(), json!(self.sums.outside / t));
     }
 }

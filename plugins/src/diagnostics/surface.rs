@@ -95,16 +95,18 @@ impl DiagnosticConfig for SurfaceConfig {
             start: ctx.non_negative("start", self.start.si())?,
             near: ctx.non_negative("near", self.near.si())?,
             free,
-            count: vec![0; self.bands as usize],
-            weight: vec![0.0; self.bands as usize],
-            vn: vec![0.0; self.bands as usize],
-            energy: vec![0.0; self.bands as usize],
+            sums: SurfaceSums {
+                count: vec![0; self.bands as usize],
+                weight: vec![0.0; self.bands as usize],
+                vn: vec![0.0; self.bands as usize],
+                energy: vec![0.0; self.bands as usize],
+                sampled: 0.0,
+                near_count: [0, 0],
+                near_real: [0.0, 0.0],
+            },
             areas: Vec::new(),
             mesh: None,
             share: ctx.scene.angular_fraction,
-            sampled: 0.0,
-            near_count: [0, 0],
-            near_real: [0.0, 0.0],
             steady: ctx.scene.steady,
         }))
     }
@@ -118,6 +120,21 @@ dusty_core::register_plugin!(
 /// A triangulation (vertices, triangles) and each triangle's band.
 type BandMesh = (Vec<dusty_core::Vec3>, Vec<[u32; 3]>, Vec<usize>);
 
+/// The sums of the `surface` diagnostic, per band: impacts, real impacts (weights), sum
+/// of normal impact speeds (m/s, weighted) and of kinetic energies (J, weighted); the
+/// time sampled (s); pair collisions near the surface and away from it (computational
+/// and real).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct SurfaceSums {
+    count: Vec<u64>,
+    weight: Vec<f64>,
+    vn: Vec<f64>,
+    energy: Vec<f64>,
+    sampled: f64,
+    near_count: [u64; 2],
+    near_real: [f64; 2],
+}
+
 /// The `surface` diagnostic.
 #[derive(Clone, Debug)]
 pub struct Surface {
@@ -125,10 +142,8 @@ pub struct Surface {
     start: f64,
     near: f64,
     free: FreeStream,
-    count: Vec<u64>,
-    weight: Vec<f64>,
-    vn: Vec<f64>,
-    energy: Vec<f64>,
+    /// What is summed over the sampling: the state a checkpoint keeps.
+    sums: SurfaceSums,
     areas: Vec<f64>,
     /// The body's triangulation and each triangle's band (`usize::MAX` past `max_angle`),
     /// from the first frame, for `surface.vtp`.
@@ -136,41 +151,22 @@ pub struct Surface {
     /// The domain's part of a full turn about x (`sector`: Phi / 2 pi): the band area the
     /// particles can reach.
     share: f64,
-    sampled: f64,
-    /// pair collisions near, away (computational and real)
-    near_count: [u64; 2],
-    near_real: [f64; 2],
     /// Weights are rates (a steady method): no sampling time.
     steady: bool,
 }
 
 impl Diagnostic for Surface {
     fn save_state(&self) -> serde_json::Value {
-        serde_json::json!({
-            "count": self.count,
-            "weight": self.weight,
-            "vn": self.vn,
-            "energy": self.energy,
-            "sampled": self.sampled,
-            "near_count": self.near_count,
-            "near_real": self.near_real,
-        })
+        serde_json::to_value(&self.sums).unwrap_or_default()
     }
 
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad surface state: {e}");
-        let get = |k: &str| state[k].clone();
-        let count: Vec<u64> = serde_json::from_value(get("count")).map_err(bad)?;
-        if count.len() != self.count.len() {
+        let sums: SurfaceSums =
+            serde_json::from_value(state.clone()).map_err(|e| format!("bad surface state: {e}"))?;
+        if sums.count.len() != self.sums.count.len() {
             return Err("bad surface state: band count differs".into());
         }
-        self.count = count;
-        self.weight = serde_json::from_value(get("weight")).map_err(bad)?;
-        self.vn = serde_json::from_value(get("vn")).map_err(bad)?;
-        self.energy = serde_json::from_value(get("energy")).map_err(bad)?;
-        self.sampled = serde_json::from_value(get("sampled")).map_err(bad)?;
-        self.near_count = serde_json::from_value(get("near_count")).map_err(bad)?;
-        self.near_real = serde_json::from_value(get("near_real")).map_err(bad)?;
+        self.sums = sums;
         Ok(())
     }
 
@@ -184,7 +180,7 @@ impl Diagnostic for Surface {
 
     fn record(&mut self, frame: &Frame<'_>) {
         let Some(ob) = frame.obstacle else { return };
-        let nb = self.count.len();
+        let nb = self.sums.count.len();
         if self.areas.is_empty() {
             self.mesh = ob.surface_mesh().map(|(v, t)| {
                 let band = t
@@ -213,7 +209,7 @@ impl Diagnostic for Surface {
         }
         let t1 = frame.time;
         let t0 = t1 - frame.dt;
-        self.sampled += (t1 - t0.max(self.start)).max(0.0);
+        self.sums.sampled += (t1 - t0.max(self.start)).max(0.0);
         for e in &frame.log.walls {
             if e.time < self.start && !self.steady {
                 continue;
@@ -223,10 +219,10 @@ impl Diagnostic for Surface {
                 continue;
             }
             let b = ((th / self.max * nb as f64) as usize).min(nb - 1);
-            self.count[b] += 1;
-            self.weight[b] += e.weight;
-            self.vn[b] += e.weight * e.normal_speed;
-            self.energy[b] += e.weight * 0.5 * e.mass * e.speed * e.speed;
+            self.sums.count[b] += 1;
+            self.sums.weight[b] += e.weight;
+            self.sums.vn[b] += e.weight * e.normal_speed;
+            self.sums.energy[b] += e.weight * 0.5 * e.mass * e.speed * e.speed;
         }
         let limit = self.near * ob.reference_length();
         for e in &frame.log.pairs {
@@ -234,26 +230,26 @@ impl Diagnostic for Surface {
                 continue;
             }
             let k = usize::from(ob.signed_distance(&e.position) > limit);
-            self.near_count[k] += 1;
-            self.near_real[k] += frame.particles.weight;
+            self.sums.near_count[k] += 1;
+            self.sums.near_real[k] += frame.particles.weight;
         }
     }
 
     fn write(&self, out: &OutputDir) -> std::io::Result<()> {
-        let nb = self.count.len();
+        let nb = self.sums.count.len();
         let n_inf = self.free.impact_flux();
         let q_inf = self.free.energy_flux();
         let v_inf = self.free.velocity.norm();
         let t = if self.steady {
             1.0
         } else {
-            self.sampled.max(f64::MIN_POSITIVE)
+            self.sums.sampled.max(f64::MIN_POSITIVE)
         };
         let rows: Vec<Vec<f64>> = (0..nb)
             .map(|b| {
                 let deg = self.max.to_degrees();
                 let a = self.areas.get(b).copied().unwrap_or(f64::NAN);
-                let w = self.weight[b];
+                let w = self.sums.weight[b];
                 // per unit area; a band without surface has no flux (NaN should a hit be
                 // counted in one, which the band areas rule out to their accuracy)
                 let per_area = |x: f64| {
@@ -269,10 +265,14 @@ impl Diagnostic for Surface {
                     deg * b as f64 / nb as f64,
                     deg * (b + 1) as f64 / nb as f64,
                     a,
-                    self.count[b] as f64,
+                    self.sums.count[b] as f64,
                     per_area(w) / n_inf,
-                    if w > 0.0 { self.vn[b] / w / v_inf } else { 0.0 },
-                    per_area(self.energy[b]) / q_inf,
+                    if w > 0.0 {
+                        self.sums.vn[b] / w / v_inf
+                    } else {
+                        0.0
+                    },
+                    per_area(self.sums.energy[b]) / q_inf,
                     w,
                 ]
             })
@@ -325,17 +325,20 @@ impl Diagnostic for Surface {
     }
 
     fn summary(&self, s: &mut serde_json::Map<String, serde_json::Value>) {
-        s.insert("collisions_near_surface".into(), json!(self.near_count[0]));
-        s.insert("collisions_away".into(), json!(self.near_count[1]));
+        s.insert(
+            "collisions_near_surface".into(),
+            json!(self.sums.near_count[0]),
+        );
+        s.insert("collisions_away".into(), json!(self.sums.near_count[1]));
         s.insert(
             "collisions_near_surface_real".into(),
-            json!(self.near_real[0]),
+            json!(self.sums.near_real[0]),
         );
-        s.insert("collisions_away_real".into(), json!(self.near_real[1]));
-        s.insert("surface_sampled_time".into(), json!(self.sampled));
+        s.insert("collisions_away_real".into(), json!(self.sums.near_real[1]));
+        s.insert("surface_sampled_time".into(), json!(self.sums.sampled));
         s.insert(
             "surface_impacts".into(),
-            json!(self.count.iter().sum::<u64>()),
+            json!(self.sums.count.iter().sum::<u64>()),
         );
     }
 }
