@@ -7,7 +7,9 @@
 //! (Bird's guideline: cells no larger than a third of it) and a particle moves about 0.4
 //! of a cell per step.
 //!
-//! `cargo bench --bench dsmc` (`-- --quick`: 1e5 and 1e6 only). Medians of 5 timed runs.
+//! `cargo bench --bench dsmc` (`-- --quick`: 1e5 and 1e6 only; `-- --sizes 1e6,4e6
+//! --threads 1` for chosen rows). Medians of 7 timed blocks of 8 steps per thread count,
+//! the blocks of one and two threads taken in turn on the same run.
 
 use dusty::sim::Simulation;
 use std::time::Instant;
@@ -24,6 +26,9 @@ fn build(n: f64, steps: u64) -> Simulation {
     let sgmax = std::f64::consts::PI * d * d * 2.6 * v;
     let dt = 0.15 * w * w * w / (0.5 * 19.0 * sgmax);
     let c = cells_per_axis as u32;
+    // `--sort-every K` overrides the engine's default
+    let sort_every =
+        list_arg("--sort-every").map_or(String::new(), |k| format!("sort_every = {}", k[0]));
     let text = format!(
         r#"
 [run]
@@ -41,6 +46,7 @@ type = "dsmc_ntc"
 sampler = {{ type = "bird" }}
 model = {{ type = "hard_sphere", restitution = 1.0 }}
 cells = [{c}, {c}, {c}]
+{sort_every}
 [output]
 every = 1000000
 [[diagnostics]]
@@ -60,9 +66,24 @@ type = "energy"
     Simulation::new(p.scene).unwrap()
 }
 
+/// Timed blocks per thread count (the figures are their medians).
+const REPS: usize = 7;
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// The comma-separated numbers after `flag` (`--sizes 1e6,4e6`, `--threads 1`), if given.
+fn list_arg(flag: &str) -> Option<Vec<f64>> {
+    let args: Vec<String> = std::env::args().collect();
+    let k = args.iter().position(|a| a == flag)?;
+    let list = args.get(k + 1).expect("a list after the flag");
+    Some(
+        list.split(',')
+            .map(|x| x.trim().parse().expect("a number"))
+            .collect(),
+    )
 }
 
 fn main() {
@@ -70,7 +91,7 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "dsmc: elastic periodic box, 20 particles per cell, bird sampler ({cores} cores); medians of 5"
+        "dsmc: elastic periodic box, 20 particles per cell, bird sampler ({cores} cores); medians of {REPS} alternating blocks"
     );
     println!(
         "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>8} {:>7}",
@@ -84,24 +105,40 @@ fn main() {
         "speedup",
         "growth"
     );
-    let sizes: &[f64] = if quick { &[1e5, 1e6] } else { &[1e5, 1e6, 4e6] };
-    let mut base = 0.0;
-    for &n in sizes {
-        let mut one_thread = 0.0;
-        for threads in [1usize, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
+    let sizes = list_arg("--sizes").unwrap_or(if quick {
+        vec![1e5, 1e6]
+    } else {
+        vec![1e5, 1e6, 4e6]
+    });
+    let thread_counts: Vec<usize> = list_arg("--threads")
+        .map(|t| t.iter().map(|&x| x as usize).collect())
+        .unwrap_or(vec![1, 2]);
+    let pools: Vec<rayon::ThreadPool> = thread_counts
+        .iter()
+        .map(|&t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
                 .build()
-                .unwrap();
-            pool.install(|| {
-                let warm = 10;
-                let timed = 10;
-                let mut sim = build(n, warm + 5 * timed);
-                for _ in 0..warm {
-                    sim.step().unwrap();
-                }
-                let (mut per, mut cps, mut att) = (Vec::new(), Vec::new(), Vec::new());
-                for _ in 0..5 {
+                .unwrap()
+        })
+        .collect();
+    let mut base = 0.0;
+    for &n in &sizes {
+        // one run; timed blocks of one reordering cycle (8 steps) alternate between the
+        // thread counts, so that a slow spell of the shared machine hits them alike
+        let (warm, timed) = (8, 8);
+        let mut sim = build(n, warm + (REPS * timed * pools.len()) as u64);
+        pools[0].install(|| {
+            for _ in 0..warm {
+                sim.step().unwrap();
+            }
+        });
+        let mut per = vec![Vec::new(); pools.len()];
+        let mut cps = vec![Vec::new(); pools.len()];
+        let mut att = vec![Vec::new(); pools.len()];
+        for _ in 0..REPS {
+            for (k, pool) in pools.iter().enumerate() {
+                pool.install(|| {
                     let c0 = sim.counts.pair_collisions;
                     let a0 = sim.work.counts().pair_tests;
                     let t = Instant::now();
@@ -110,30 +147,33 @@ fn main() {
                     }
                     let s = t.elapsed().as_secs_f64();
                     let np = sim.particles.len() as f64 * timed as f64;
-                    per.push(s / np);
-                    cps.push((sim.counts.pair_collisions - c0) as f64 / s);
-                    att.push((sim.work.counts().pair_tests - a0) as f64 / np);
+                    per[k].push(s / np);
+                    cps[k].push((sim.counts.pair_collisions - c0) as f64 / s);
+                    att[k].push((sim.work.counts().pair_tests - a0) as f64 / np);
+                });
+            }
+        }
+        let mut one_thread = f64::NAN;
+        for (k, &threads) in thread_counts.iter().enumerate() {
+            let ns = median(per[k].clone()) * 1e9;
+            if threads == 1 {
+                one_thread = ns;
+                if base == 0.0 {
+                    base = ns;
                 }
-                let ns = median(per) * 1e9;
-                if threads == 1 {
-                    one_thread = ns;
-                    if base == 0.0 {
-                        base = ns;
-                    }
-                }
-                println!(
-                    "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>7.2}",
-                    sim.particles.len(),
-                    threads,
-                    median(att),
-                    1e9 / (ns * threads as f64),
-                    median(cps),
-                    ns,
-                    sim.memory_bytes() as f64 / sim.particles.len() as f64,
-                    one_thread / ns,
-                    if threads == 1 { ns / base } else { f64::NAN }
-                );
-            });
+            }
+            println!(
+                "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>7.2}",
+                sim.particles.len(),
+                threads,
+                median(att[k].clone()),
+                1e9 / (ns * threads as f64),
+                median(cps[k].clone()),
+                ns,
+                sim.memory_bytes() as f64 / sim.particles.len() as f64,
+                one_thread / ns,
+                if threads == 1 { ns / base } else { f64::NAN }
+            );
         }
     }
 }

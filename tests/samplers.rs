@@ -87,6 +87,29 @@ proptest! {
             prop_assert!((n.dot(&pair.dr).abs() - pair.dr.norm()).abs() < 1e-12 * pair.dr.norm());
         }
     }
+
+    /// A sampler that says it ignores the separation (the engine then gives it dr = 0
+    /// and loads no positions) draws the same normal whatever dr is.
+    #[test]
+    fn a_sampler_that_ignores_the_separation_does(
+        k in 0usize..5,
+        dr in prop::array::uniform3(-1e-3f64..1e-3),
+        g in prop::array::uniform3(-100.0f64..100.0),
+        seed in any::<u64>(),
+    ) {
+        let (name, table) = SAMPLERS[k];
+        let s = sampler(table);
+        let with = PairGeometry { dr: Vec3::from(dr), g: Vec3::from(g) };
+        let without = PairGeometry { dr: Vec3::zeros(), g: Vec3::from(g) };
+        let same = draw(s.as_ref(), &[with], seed) == draw(s.as_ref(), &[without], seed);
+        if !s.uses_separation() {
+            prop_assert!(same, "{} says it ignores dr but its normal changes with it", name);
+        }
+        // the sampler built on the line of centres must say it uses it
+        if name == "centers" {
+            prop_assert!(s.uses_separation());
+        }
+    }
 }
 
 /// Pearson chi-square of counts against equal expectations.

@@ -18,6 +18,14 @@ pub struct PairGeometry {
 pub trait NormalSampler: Send + Sync + fmt::Debug {
     /// A unit normal for each pair into `out`, drawing from `rng`.
     fn sample(&self, pairs: &[PairGeometry], rng: &mut Stream, out: &mut [Vec3]);
+
+    /// Whether the normals depend on the separation `dr`. A sampler that returns false
+    /// (the normal depends on `g` and the random stream only) is given `dr = 0`, so that
+    /// the engine need not load the positions of the pairs it tries; the default, true,
+    /// is always safe.
+    fn uses_separation(&self) -> bool {
+        true
+    }
 }
 
 /// Config of a [`NormalSampler`] (`sampler` of `dsmc_ntc`).

@@ -17,8 +17,8 @@ fn one() -> Ratio {
     Ratio::new(1.0)
 }
 
-fn four() -> u32 {
-    4
+fn eight() -> u32 {
+    8
 }
 
 /// Config of `dsmc_ntc`.
@@ -31,7 +31,7 @@ fn four() -> u32 {
 /// cell_size = "50 um"                  # or cells = [20, 20, 20]
 /// factor = 1.0                         # F, real particles per computational one
 /// remainder = "carry"                  # or "random"
-/// sort_every = 4                       # steps between reorderings of the store by cell
+/// sort_every = 8                       # steps between reorderings of the store by cell
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -53,7 +53,7 @@ pub struct DsmcNtcConfig {
     #[serde(default)]
     pub remainder: Remainder,
     /// Steps between reorderings of the store by cell; 0 never reorders.
-    #[serde(default = "four")]
+    #[serde(default = "eight")]
     pub sort_every: u32,
 }
 

@@ -87,4 +87,8 @@ impl NormalSampler for Bird {
             *n = axis * c + j * (s * ce) + k * (s * se);
         }
     }
+
+    fn uses_separation(&self) -> bool {
+        false
+    }
 }

@@ -47,4 +47,8 @@ impl NormalSampler for Isotropic {
             *n = if self.orient { oriented(u, &p.g) } else { u };
         }
     }
+
+    fn uses_separation(&self) -> bool {
+        false
+    }
 }

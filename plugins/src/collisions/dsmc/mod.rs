@@ -29,14 +29,21 @@
 //! Performance by design: a stable counting sort of particle indices by cell each step
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
 //! thread count), cells processed in parallel in fixed blocks, one random stream per
-//! (step, cell); every `sort_every` steps the store itself is reordered by cell, so that a
-//! cell's particles are neighbours in memory (a streaming pass per field with a ring of
-//! N/32 elements, see `Particles::permute_local`); while a cell's trials run, the
-//! particles of the cell PREFETCH ahead are asked of the cache (between reorderings, those
-//! that moved in from other cells lie elsewhere in memory: at 1e6 particles the trials of
-//! the steps after a reordering cost 13, 30, 37, 43 ns a particle without, 13, 22, 26, 28
-//! with; a numbering of cells by 8^3 tiles, to keep the moved ones near, gained nothing
-//! and slowed the sort by a third). Memory: the store plus 4 bytes per
+//! (step, cell); every `sort_every` steps (default 8) the store itself is reordered by
+//! cell, so that a cell's particles are neighbours in memory (a streaming pass per field
+//! with a ring of N/32 elements, see `Particles::permute_local`). Between reorderings,
+//! the particles that moved in from other cells lie elsewhere in memory: while a cell's
+//! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
+//! cache, and only what a trial needs is loaded: no positions when the sampler ignores
+//! the separation ([`NormalSampler::uses_separation`]) and no pair event is kept, no
+//! species index with one species. At 1e6 particles, one thread, the trials of the steps
+//! after a reordering cost 13, 30, 37, 43 ns a particle with none of this, 13, 17, 19, 23
+//! with the prefetch of velocities, positions and species, and 13, 14, 14, 15 with the
+//! velocities only; reordering every 8 steps instead of 4 then took the whole step from
+//! 44 to 38 ns a particle (every 16: the same at 1e6, 7 % slower at 4e6). A numbering of
+//! cells by 8^3 tiles, to keep the moved ones near, gained nothing and slowed the sort by
+//! a third; counting runs of one cell in a register in the sort lost more to branch
+//! misses than it saved. Memory: the store plus 4 bytes per
 //! particle and about 36 bytes per cell (44 with an obstacle), plus about 2 bytes per
 //! particle while reordering.
 
@@ -401,6 +408,15 @@ impl Dsmc {
             d
         };
         let sampler = self.sampler.as_ref();
+        // positions are read only by a sampler that uses the separation, or for kept
+        // pair events; species only where there are several
+        let need_pos = keep || sampler.uses_separation();
+        let only = if species.len() == 1 {
+            species.iter().next()
+        } else {
+            None
+        };
+        let single = only.is_some();
         let model = self.model.as_ref();
         let remainder = self.remainder;
         let factor = self.factor;
@@ -438,8 +454,12 @@ impl Dsmc {
                             // SAFETY: a prefetch reads nothing; the pointers are in bounds.
                             unsafe {
                                 prefetch(vel.ptr.add(i as usize));
-                                prefetch(pos.as_ptr().add(i as usize));
-                                prefetch(spec.as_ptr().add(i as usize));
+                                if need_pos {
+                                    prefetch(pos.as_ptr().add(i as usize));
+                                }
+                                if !single {
+                                    prefetch(spec.as_ptr().add(i as usize));
+                                }
                             }
                         }
                     }
@@ -481,7 +501,10 @@ impl Dsmc {
                             b += 1;
                         }
                         let (i, j) = (list[a] as usize, list[b] as usize);
-                        let (si, sj) = (species.get(spec[i]), species.get(spec[j]));
+                        let (si, sj) = match only {
+                            Some(s) => (s, s),
+                            None => (species.get(spec[i]), species.get(spec[j])),
+                        };
                         // SAFETY: i and j belong to this cell only.
                         let (vi, vj) = unsafe { (*vel.get(i), *vel.get(j)) };
                         let g = vj - vi;
@@ -494,7 +517,11 @@ impl Dsmc {
                         if rng.random::<f64>() * *sg_max >= sg {
                             continue;
                         }
-                        let dr = min_image(pos[j] - pos[i]);
+                        let dr = if need_pos {
+                            min_image(pos[j] - pos[i])
+                        } else {
+                            Vec3::zeros()
+                        };
                         let mut nrm = [Vec3::zeros()];
                         sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
                         let nv = nrm[0];
