@@ -1,7 +1,8 @@
 //! Event-driven DEM throughput: the elastic hard-sphere gas in a periodic box at volume
 //! fractions 0.05 and 0.26, with 1e4, 1e5 and 1e6 particles, on one thread.
 //!
-//! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles). For each case: the
+//! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles; `-- --sizes 1e5 --phi
+//! 0.05 --travel 0.5` for chosen rows). For each case: the
 //! step dt (as the mean travel per step over the diameter), collisions per second, ns per
 //! collision, bytes per particle (store, paths and DEM working memory), and the cost
 //! growth per collision from 1e4 particles. Medians of 5 timed runs of a few steps, after
@@ -54,6 +55,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The comma-separated numbers after `flag` (`--sizes 1e5`, `--phi 0.05`, `--travel 0.5`).
+fn list_arg(flag: &str) -> Option<Vec<f64>> {
+    let args: Vec<String> = std::env::args().collect();
+    let k = args.iter().position(|a| a == flag)?;
+    let list = args.get(k + 1).expect("a list after the flag");
+    Some(
+        list.split(',')
+            .map(|x| x.trim().parse().expect("a number"))
+            .collect(),
+    )
+}
+
 fn main() {
     dusty::init();
     let quick = std::env::args().any(|a| a == "--quick");
@@ -67,10 +80,21 @@ fn main() {
         "{:>6} {:>9} {:>7} {:>12} {:>10} {:>10} {:>8} {:>7}",
         "phi", "particles", "travel", "coll/step", "coll/s", "ns/coll", "B/part", "growth"
     );
-    let sizes: &[f64] = if quick { &[1e4, 1e5] } else { &[1e4, 1e5, 1e6] };
-    for (phi, travel) in [(0.05, 1.0), (0.26, 0.15)] {
+    let sizes = list_arg("--sizes").unwrap_or(if quick {
+        vec![1e4, 1e5]
+    } else {
+        vec![1e4, 1e5, 1e6]
+    });
+    let mut cases = vec![(0.05, 1.0), (0.26, 0.15)];
+    if let Some(phi) = list_arg("--phi") {
+        cases.retain(|c| phi.contains(&c.0));
+    }
+    if let Some(t) = list_arg("--travel") {
+        cases = cases.iter().map(|c| (c.0, t[0])).collect();
+    }
+    for (phi, travel) in cases {
         let mut base = 0.0;
-        for &n in sizes {
+        for &n in &sizes {
             pool.install(|| {
                 let warm = 10;
                 let timed = if n >= 1e6 { 3 } else { 10 };

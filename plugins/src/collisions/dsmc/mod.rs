@@ -47,6 +47,7 @@
 //! particle and about 36 bytes per cell (44 with an obstacle), plus about 2 bytes per
 //! particle while reordering.
 
+use super::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
@@ -141,18 +142,6 @@ impl CellGrid {
 
 /// Cells ahead whose particles are prefetched (see the trial loop).
 const PREFETCH: usize = 4;
-
-/// Asks the cache for the line at `p` (a hint: no effect on results; none off x86-64).
-#[inline(always)]
-fn prefetch<T>(p: *const T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: prefetching has no architectural effect and cannot fault.
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
 
 /// A slice that parallel tasks write at disjoint indices.
 struct Disjoint<T> {
