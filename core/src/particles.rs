@@ -286,12 +286,7 @@ impl Particles {
     pub fn permute_local(&mut self, order: &[u32], window: usize) {
         assert_eq!(order.len(), self.len());
         let window = window.max(1);
-        let far: Vec<(u32, u32)> = order
-            .iter()
-            .enumerate()
-            .filter(|&(k, &j)| (j as usize) + window < k)
-            .map(|(k, &j)| (k as u32, j))
-            .collect();
+        let far = far_moves(order, window);
         let (pos, vel, omega, temp, species, id) = (
             &mut self.pos,
             &mut self.vel,
@@ -375,6 +370,19 @@ impl Particles {
             momentum: self.weight * p.value(),
         }
     }
+}
+
+/// The places k of the permutation `order` that read further back than `window`
+/// (order[k] + window < k), as (k, order[k]) increasing in k: the side table of
+/// [`permute_ring`].
+pub fn far_moves(order: &[u32], window: usize) -> Vec<(u32, u32)> {
+    let window = window.max(1);
+    order
+        .iter()
+        .enumerate()
+        .filter(|&(k, &j)| (j as usize) + window < k)
+        .map(|(k, &j)| (k as u32, j))
+        .collect()
 }
 
 /// `v[k] <- v[order[k]]` in one pass: a value overwritten at place j is kept in a ring of

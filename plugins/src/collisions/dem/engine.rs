@@ -45,7 +45,7 @@ use crate::collisions::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
-use dusty_core::particles::{BatchMut, ParticleState, Particles, PermuteScratch};
+use dusty_core::particles::{BatchMut, ParticleState, Particles, far_moves, permute_ring};
 use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
 use dusty_core::work::Work;
@@ -346,11 +346,11 @@ pub struct Dem {
     keys: Vec<u32>,
     order: Vec<u32>,
     extents: Vec<f64>,
-    scratch: PermuteScratch,
     heap: BinaryHeap<Event>,
     found: Vec<(f64, u32)>,
     runs: Vec<(u32, u32)>,
     cand: Vec<(u32, [f32; 3])>,
+    permute_bytes: usize,
     ranges: [Vec<usize>; 3],
     rc_table: Vec<f64>,
     // TC model memory: id -> time of the last collision, for collisions within tc
@@ -415,11 +415,11 @@ impl Dem {
             keys: Vec::new(),
             order: Vec::new(),
             extents: Vec::new(),
-            scratch: PermuteScratch::default(),
             heap: BinaryHeap::new(),
             found: Vec::new(),
             runs: Vec::new(),
             cand: Vec::new(),
+            permute_bytes: 0,
             ranges: Default::default(),
             rc_table: Vec::new(),
             recent: HashMap::new(),
@@ -449,7 +449,7 @@ impl Dem {
             + self.heap.capacity() * size_of::<Event>()
             + self.found.capacity() * 16
             + self.recent.capacity() * 24
-            + self.scratch.bytes()
+            + self.permute_bytes
     }
 
     /// Contact radius of particle `i`: its radius times sqrt(F).
@@ -518,7 +518,22 @@ impl Dem {
             let k = n - 1 - n_big;
             *self.extents.select_nth_unstable_by(k, f64::total_cmp).1
         };
-        self.grid = Grid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
+        let grid = Grid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
+        // the last step's grid is kept while its cells are wide enough and at most 20 %
+        // wider than the new ones: the store, sorted by its cells, then needs only a
+        // local reordering (a new cell count per axis renumbers every cell, and the
+        // reordering of 1e6 particles went from about 40 to 125 ns a particle)
+        let keep = self.grid.n != grid.n
+            && self.grid.length == grid.length
+            && self.grid.periodic == grid.periodic
+            && self.grid.count() <= 8 * n + 512
+            && (0..3).all(|k| {
+                self.grid.width[k] >= grid.width[k].min(h)
+                    && self.grid.width[k] <= 1.2 * grid.width[k]
+            });
+        if !keep {
+            self.grid = grid;
+        }
         let t_q = clock.elapsed().as_secs_f64();
         Work::add(&ctx.env.work.cell_list_builds, 1);
 
@@ -561,12 +576,19 @@ impl Dem {
             self.cell_start[0] = 0;
         }
         let t_sort = clock.elapsed().as_secs_f64();
-        p.permute(&self.order, &mut self.scratch);
-        self.scratch.apply(&mut paths.segments);
-        self.scratch.apply(&mut paths.omega0);
-        self.scratch.apply(&mut paths.temp0);
-        self.scratch.apply(&mut self.bx);
-        self.scratch.apply(&mut self.keys);
+        // the store was sorted by cell last step: the reordering is nearly local, and
+        // streams through each field (1e6 particles: 125 ns a particle by cycles)
+        let window = (n / 32).clamp(4096, 1 << 20);
+        p.permute_local(&self.order, window);
+        let far = far_moves(&self.order, window);
+        permute_ring(&mut paths.segments, &self.order, window, &far);
+        permute_ring(&mut paths.omega0, &self.order, window, &far);
+        permute_ring(&mut paths.temp0, &self.order, window, &far);
+        permute_ring(&mut self.bx, &self.order, window, &far);
+        permute_ring(&mut self.keys, &self.order, window, &far);
+        // the peak of the reordering: the ring and side table of the widest field
+        self.permute_bytes = (window + 1).next_power_of_two() * size_of::<Segment>()
+            + far.len() * (8 + size_of::<Segment>());
         let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
         self.t0.clear();
