@@ -64,6 +64,11 @@ impl NormalSampler for CosinePower {
             *n = axis * u + j * (s * e.cos()) + k * (s * e.sin());
         }
     }
+
+    /// The normal depends on g only: DSMC need not load the pairs' positions.
+    fn uses_separation(&self) -> bool {
+        false
+    }
 }
 
 /// Config of `exponential_decay`:

@@ -578,7 +578,7 @@ impl Dem {
         let t_sort = clock.elapsed().as_secs_f64();
         // the store was sorted by cell last step: the reordering is nearly local, and
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
-        let window = (n / 32).clamp(4096, 1 << 20);
+        let window = (n / 32).clamp(64, 1 << 20);
         p.permute_local(&self.order, window);
         let far = far_moves(&self.order, window);
         permute_ring(&mut paths.segments, &self.order, window, &far);
