@@ -8,6 +8,9 @@
 //! growth per collision from 1e4 particles. Medians of 5 timed runs of a few steps, after
 //! warm-up steps that let the velocities relax from equal speeds.
 
+mod common;
+use common::{list_arg, median};
+
 use dusty::sim::Simulation;
 use std::time::Instant;
 
@@ -48,23 +51,6 @@ type = "energy"
     };
     let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
     Simulation::new(p.scene).unwrap()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// The comma-separated numbers after `flag` (`--sizes 1e5`, `--phi 0.05`, `--travel 0.5`).
-fn list_arg(flag: &str) -> Option<Vec<f64>> {
-    let args: Vec<String> = std::env::args().collect();
-    let k = args.iter().position(|a| a == flag)?;
-    let list = args.get(k + 1).expect("a list after the flag");
-    Some(
-        list.split(',')
-            .map(|x| x.trim().parse().expect("a number"))
-            .collect(),
-    )
 }
 
 fn main() {

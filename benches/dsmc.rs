@@ -11,6 +11,9 @@
 //! --threads 1` for chosen rows). Medians of 7 timed blocks of 8 steps per thread count,
 //! the blocks of one and two threads taken in turn on the same run.
 
+mod common;
+use common::{list_arg, median};
+
 use dusty::sim::Simulation;
 use std::time::Instant;
 
@@ -68,23 +71,6 @@ type = "energy"
 
 /// Timed blocks per thread count (the figures are their medians).
 const REPS: usize = 7;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// The comma-separated numbers after `flag` (`--sizes 1e6,4e6`, `--threads 1`), if given.
-fn list_arg(flag: &str) -> Option<Vec<f64>> {
-    let args: Vec<String> = std::env::args().collect();
-    let k = args.iter().position(|a| a == flag)?;
-    let list = args.get(k + 1).expect("a list after the flag");
-    Some(
-        list.split(',')
-            .map(|x| x.trim().parse().expect("a number"))
-            .collect(),
-    )
-}
 
 fn main() {
     dusty::init();

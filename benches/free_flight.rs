@@ -4,6 +4,9 @@
 //! `cargo bench --bench free_flight` (add `-- --quick` for a short run). Each figure is
 //! the median of 7 repeats; the machine's core count is printed with it.
 
+mod common;
+use common::median;
+
 use dusty::sim::Simulation;
 use std::time::Instant;
 
@@ -40,11 +43,6 @@ fn build(text: &str) -> Simulation {
     };
     let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
     Simulation::new(p.scene).unwrap()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn bytes_per_particle(sim: &Simulation) -> f64 {

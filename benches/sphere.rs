@@ -6,6 +6,9 @@
 //!
 //! `cargo bench --bench sphere` (`-- --quick` skips the full case). Medians of 5.
 
+mod common;
+use common::median;
+
 use dusty::sim::Simulation;
 use std::time::Instant;
 
@@ -88,11 +91,6 @@ fn shock_layer_csv() -> std::path::PathBuf {
     let path = std::env::temp_dir().join(format!("dusty-bench-shock-{}.csv", std::process::id()));
     std::fs::write(&path, csv).unwrap();
     path
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn main() {
