@@ -67,6 +67,8 @@ fn draw(s: &dyn NormalSampler, pairs: &[PairGeometry], seed: u64) -> Vec<Vec3> {
 proptest! {
     #![proptest_config(common::prop_config(500))]
 
+    /// Also: a sampler that says it ignores the separation (the engine then gives it
+    /// dr = 0 and loads no positions) draws the same normal whatever dr is.
     #[test]
     fn normals_are_unit_and_oriented_ones_approach(
         k in 0usize..5,
@@ -86,24 +88,12 @@ proptest! {
             // along the line of centres, either way
             prop_assert!((n.dot(&pair.dr).abs() - pair.dr.norm()).abs() < 1e-12 * pair.dr.norm());
         }
-    }
-
-    /// A sampler that says it ignores the separation (the engine then gives it dr = 0
-    /// and loads no positions) draws the same normal whatever dr is.
-    #[test]
-    fn a_sampler_that_ignores_the_separation_does(
-        k in 0usize..5,
-        dr in prop::array::uniform3(-1e-3f64..1e-3),
-        g in prop::array::uniform3(-100.0f64..100.0),
-        seed in any::<u64>(),
-    ) {
-        let (name, table) = SAMPLERS[k];
-        let s = sampler(table);
-        let with = PairGeometry { dr: Vec3::from(dr), g: Vec3::from(g) };
-        let without = PairGeometry { dr: Vec3::zeros(), g: Vec3::from(g) };
-        let same = draw(s.as_ref(), &[with], seed) == draw(s.as_ref(), &[without], seed);
+        let without = PairGeometry { dr: Vec3::zeros(), g: pair.g };
         if !s.uses_separation() {
-            prop_assert!(same, "{} says it ignores dr but its normal changes with it", name);
+            prop_assert!(
+                draw(s.as_ref(), &[without], seed)[0] == n,
+                "{} says it ignores dr but its normal changes with it", name
+            );
         }
         // the sampler built on the line of centres must say it uses it
         if name == "centers" {

@@ -527,10 +527,7 @@ impl Dem {
             && self.grid.length == grid.length
             && self.grid.periodic == grid.periodic
             && self.grid.count() <= 8 * n + 512
-            && (0..3).all(|k| {
-                self.grid.width[k] >= grid.width[k].min(h)
-                    && self.grid.width[k] <= 1.2 * grid.width[k]
-            });
+            && (0..3).all(|k| self.grid.width[k] >= h && self.grid.width[k] <= 1.2 * grid.width[k]);
         if !keep {
             self.grid = grid;
         }
