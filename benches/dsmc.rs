@@ -8,8 +8,12 @@
 //! of a cell per step.
 //!
 //! `cargo bench --bench dsmc` (`-- --quick`: 1e5 and 1e6 only; `-- --sizes 1e6,4e6
-//! --threads 1` for chosen rows). Medians of 7 timed blocks of 8 steps per thread count,
-//! the blocks of one and two threads taken in turn on the same run.
+//! --threads 1` for chosen rows). Medians of 7 timed blocks per thread count (8 steps at
+//! 1e6 particles and above, 16 at 5e5, 64 at 1e5), the blocks of one and two threads
+//! taken in turn on the same run. `speedup` is the ratio of the medians; `quickest`, of
+//! the quickest blocks: the speed-up the code has where nothing else shares the machine
+//! (the second core of this one is shared with other tenants, and its slow spells hit
+//! only the two-thread blocks).
 
 mod common;
 use common::{list_arg, median};
@@ -80,7 +84,7 @@ fn main() {
         "dsmc: elastic periodic box, 20 particles per cell, bird sampler ({cores} cores); medians of {REPS} alternating blocks"
     );
     println!(
-        "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>8} {:>7}",
+        "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>8} {:>9} {:>7}",
         "particles",
         "threads",
         "attempts/part",
@@ -89,6 +93,7 @@ fn main() {
         "ns/part-step",
         "B/part",
         "speedup",
+        "quickest",
         "growth"
     );
     let sizes = list_arg("--sizes").unwrap_or(if quick {
@@ -110,10 +115,12 @@ fn main() {
         .collect();
     let mut base = 0.0;
     for &n in &sizes {
-        // one run; timed blocks of one reordering cycle (8 steps) alternate between the
-        // thread counts, so that a slow spell of the shared machine hits them alike
-        let (warm, timed) = (8, 8);
-        let mut sim = build(n, warm + (REPS * timed * pools.len()) as u64);
+        // one run; timed blocks of whole reordering cycles (8 steps, up to 64 for the
+        // shorter steps of smaller runs) alternate between the thread counts, so that a
+        // slow spell of the shared machine hits them alike
+        let warm = 8;
+        let timed = 8 * (1e6 / n).round().clamp(1.0, 8.0) as usize;
+        let mut sim = build(n, (warm + REPS * timed * pools.len()) as u64);
         pools[0].install(|| {
             for _ in 0..warm {
                 sim.step().unwrap();
@@ -139,17 +146,19 @@ fn main() {
                 });
             }
         }
-        let mut one_thread = f64::NAN;
+        let (mut one_thread, mut one_quickest) = (f64::NAN, f64::NAN);
         for (k, &threads) in thread_counts.iter().enumerate() {
             let ns = median(per[k].clone()) * 1e9;
+            let quickest = per[k].iter().copied().fold(f64::INFINITY, f64::min) * 1e9;
             if threads == 1 {
                 one_thread = ns;
+                one_quickest = quickest;
                 if base == 0.0 {
                     base = ns;
                 }
             }
             println!(
-                "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>7.2}",
+                "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>9.2} {:>7}",
                 sim.particles.len(),
                 threads,
                 median(att[k].clone()),
@@ -158,7 +167,12 @@ fn main() {
                 ns,
                 sim.memory_bytes() as f64 / sim.particles.len() as f64,
                 one_thread / ns,
-                if threads == 1 { ns / base } else { f64::NAN }
+                one_quickest / quickest,
+                if threads == 1 {
+                    format!("{:.2}", ns / base)
+                } else {
+                    "-".into()
+                }
             );
         }
     }

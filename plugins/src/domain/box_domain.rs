@@ -154,6 +154,54 @@ struct Tally {
     reflected: usize,
 }
 
+impl BoxDomain {
+    /// Applies the faces a particle outside the box has crossed (wrap, reflect); false if
+    /// it leaves through an outflow or inflow face. A NaN coordinate crosses nothing.
+    #[cold]
+    #[inline(never)]
+    fn cross(&self, p: &mut Vec3, v: &mut Vec3, t: &mut Tally) -> bool {
+        let (min, max) = (self.bounds.min, self.bounds.max);
+        let size = self.bounds.size();
+        let mut keep = true;
+        for a in 0..3 {
+            let side = if p[a] < min[a] {
+                0
+            } else if p[a] >= max[a] {
+                1
+            } else {
+                continue;
+            };
+            match self.faces[a][side] {
+                Boundary::Periodic => {
+                    // usually one period out; rem_euclid for the rest
+                    let x = if side == 0 {
+                        p[a] + size[a]
+                    } else {
+                        p[a] - size[a]
+                    };
+                    p[a] = if (min[a]..max[a]).contains(&x) {
+                        x
+                    } else {
+                        min[a] + (p[a] - min[a]).rem_euclid(size[a])
+                    };
+                    if p[a] >= max[a] {
+                        p[a] = min[a];
+                    }
+                    t.wrapped += 1;
+                }
+                Boundary::Reflect => {
+                    let wall = if side == 0 { min[a] } else { max[a] };
+                    p[a] = (2.0 * wall - p[a]).clamp(min[a], max[a]);
+                    v[a] = -v[a];
+                    t.reflected += 1;
+                }
+                Boundary::Outflow | Boundary::Inflow => keep = false,
+            }
+        }
+        keep
+    }
+}
+
 impl Domain for BoxDomain {
     fn bounds(&self) -> Aabb {
         self.bounds
@@ -165,8 +213,6 @@ impl Domain for BoxDomain {
 
     fn apply(&self, particles: &mut Particles, left: &mut Vec<u32>) -> BoundaryReport {
         let (min, max) = (self.bounds.min, self.bounds.max);
-        let size = self.bounds.size();
-        let faces = self.faces;
         let parts: Vec<(Tally, Vec<u32>)> = particles
             .pos
             .par_chunks_mut(CHUNK)
@@ -175,47 +221,16 @@ impl Domain for BoxDomain {
             .map(|(c, (pos, vel))| {
                 let mut t = Tally::default();
                 let mut gone = Vec::new();
-                for (n, (p, v)) in pos.iter_mut().zip(vel.iter_mut()).enumerate() {
-                    let mut k = true;
-                    let k = &mut k;
-                    for a in 0..3 {
-                        let side = if p[a] < min[a] {
-                            0
-                        } else if p[a] >= max[a] {
-                            1
-                        } else {
-                            continue;
-                        };
-                        match faces[a][side] {
-                            Boundary::Periodic => {
-                                // usually one period out; rem_euclid for the rest
-                                let x = if side == 0 {
-                                    p[a] + size[a]
-                                } else {
-                                    p[a] - size[a]
-                                };
-                                p[a] = if (min[a]..max[a]).contains(&x) {
-                                    x
-                                } else {
-                                    min[a] + (p[a] - min[a]).rem_euclid(size[a])
-                                };
-                                if p[a] >= max[a] {
-                                    p[a] = min[a];
-                                }
-                                t.wrapped += 1;
-                            }
-                            Boundary::Reflect => {
-                                let wall = if side == 0 { min[a] } else { max[a] };
-                                p[a] = (2.0 * wall - p[a]).clamp(min[a], max[a]);
-                                v[a] = -v[a];
-                                t.reflected += 1;
-                            }
-                            Boundary::Outflow | Boundary::Inflow => {
-                                *k = false;
-                            }
-                        }
-                    }
-                    if !*k {
+                for (n, p) in pos.iter_mut().enumerate() {
+                    // nearly every particle is inside: six comparisons, no branch between
+                    // them and no load of its velocity
+                    let inside = (p.x >= min.x)
+                        & (p.x < max.x)
+                        & (p.y >= min.y)
+                        & (p.y < max.y)
+                        & (p.z >= min.z)
+                        & (p.z < max.z);
+                    if !inside && !self.cross(p, &mut vel[n], &mut t) {
                         t.removed += 1;
                         gone.push((c * CHUNK + n) as u32);
                     }

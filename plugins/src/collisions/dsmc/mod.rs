@@ -629,3 +629,52 @@ impl Dsmc {
             });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The cell by the definition: floor of the cell coordinate, wrapped by rem_euclid on
+    /// a periodic axis and clamped on the other.
+    fn reference(g: &CellGrid, p: &Vec3) -> usize {
+        let c: [usize; 3] = std::array::from_fn(|k| {
+            let n = g.n[k] as f64;
+            let i = ((p[k] - g.origin[k]) * g.inv[k]).floor();
+            if g.periodic[k] {
+                (i.rem_euclid(n) as usize).min(g.n[k] - 1)
+            } else {
+                i.clamp(0.0, n - 1.0) as usize
+            }
+        });
+        (c[0] * g.n[1] + c[1]) * g.n[2] + c[2]
+    }
+
+    #[test]
+    fn the_cell_is_the_floor_wrapped_or_clamped_within_and_beyond_a_period() {
+        let bounds = Aabb::new(Vec3::new(-0.3, 0.1, 2.0), Vec3::new(0.7, 0.4, 2.5));
+        let g = CellGrid::new(&bounds, [true, false, true], [7, 5, 3]);
+        let size = bounds.size();
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        for _ in 0..200_000 {
+            // mostly inside or one period out, some several periods out
+            let spread = if rng.random::<f64>() < 0.9 { 3.0 } else { 40.0 };
+            let p =
+                bounds.min + Vec3::from_fn(|k, _| size[k] * spread * (rng.random::<f64>() - 0.5));
+            assert_eq!(g.cell(&p), reference(&g, &p), "at {p:?}");
+        }
+        // the edges: exactly on a face, and one ulp below the lower face, whose coordinate
+        // plus n rounds to n
+        let below = bounds.min.map(f64::next_down);
+        for p in [bounds.min, bounds.max, below, bounds.max.map(f64::next_up)] {
+            assert_eq!(g.cell(&p), reference(&g, &p), "at {p:?}");
+        }
+        assert_eq!(
+            g.cell(&below),
+            (6 * 5) * 3 + 2,
+            "the last cell on periodic axes"
+        );
+        // NaN takes cell 0 on every axis instead of indexing out of the grid
+        assert_eq!(g.cell(&Vec3::repeat(f64::NAN)), 0);
+    }
+}
