@@ -256,7 +256,14 @@ impl ParticleIntegrator for Exponential {
         let n = batch.len();
         let g = env.acceleration;
         let Some(gas) = env.gas else {
-            // Free flight.
+            // Free flight; without gravity the velocities are not written back (a
+            // quarter of the memory traffic of the stage)
+            if g == Vec3::zeros() && segments.is_none() {
+                for (x, v) in batch.pos.iter_mut().zip(batch.vel.iter()) {
+                    *x += dt * v;
+                }
+                return;
+            }
             for i in 0..n {
                 let (x0, v0) = (batch.pos[i], batch.vel[i]);
                 batch.pos[i] = x0 + dt * (v0 + 0.5 * dt * g);
