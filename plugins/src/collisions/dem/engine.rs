@@ -643,6 +643,15 @@ impl Dem {
                 continue;
             }
             events += 1;
+            // the likely next event's particles, asked of the cache now: events come in
+            // time order from anywhere in the box, and each of their particles' fields
+            // is a separate miss in a large store
+            if let Some(next) = self.heap.peek() {
+                self.prefetch_particle(p, paths, next.i as usize);
+                if next.j != WALL {
+                    self.prefetch_particle(p, paths, next.j as usize);
+                }
+            }
             if events > cap {
                 Work::add(&ctx.env.work.pair_tests, tests);
                 Work::add(&ctx.env.work.events, popped);
@@ -694,6 +703,38 @@ impl Dem {
             }
         }
         Ok(())
+    }
+
+    /// Asks the cache for what an event of particle `i` reads first: its counter, box,
+    /// path, start time, state and flags (a hint only; nothing is read).
+    #[inline(always)]
+    fn prefetch_particle(&self, p: &Particles, paths: &StepPaths, i: usize) {
+        if i >= self.count.len() {
+            return;
+        }
+        prefetch(self.count[i..].as_ptr());
+        prefetch(self.bx[i..].as_ptr());
+        let seg = paths.segments[i..].as_ptr();
+        prefetch(seg);
+        prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
+        prefetch(self.t0[i..].as_ptr());
+        prefetch(self.home[i..].as_ptr());
+        prefetch(self.big[i..].as_ptr());
+        prefetch(p.pos[i..].as_ptr());
+        prefetch(p.vel[i..].as_ptr());
+        prefetch(p.species[i..].as_ptr());
+        prefetch(p.id[i..].as_ptr());
+        if let Some(w) = p.omega.get(i) {
+            prefetch(w);
+            prefetch(paths.omega0[i..].as_ptr());
+        }
+        if let Some(t) = p.temp.get(i) {
+            prefetch(t);
+            prefetch(paths.temp0[i..].as_ptr());
+        }
+        if self.params.tc > 0.0 {
+            prefetch(self.last[i..].as_ptr());
+        }
     }
 
     /// The coarse grid of big particles (cell width at least `w`), with every big particle.
