@@ -41,6 +41,7 @@
 //! particles involved.
 
 use super::contact_time;
+use super::queue::TimeQueue;
 use crate::collisions::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
@@ -50,7 +51,7 @@ use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, Wa
 use dusty_core::walls;
 use dusty_core::work::Work;
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::HashMap;
 
 /// Parameters of the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -346,7 +347,7 @@ pub struct Dem {
     keys: Vec<u32>,
     order: Vec<u32>,
     extents: Vec<f64>,
-    heap: BinaryHeap<Event>,
+    heap: TimeQueue<Event>,
     found: Vec<(f64, u32)>,
     runs: Vec<(u32, u32)>,
     cand: Vec<(u32, [f32; 3])>,
@@ -415,7 +416,7 @@ impl Dem {
             keys: Vec::new(),
             order: Vec::new(),
             extents: Vec::new(),
-            heap: BinaryHeap::new(),
+            heap: TimeQueue::new(|e: &Event| e.t),
             found: Vec::new(),
             runs: Vec::new(),
             cand: Vec::new(),
@@ -446,7 +447,7 @@ impl Dem {
             + self.keys.capacity() * 4
             + self.order.capacity() * 4
             + self.extents.capacity() * 8
-            + self.heap.capacity() * size_of::<Event>()
+            + self.heap.memory_bytes()
             + self.found.capacity() * 16
             + self.recent.capacity() * 24
             + self.permute_bytes
@@ -618,7 +619,8 @@ impl Dem {
 
         let t_setup = clock.elapsed().as_secs_f64();
         // 2. initial predictions: every pair once
-        self.heap.clear();
+        // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
+        self.heap.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
         let mut tests = 0usize;
         for i in 0..n {
             tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
@@ -646,7 +648,7 @@ impl Dem {
             // the likely next event's particles, asked of the cache now: events come in
             // time order from anywhere in the box, and each of their particles' fields
             // is a separate miss in a large store
-            if let Some(next) = self.heap.peek() {
+            if let Some(next) = self.heap.peek_current() {
                 self.prefetch_particle(p, paths, next.i as usize);
                 if next.j != WALL {
                     self.prefetch_particle(p, paths, next.j as usize);
@@ -676,7 +678,7 @@ impl Dem {
         Work::add(&ctx.env.work.events, popped);
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
             eprintln!(
-                "dem step {}: boxes {:.1} quantile {:.1} sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, heap max {}",
+                "dem step {}: boxes {:.1} quantile {:.1} sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
                 ctx.step,
                 1e3 * t_box,
                 1e3 * (t_q - t_box),
@@ -692,7 +694,7 @@ impl Dem {
                 self.big_grid.n,
                 self.big_grid.width[0],
                 tests - initial_tests,
-                self.heap.capacity()
+                self.heap.memory_bytes() / size_of::<Event>()
             );
         }
         if self.params.tc > 0.0 {
