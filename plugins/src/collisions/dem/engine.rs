@@ -33,7 +33,12 @@
 //! the boxes (most candidates end there, before their paths or flags are loaded), asks
 //! for the paths of those left, and only then solves their contact times. The f32 boxes
 //! are rounded outwards without branches, and the cell tests multiply by inverses: the
-//! per-step set-up went from 164 to 109 ns a particle.
+//! per-step set-up went from 164 to 109 ns a particle. The queue is a two-level calendar
+//! queue over the step ([`super::queue::TimeQueue`]: the heap being sifted holds only the
+//! events of the current time bucket, and stays in the cache), and each event, before it
+//! is processed, asks the cache for the particles of the next one: at 1e6 particles
+//! these took the event phase from 0.91 to 0.65 s a step, the cost per collision from
+//! 1.53 to 1.30-1.45 times that at 1e4.
 //!
 //! Inelastic collapse cannot hang a run: the TC model (Luding and McNamara 1998) makes a
 //! collision elastic when either particle collided less than `tc` ago, and more than
@@ -347,7 +352,7 @@ pub struct Dem {
     keys: Vec<u32>,
     order: Vec<u32>,
     extents: Vec<f64>,
-    heap: TimeQueue<Event>,
+    queue: TimeQueue<Event>,
     found: Vec<(f64, u32)>,
     runs: Vec<(u32, u32)>,
     cand: Vec<(u32, [f32; 3])>,
@@ -416,7 +421,7 @@ impl Dem {
             keys: Vec::new(),
             order: Vec::new(),
             extents: Vec::new(),
-            heap: TimeQueue::new(|e: &Event| e.t),
+            queue: TimeQueue::new(|e: &Event| e.t),
             found: Vec::new(),
             runs: Vec::new(),
             cand: Vec::new(),
@@ -447,7 +452,7 @@ impl Dem {
             + self.keys.capacity() * 4
             + self.order.capacity() * 4
             + self.extents.capacity() * 8
-            + self.heap.memory_bytes()
+            + self.queue.memory_bytes()
             + self.found.capacity() * 16
             + self.recent.capacity() * 24
             + self.permute_bytes
@@ -620,7 +625,7 @@ impl Dem {
         let t_setup = clock.elapsed().as_secs_f64();
         // 2. initial predictions: every pair once
         // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
-        self.heap.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
+        self.queue.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
         let mut tests = 0usize;
         for i in 0..n {
             tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
@@ -637,7 +642,7 @@ impl Dem {
         let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
         let mut events = 0u64;
         let mut popped = 0usize;
-        while let Some(ev) = self.heap.pop() {
+        while let Some(ev) = self.queue.pop() {
             popped += 1;
             let i = ev.i as usize;
             let wall = ev.j == WALL;
@@ -648,7 +653,7 @@ impl Dem {
             // the likely next event's particles, asked of the cache now: events come in
             // time order from anywhere in the box, and each of their particles' fields
             // is a separate miss in a large store
-            if let Some(next) = self.heap.peek_current() {
+            if let Some(next) = self.queue.peek_current() {
                 self.prefetch_particle(p, paths, next.i as usize);
                 if next.j != WALL {
                     self.prefetch_particle(p, paths, next.j as usize);
@@ -694,7 +699,7 @@ impl Dem {
                 self.big_grid.n,
                 self.big_grid.width[0],
                 tests - initial_tests,
-                self.heap.memory_bytes() / size_of::<Event>()
+                self.queue.memory_bytes() / size_of::<Event>()
             );
         }
         if self.params.tc > 0.0 {
@@ -726,13 +731,11 @@ impl Dem {
         prefetch(p.vel[i..].as_ptr());
         prefetch(p.species[i..].as_ptr());
         prefetch(p.id[i..].as_ptr());
-        if let Some(w) = p.omega.get(i) {
-            prefetch(w);
-            prefetch(paths.omega0[i..].as_ptr());
+        for v in [p.omega.get(i), paths.omega0.get(i)].into_iter().flatten() {
+            prefetch(v);
         }
-        if let Some(t) = p.temp.get(i) {
-            prefetch(t);
-            prefetch(paths.temp0[i..].as_ptr());
+        for v in [p.temp.get(i), paths.temp0.get(i)].into_iter().flatten() {
+            prefetch(v);
         }
         if self.params.tc > 0.0 {
             prefetch(self.last[i..].as_ptr());
@@ -902,7 +905,7 @@ impl Dem {
         }
         self.ranges = r;
         for &(s, j) in &found {
-            self.heap.push(Event {
+            self.queue.push(Event {
                 t: s,
                 i: i as u32,
                 j,
@@ -967,7 +970,7 @@ impl Dem {
         }
         let seg = paths.segments[i].shifted(t - self.t0[i]);
         if let Some(hit) = ob.first_hit(&seg, a, ctx.dt - t) {
-            self.heap.push(Event {
+            self.queue.push(Event {
                 t: t + hit.s,
                 i: i as u32,
                 j: WALL,
