@@ -19,17 +19,20 @@ use std::collections::BinaryHeap;
 /// of 3e5 events at 1e6 particles spent 14 % of a step in its pops).
 #[derive(Debug)]
 pub struct TimeQueue<T> {
+    /// The events of the buckets loaded so far.
     heap: BinaryHeap<T>,
-    /// Staged events (before `seal`), then the sealed ones by bucket.
+    /// Staged events (before the first pop), then the staged ones by bucket.
     bulk: Vec<T>,
-    /// Where each bucket's sealed events start in `bulk` (B + 1 entries once sealed).
+    /// Where each bucket's staged events start in `bulk` (B + 1 entries once sealed).
     bulk_start: Vec<u32>,
-    /// The scatter target of `seal` (kept for its allocation).
+    /// The scatter target of the counting sort (kept for its allocation).
     spare: Vec<T>,
+    /// Per bucket, the events pushed after the first pop and before it was loaded.
     later: Vec<Vec<T>>,
-    cur: usize,
+    /// Buckets loaded into the heap: 0..loaded.
+    loaded: usize,
     inv_w: f64,
-    /// Whether the first pop has been made (the pushes before it are staged in `bulk`).
+    /// Whether the staged events are in their buckets (the first pop has been made).
     sealed: bool,
     /// An event's time (s from the step start).
     time: fn(&T) -> f64,
@@ -45,7 +48,7 @@ impl<T: Ord + Copy> TimeQueue<T> {
             bulk_start: Vec::new(),
             spare: Vec::new(),
             later: vec![Vec::new()],
-            cur: 0,
+            loaded: 0,
             inv_w: 0.0,
             sealed: false,
             time,
@@ -58,14 +61,13 @@ impl<T: Ord + Copy> TimeQueue<T> {
         let buckets = buckets.max(1);
         self.heap.clear();
         self.bulk.clear();
-        self.bulk_start.clear();
         self.sealed = false;
         self.later.truncate(buckets);
         for b in &mut self.later {
             b.clear();
         }
         self.later.resize_with(buckets, Vec::new);
-        self.cur = 0;
+        self.loaded = 0;
         self.inv_w = if dt > 0.0 { buckets as f64 / dt } else { 0.0 };
     }
 
@@ -76,32 +78,33 @@ impl<T: Ord + Copy> TimeQueue<T> {
         ((t * self.inv_w) as usize).min(self.later.len() - 1)
     }
 
-    /// Puts the staged events in their buckets, the first bucket's as the heap.
+    /// Puts the staged events in their buckets: a counting sort of `bulk` by bucket.
     fn seal(&mut self) {
         self.sealed = true;
-        let time = self.time;
         let nb = self.later.len();
         self.bulk_start.clear();
         self.bulk_start.resize(nb + 1, 0);
         for e in &self.bulk {
-            let b = self.bucket(time(e));
+            let b = self.bucket((self.time)(e));
             self.bulk_start[b + 1] += 1;
         }
         for b in 0..nb {
             self.bulk_start[b + 1] += self.bulk_start[b];
         }
-        let mut next = self.bulk_start.clone();
+        // scatter with bulk_start[b] as bucket b's cursor; each then ends at the start
+        // of the next bucket, and one shift restores the starts
         self.spare.clear();
-        self.spare.extend_from_slice(&self.bulk);
-        for e in &self.bulk {
-            let b = self.bucket(time(e));
-            self.spare[next[b] as usize] = *e;
-            next[b] += 1;
+        if let Some(&first) = self.bulk.first() {
+            self.spare.resize(self.bulk.len(), first);
         }
+        for e in &self.bulk {
+            let b = self.bucket((self.time)(e));
+            self.spare[self.bulk_start[b] as usize] = *e;
+            self.bulk_start[b] += 1;
+        }
+        self.bulk_start.copy_within(0..nb, 1);
+        self.bulk_start[0] = 0;
         std::mem::swap(&mut self.bulk, &mut self.spare);
-        self.cur = 0;
-        let first = &self.bulk[..self.bulk_start[1] as usize];
-        self.heap.extend(first.iter().copied());
     }
 
     /// Adds an event.
@@ -112,7 +115,7 @@ impl<T: Ord + Copy> TimeQueue<T> {
             return;
         }
         let b = self.bucket((self.time)(&item));
-        if b <= self.cur {
+        if b < self.loaded {
             self.heap.push(item);
         } else {
             self.later[b].push(item);
@@ -129,17 +132,16 @@ impl<T: Ord + Copy> TimeQueue<T> {
             if let Some(x) = self.heap.pop() {
                 return Some(x);
             }
-            if self.cur + 1 >= self.later.len() {
+            let c = self.loaded;
+            if c == self.later.len() {
                 return None;
             }
-            self.cur += 1;
-            // the bucket's sealed and pushed events become the heap, in the heap's own
-            // storage
-            let c = self.cur;
+            self.loaded += 1;
+            // the next bucket's staged and pushed events become the heap, in the heap's
+            // own (empty) storage
             let mut v = std::mem::take(&mut self.heap).into_vec();
-            if let Some(&a) = self.bulk_start.get(c) {
-                v.extend_from_slice(&self.bulk[a as usize..self.bulk_start[c + 1] as usize]);
-            }
+            let (a, b) = (self.bulk_start[c] as usize, self.bulk_start[c + 1] as usize);
+            v.extend_from_slice(&self.bulk[a..b]);
             v.append(&mut self.later[c]);
             self.heap = BinaryHeap::from(v);
         }
