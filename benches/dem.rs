@@ -4,7 +4,8 @@
 //! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles; `-- --sizes 1e5 --phi
 //! 0.05 --travel 0.5` for chosen rows). For each case: the
 //! step dt (as the mean travel per step over the diameter), collisions per second, ns per
-//! collision, bytes per particle (store, paths and DEM working memory), and the cost
+//! collision, bytes per particle at the step's peak (store, paths, DEM working memory and the
+//! reordering's ring and side table), and the cost
 //! growth per collision from 1e4 particles. Medians of 5 timed runs of a few steps, after
 //! warm-up steps that let the velocities relax from equal speeds.
 
@@ -115,7 +116,7 @@ fn main() {
                     median(coll_per_step),
                     median(cps),
                     ns,
-                    sim.memory_bytes() as f64 / sim.particles.len() as f64,
+                    sim.peak_bytes() as f64 / sim.particles.len() as f64,
                     ns / base
                 );
             });

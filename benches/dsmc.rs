@@ -1,7 +1,9 @@
 //! NTC DSMC throughput: the elastic hard-sphere gas in a periodic box, 20 particles per
 //! cell, about 0.15 collision attempts per particle and step, 1e5, 1e6 and 4e6 particles,
 //! on one and two threads: particle-steps per second per core, collisions per second,
-//! bytes per particle, the 2-thread speed-up, and the per-particle cost against 1e5.
+//! bytes per particle (held between steps, and `peak B`: with the transient rings and side
+//! table of the reorderings of the store, one field a thread), the 2-thread speed-up, and the
+//! per-particle cost against 1e5.
 //!
 //! The gas: 10 um spheres at volume fraction 0.004, so that the mean free path is 3 cells
 //! (Bird's guideline: cells no larger than a third of it) and a particle moves about 0.4
@@ -84,7 +86,7 @@ fn main() {
         "dsmc: elastic periodic box, 20 particles per cell, bird sampler ({cores} cores); medians of {REPS} alternating blocks"
     );
     println!(
-        "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>8} {:>9} {:>7}",
+        "{:>9} {:>7} {:>14} {:>16} {:>11} {:>11} {:>8} {:>7} {:>8} {:>9} {:>7}",
         "particles",
         "threads",
         "attempts/part",
@@ -92,6 +94,7 @@ fn main() {
         "coll/s",
         "ns/part-step",
         "B/part",
+        "peak B",
         "speedup",
         "quickest",
         "growth"
@@ -129,6 +132,8 @@ fn main() {
         let mut per = vec![Vec::new(); pools.len()];
         let mut cps = vec![Vec::new(); pools.len()];
         let mut att = vec![Vec::new(); pools.len()];
+        // each block holds a reordering; its buffers depend on the thread count
+        let mut peak = vec![0usize; pools.len()];
         for _ in 0..REPS {
             for (k, pool) in pools.iter().enumerate() {
                 pool.install(|| {
@@ -143,6 +148,7 @@ fn main() {
                     per[k].push(s / np);
                     cps[k].push((sim.counts.pair_collisions - c0) as f64 / s);
                     att[k].push((sim.work.counts().pair_tests - a0) as f64 / np);
+                    peak[k] = peak[k].max(sim.peak_bytes());
                 });
             }
         }
@@ -158,7 +164,7 @@ fn main() {
                 }
             }
             println!(
-                "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>8.2} {:>9.2} {:>7}",
+                "{:>9} {:>7} {:>14.3} {:>16.3e} {:>11.3e} {:>11.2} {:>8.1} {:>7.1} {:>8.2} {:>9.2} {:>7}",
                 sim.particles.len(),
                 threads,
                 median(att[k].clone()),
@@ -166,6 +172,7 @@ fn main() {
                 median(cps[k].clone()),
                 ns,
                 sim.memory_bytes() as f64 / sim.particles.len() as f64,
+                peak[k] as f64 / sim.particles.len() as f64,
                 one_thread / ns,
                 one_quickest / quickest,
                 if threads == 1 {

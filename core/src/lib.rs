@@ -16,6 +16,7 @@
 //!   step loop, the event log and the work counters;
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
+//! - [`parallel`]: keeping the pool's workers awake through a step;
 //! - [`air`]: the standard atmosphere and perfect-gas relations;
 //! - [`error`]: error types.
 //!
@@ -33,6 +34,7 @@ pub mod fill;
 pub mod input;
 pub mod math;
 pub mod output;
+pub mod parallel;
 pub mod particles;
 pub mod plugin;
 pub mod registry;

@@ -283,10 +283,11 @@ impl Particles {
     /// table filled before the pass. Cheap and cache-friendly for the nearly local
     /// permutations of a store that is re-sorted every few steps; memory about `window`
     /// elements plus the far movers per field.
-    pub fn permute_local(&mut self, order: &[u32], window: usize) {
+    /// `far` is [`far_moves`] of `order` and `window` (computed by the caller, who may
+    /// reorder its own arrays with it too, and count its bytes).
+    pub fn permute_local(&mut self, order: &[u32], window: usize, far: &[(u32, u32)]) {
         assert_eq!(order.len(), self.len());
         let window = window.max(1);
-        let far = far_moves(order, window);
         let (pos, vel, omega, temp, species, id) = (
             &mut self.pos,
             &mut self.vel,
@@ -295,7 +296,6 @@ impl Particles {
             &mut self.species,
             &mut self.id,
         );
-        let far = &far;
         rayon::scope(|s| {
             s.spawn(|_| permute_ring(pos, order, window, far));
             s.spawn(|_| permute_ring(vel, order, window, far));
@@ -304,6 +304,32 @@ impl Particles {
             s.spawn(|_| permute_ring(species, order, window, far));
             s.spawn(|_| permute_ring(id, order, window, far));
         });
+    }
+
+    /// The most working memory (bytes) of [`Particles::permute_local`] with `window` and
+    /// `far` side-table places on `threads` threads: the side table's places once, and the
+    /// ring and side-table values of as many fields at once as there are threads, the
+    /// widest first.
+    pub fn permute_local_bytes(&self, window: usize, far: usize, threads: usize) -> usize {
+        let mut widths: Vec<usize> = [
+            (self.pos.len(), size_of::<Vec3>()),
+            (self.vel.len(), size_of::<Vec3>()),
+            (self.omega.len(), size_of::<Vec3>()),
+            (self.temp.len(), size_of::<f64>()),
+            (self.species.len(), size_of::<u16>()),
+            (self.id.len(), size_of::<u64>()),
+        ]
+        .iter()
+        .filter(|(len, _)| *len > 0)
+        .map(|&(_, w)| w)
+        .collect();
+        widths.sort_unstable_by(|a, b| b.cmp(a));
+        let values: usize = widths
+            .iter()
+            .take(threads.max(1))
+            .map(|&w| permute_ring_bytes(window, far, w) - far * 8)
+            .sum();
+        far * 8 + values
     }
 
     /// A mutable view of all particles.
@@ -373,21 +399,71 @@ impl Particles {
 }
 
 /// The places k of the permutation `order` that read further back than `window`
-/// (order[k] + window < k), as (k, order[k]) increasing in k: the side table of
+/// (`order[k] + window < k`), as `(k, order[k])` increasing in k: the side table of
 /// [`permute_ring`].
 pub fn far_moves(order: &[u32], window: usize) -> Vec<(u32, u32)> {
+    use rayon::prelude::*;
     let window = window.max(1);
     order
-        .iter()
+        .par_iter()
         .enumerate()
         .filter(|&(k, &j)| (j as usize) + window < k)
         .map(|(k, &j)| (k as u32, j))
         .collect()
 }
 
+/// The window (a power of two less one, at least 63) for [`permute_ring`] of `order` on
+/// fields of `elem` bytes that costs least: the ring, (window + 1) elem bytes, plus twice
+/// the side table, (8 + elem) bytes a place that reads further back than the window (a
+/// side read is a random load, a ring read a near one). From a histogram of the
+/// backward moves `k - order[k]` by powers of two. A store re-sorted by cell a few steps
+/// after its last sort has most moves within a few layers of cells and a few across the
+/// whole store (through a periodic face): a fixed window of N/32 left 17 % of the places
+/// of 1e6 particles (38 % of 1e5) to the side table; this one leaves about 2 % (8 %).
+pub fn local_window(order: &[u32], elem: usize) -> usize {
+    use rayon::prelude::*;
+    const BITS: usize = u32::BITS as usize + 1;
+    // h[b]: moves of bit length b (b = 0: none backwards)
+    let h = order
+        .par_chunks(1 << 16)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut h = [0usize; BITS];
+            for (i, &j) in chunk.iter().enumerate() {
+                let back = ((c << 16) + i).saturating_sub(j as usize);
+                h[(usize::BITS - back.leading_zeros()) as usize] += 1;
+            }
+            h
+        })
+        .reduce(
+            || [0usize; BITS],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
+    // a window of 2^b - 1 leaves the moves of bit length above b
+    let cost = |b: usize| {
+        let far: usize = h[b + 1..].iter().sum();
+        permute_ring_bytes((1 << b) - 1, 2 * far, elem)
+    };
+    let top = (usize::BITS - order.len().leading_zeros()) as usize;
+    let b = (6..=top.clamp(6, BITS - 2))
+        .min_by_key(|&b| cost(b))
+        .unwrap_or(6);
+    (1 << b) - 1
+}
+
+/// The working memory of [`permute_ring`] (bytes) with `window` and `far` side-table
+/// places on elements of `elem` bytes: the ring, (window + 1) rounded up to a power of two
+/// elements, and (8 + elem) bytes a side-table place.
+pub fn permute_ring_bytes(window: usize, far: usize, elem: usize) -> usize {
+    (window.max(1) + 1).next_power_of_two() * elem + far * (8 + elem)
+}
+
 /// `v[k] <- v[order[k]]` in one pass: a value overwritten at place j is kept in a ring of
 /// `window` (rounded up to a power of two) for a later k <= j + window that reads it; the
-/// places k that read further back are listed in `far` as (k, order[k]), increasing in k.
+/// places k that read further back are listed in `far` as `(k, order[k])`, increasing in k.
 /// An empty `v` is left alone.
 pub fn permute_ring<T: Copy>(v: &mut [T], order: &[u32], window: usize, far: &[(u32, u32)]) {
     if v.is_empty() {
@@ -620,18 +696,75 @@ mod tests {
         let order: Vec<u32> = (0..100u32).map(|k| (k / 5) * 5 + (k % 5 + 3) % 5).collect();
         a.permute(&order, &mut PermuteScratch::default());
         let mut c = b.clone();
-        b.permute_local(&order, 4);
+        b.permute_local(&order, 4, &far_moves(&order, 4));
         assert_eq!(a, b);
         // with a window too small, every longer move goes through the side table
-        c.permute_local(&order, 1);
+        c.permute_local(&order, 1, &far_moves(&order, 1));
         assert_eq!(a, c);
         // a reversal: every move is far
         let rev: Vec<u32> = (0..100u32).rev().collect();
         let mut d = a.clone();
         let mut e = a.clone();
         d.permute(&rev, &mut PermuteScratch::default());
-        e.permute_local(&rev, 8);
+        e.permute_local(&rev, 8, &far_moves(&rev, 8));
         assert_eq!(d, e);
+    }
+
+    #[test]
+    fn the_local_window_costs_least_of_all_powers_of_two() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(3);
+        // a sort of keys that moved a little (most) or across the whole range (a few);
+        // the windows are 63 (the least), 2047 and 511
+        for (n, spread, wrap) in [
+            (1000usize, 3.0, 0.0),
+            (200_000, 4000.0, 0.02),
+            (300_000, 900.0, 0.1),
+        ] {
+            let keys: Vec<f64> = (0..n)
+                .map(|k| {
+                    if rng.random::<f64>() < wrap {
+                        rng.random::<f64>() * n as f64
+                    } else {
+                        k as f64 + spread * (rng.random::<f64>() - 0.5)
+                    }
+                })
+                .collect();
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            order.sort_by(|&a, &b| keys[a as usize].total_cmp(&keys[b as usize]));
+            let elem = 24;
+            // the cost by its definition, from the side table itself
+            let cost = |w: usize| (w + 1) * elem + 2 * far_moves(&order, w).len() * (8 + elem);
+            let w = local_window(&order, elem);
+            assert_eq!(
+                permute_ring_bytes(w, 3, elem),
+                (w + 1) * elem + 3 * (8 + elem)
+            );
+            assert!((w + 1).is_power_of_two() && w >= 63, "{w}");
+            let best = (6..=20).map(|b| cost((1 << b) - 1)).min().unwrap();
+            assert_eq!(cost(w), best, "n {n}: window {w}");
+            // and the reordering with it is the permutation
+            let mut a = Particles::new(1.0, false, false);
+            for i in 0..n {
+                a.push(state(i as f64));
+            }
+            let mut b = a.clone();
+            a.permute(&order, &mut PermuteScratch::default());
+            b.permute_local(&order, w, &far_moves(&order, w));
+            assert_eq!(a, b);
+        }
+        // the working memory: positions and velocities (24 bytes), ids (8), species (2)
+        let mut a = Particles::new(1.0, false, false);
+        a.push(state(0.0));
+        let ring = |w: usize| 64 * w; // a window of 63: 64 places
+        assert_eq!(
+            a.permute_local_bytes(63, 10, 1),
+            10 * 8 + ring(24) + 10 * 24
+        );
+        assert_eq!(
+            a.permute_local_bytes(63, 10, 3),
+            10 * 8 + 2 * (ring(24) + 10 * 24) + ring(8) + 10 * 8
+        );
     }
 
     #[test]

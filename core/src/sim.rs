@@ -177,6 +177,12 @@ impl Simulation {
         store + paths + self.left.capacity() * 4 + self.scene.detector.memory_bytes()
     }
 
+    /// The peak bytes of the last step: [`memory_bytes`](Simulation::memory_bytes) plus the
+    /// detector's transient buffers (for benchmarks).
+    pub fn peak_bytes(&self) -> usize {
+        self.memory_bytes() + self.scene.detector.transient_bytes()
+    }
+
     /// The events of the last step.
     pub fn log(&self) -> &EventLog {
         &self.log
@@ -209,8 +215,13 @@ impl Simulation {
         self.steady_start
     }
 
-    /// Runs one step.
+    /// Runs one step (with the pool's workers kept awake through it: [`crate::parallel`]).
     pub fn step(&mut self) -> Result<(), RunError> {
+        crate::parallel::awake(|| self.stages())
+    }
+
+    /// The stages of a step: advance, collisions, boundaries, diagnostics.
+    fn stages(&mut self) -> Result<(), RunError> {
         let dt = self.scene.dt;
         let t0 = self.time();
         self.log.clear();

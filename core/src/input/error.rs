@@ -4,7 +4,7 @@ use std::fmt;
 
 /// What is wrong with a case file, and where.
 ///
-/// Displayed as `<message> in <file> line <n> (key `<path>`); <hint>`: the location goes
+/// Displayed as ``<message> in <file> line <n> (key `<path>`); <hint>``: the location goes
 /// before the first `; ` of the message, so that the hint (what is allowed, the nearest
 /// name) comes last.
 #[derive(Clone, Debug, PartialEq)]

@@ -127,6 +127,13 @@ pub trait CollisionDetector: Send + fmt::Debug {
         0
     }
 
+    /// The most bytes of the transient buffers of the detector's last step, held only
+    /// while it ran (the ring and side table of a reordering of the store, say); not in
+    /// [`memory_bytes`](CollisionDetector::memory_bytes). The peak of a step is the sum of the two.
+    fn transient_bytes(&self) -> usize {
+        0
+    }
+
     /// Finds and applies the collisions of the step.
     fn resolve(
         &mut self,

@@ -122,6 +122,10 @@ impl CollisionDetector for DemDetector {
         self.0.memory_bytes()
     }
 
+    fn transient_bytes(&self) -> usize {
+        self.0.transient_bytes()
+    }
+
     fn uses_spin(&self) -> bool {
         self.0.model.uses_spin()
     }

@@ -132,6 +132,10 @@ impl CollisionDetector for DsmcDetector {
         self.0.memory_bytes()
     }
 
+    fn transient_bytes(&self) -> usize {
+        self.0.transient_bytes()
+    }
+
     fn uses_spin(&self) -> bool {
         self.0.model.uses_spin()
     }

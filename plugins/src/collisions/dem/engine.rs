@@ -51,7 +51,9 @@ use crate::collisions::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
-use dusty_core::particles::{BatchMut, ParticleState, Particles, far_moves, permute_ring};
+use dusty_core::particles::{
+    BatchMut, ParticleState, Particles, far_moves, local_window, permute_ring, permute_ring_bytes,
+};
 use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
 use dusty_core::work::Work;
@@ -455,7 +457,12 @@ impl Dem {
             + self.queue.memory_bytes()
             + self.found.capacity() * 16
             + self.recent.capacity() * 24
-            + self.permute_bytes
+    }
+
+    /// The most bytes of the last reordering's transient buffers (ring and side table of
+    /// the widest field, or of the store's fields at once on several threads).
+    pub fn transient_bytes(&self) -> usize {
+        self.permute_bytes
     }
 
     /// Contact radius of particle `i`: its radius times sqrt(F).
@@ -581,17 +588,18 @@ impl Dem {
         let t_sort = clock.elapsed().as_secs_f64();
         // the store was sorted by cell last step: the reordering is nearly local, and
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
-        let window = (n / 32).clamp(64, 1 << 20);
-        p.permute_local(&self.order, window);
+        let window = local_window(&self.order, size_of::<Segment>());
         let far = far_moves(&self.order, window);
+        p.permute_local(&self.order, window, &far);
         permute_ring(&mut paths.segments, &self.order, window, &far);
         permute_ring(&mut paths.omega0, &self.order, window, &far);
         permute_ring(&mut paths.temp0, &self.order, window, &far);
         permute_ring(&mut self.bx, &self.order, window, &far);
         permute_ring(&mut self.keys, &self.order, window, &far);
-        // the peak of the reordering: the ring and side table of the widest field
-        self.permute_bytes = (window + 1).next_power_of_two() * size_of::<Segment>()
-            + far.len() * (8 + size_of::<Segment>());
+        // the peak of the reordering: the ring and side table of the widest field, or of
+        // the store's fields at once on several threads
+        self.permute_bytes = permute_ring_bytes(window, far.len(), size_of::<Segment>())
+            .max(p.permute_local_bytes(window, far.len(), rayon::current_num_threads()));
         let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
         self.t0.clear();

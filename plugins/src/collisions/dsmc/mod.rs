@@ -28,10 +28,13 @@
 //!
 //! Performance by design: a stable counting sort of particle indices by cell each step
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
-//! thread count), cells processed in parallel in fixed blocks, one random stream per
+//! thread count; the cells of four particles at a time with AVX2 where the processor has
+//! it, [`CellGrid::cells`]: the whole step at 1e6 particles on one thread 38 -> 34 ns a
+//! particle), cells processed in parallel in fixed blocks, one random stream per
 //! (step, cell); every `sort_every` steps (default 8) the store itself is reordered by
 //! cell, so that a cell's particles are neighbours in memory (a streaming pass per field
-//! with a ring of N/32 elements, see `Particles::permute_local`). Between reorderings,
+//! with a ring, see `Particles::permute_local`, whose size `local_window` picks from the
+//! moves themselves). Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
 //! cache, and only what a trial needs is loaded: no positions when the sampler ignores
@@ -44,15 +47,23 @@
 //! cells by 8^3 tiles, to keep the moved ones near, gained nothing and slowed the sort by
 //! a third; counting runs of one cell in a register in the sort lost more to branch
 //! misses than it saved. Memory: the store plus 4 bytes per
-//! particle and about 36 bytes per cell (44 with an obstacle), plus about 2 bytes per
-//! particle while reordering.
+//! particle and about 36 bytes per cell (44 with an obstacle); while the store is
+//! reordered, a ring and side-table values per field being reordered, one field a thread,
+//! and the side table's places ([`Dsmc::transient_bytes`], at 1e5, 1e6 and 4e6
+//! particles, 20 per cell: 6.5, 3.7 and 2.3 bytes a particle on one thread, 12.2, 7.2
+//! and 4.4 on two; with the fixed ring of N/32 it replaced, which left 17-38 % of the
+//! particles to the side table, one thread's were 14, 7.2 and 6.4).
+
+mod grid;
+
+pub use grid::CellGrid;
 
 use super::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
-use dusty_core::particles::Particles;
+use dusty_core::particles::{Particles, far_moves, local_window};
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
 use dusty_core::rng::{Purpose, stream};
 use dusty_core::work::Work;
@@ -75,70 +86,6 @@ pub enum Remainder {
 const SORT_CHUNKS: usize = 4;
 /// Cells per parallel block of collision trials.
 const CELL_BLOCK: usize = 256;
-
-/// The cells: a uniform grid over the domain box.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CellGrid {
-    origin: Vec3,
-    inv: Vec3,
-    n: [usize; 3],
-    periodic: [bool; 3],
-    /// Volume of one cell (m^3).
-    pub volume: f64,
-}
-
-impl CellGrid {
-    /// A grid of `n` cells per axis over `bounds`.
-    pub fn new(bounds: &Aabb, periodic: [bool; 3], n: [usize; 3]) -> Self {
-        let size = bounds.size();
-        let w = Vec3::from_fn(|k, _| size[k] / n[k] as f64);
-        Self {
-            origin: bounds.min,
-            inv: Vec3::from_fn(|k, _| 1.0 / w[k]),
-            n,
-            periodic,
-            volume: w.x * w.y * w.z,
-        }
-    }
-
-    /// Number of cells.
-    pub fn count(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
-    }
-
-    /// The cell of a position (wrapped on periodic axes, clamped on the others).
-    #[inline(always)]
-    pub fn cell(&self, p: &Vec3) -> usize {
-        let mut c = [0usize; 3];
-        for k in 0..3 {
-            let x = (p[k] - self.origin[k]) * self.inv[k];
-            let n = self.n[k] as i64;
-            let t = x as i64;
-            let i = if (t as f64) > x { t - 1 } else { t };
-            c[k] = if self.periodic[k] {
-                // a particle is at most a period out after one step
-                if i < 0 {
-                    if i >= -n {
-                        (i + n) as usize
-                    } else {
-                        i.rem_euclid(n) as usize
-                    }
-                } else if i >= n {
-                    if i < 2 * n {
-                        (i - n) as usize
-                    } else {
-                        i.rem_euclid(n) as usize
-                    }
-                } else {
-                    i as usize
-                }
-            } else {
-                i.clamp(0, n - 1) as usize
-            };
-        }
-        (c[0] * self.n[1] + c[1]) * self.n[2] + c[2]
-    }
-}
 
 /// Cells ahead whose particles are prefetched (see the trial loop).
 const PREFETCH: usize = 4;
@@ -194,6 +141,8 @@ pub struct Dsmc {
     order: Vec<u32>,
     hist: Vec<u32>,
     since_sort: u32,
+    /// The peak of the last reordering (bytes).
+    permute_bytes: usize,
     /// Cell state from a checkpoint, applied when the grid is built.
     restored: Option<(Vec<f64>, Vec<f32>)>,
 }
@@ -232,6 +181,7 @@ impl Dsmc {
             order: Vec::new(),
             hist: Vec::new(),
             since_sort: 0,
+            permute_bytes: 0,
             restored: None,
         }
     }
@@ -249,6 +199,12 @@ impl Dsmc {
             + self.start.capacity() * 4
             + self.order.capacity() * 4
             + self.hist.capacity() * 4
+    }
+
+    /// The most bytes of the last reordering's transient buffers (rings and side tables of
+    /// as many fields at once as there are threads).
+    pub fn transient_bytes(&self) -> usize {
+        self.permute_bytes
     }
 
     /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
@@ -367,8 +323,11 @@ impl Dsmc {
             self.since_sort = 0;
             // particles move little between sorts: the permutation is nearly local, and
             // streams through the store
-            let window = (p.len() / 32).clamp(4096, 1 << 20);
-            p.permute_local(&self.order, window);
+            let window = local_window(&self.order, size_of::<Vec3>());
+            let far = far_moves(&self.order, window);
+            p.permute_local(&self.order, window, &far);
+            self.permute_bytes =
+                p.permute_local_bytes(window, far.len(), rayon::current_num_threads());
             self.order
                 .par_iter_mut()
                 .enumerate()
@@ -594,9 +553,7 @@ impl Dsmc {
             .for_each(|(k, h)| {
                 let lo = (k * chunk).min(n);
                 let hi = ((k + 1) * chunk).min(n);
-                for x in &pos[lo..hi] {
-                    h[grid.cell(x)] += 1;
-                }
+                grid.cells(&pos[lo..hi], |_, c| h[c] += 1);
             });
         // offsets: cell by cell, chunk by chunk
         self.start.clear();
@@ -620,61 +577,11 @@ impl Dsmc {
             .for_each(|(k, h)| {
                 let lo = (k * chunk).min(n);
                 let hi = ((k + 1) * chunk).min(n);
-                for (i, x) in pos[lo..hi].iter().enumerate() {
-                    let c = grid.cell(x);
+                grid.cells(&pos[lo..hi], |i, c| {
                     // SAFETY: every slot is written by exactly one particle.
                     unsafe { *out.get(h[c] as usize) = (lo + i) as u32 };
                     h[c] += 1;
-                }
+                });
             });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::SeedableRng;
-
-    /// The cell by the definition: floor of the cell coordinate, wrapped by rem_euclid on
-    /// a periodic axis and clamped on the other.
-    fn reference(g: &CellGrid, p: &Vec3) -> usize {
-        let c: [usize; 3] = std::array::from_fn(|k| {
-            let n = g.n[k] as f64;
-            let i = ((p[k] - g.origin[k]) * g.inv[k]).floor();
-            if g.periodic[k] {
-                (i.rem_euclid(n) as usize).min(g.n[k] - 1)
-            } else {
-                i.clamp(0.0, n - 1.0) as usize
-            }
-        });
-        (c[0] * g.n[1] + c[1]) * g.n[2] + c[2]
-    }
-
-    #[test]
-    fn the_cell_is_the_floor_wrapped_or_clamped_within_and_beyond_a_period() {
-        let bounds = Aabb::new(Vec3::new(-0.3, 0.1, 2.0), Vec3::new(0.7, 0.4, 2.5));
-        let g = CellGrid::new(&bounds, [true, false, true], [7, 5, 3]);
-        let size = bounds.size();
-        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
-        for _ in 0..200_000 {
-            // mostly inside or one period out, some several periods out
-            let spread = if rng.random::<f64>() < 0.9 { 3.0 } else { 40.0 };
-            let p =
-                bounds.min + Vec3::from_fn(|k, _| size[k] * spread * (rng.random::<f64>() - 0.5));
-            assert_eq!(g.cell(&p), reference(&g, &p), "at {p:?}");
-        }
-        // the edges: exactly on a face, and one ulp below the lower face, whose coordinate
-        // plus n rounds to n
-        let below = bounds.min.map(f64::next_down);
-        for p in [bounds.min, bounds.max, below, bounds.max.map(f64::next_up)] {
-            assert_eq!(g.cell(&p), reference(&g, &p), "at {p:?}");
-        }
-        assert_eq!(
-            g.cell(&below),
-            (6 * 5) * 3 + 2,
-            "the last cell on periodic axes"
-        );
-        // NaN takes cell 0 on every axis instead of indexing out of the grid
-        assert_eq!(g.cell(&Vec3::repeat(f64::NAN)), 0);
     }
 }
