@@ -52,7 +52,7 @@ fn bytes_per_particle(sim: &Simulation) -> f64 {
         + p.omega.capacity() * 24
         + p.temp.capacity() * 8
         + p.species.capacity() * 2
-        + p.id.capacity() * 8;
+        + p.id.bytes();
     b as f64 / p.len() as f64
 }
 

@@ -163,20 +163,20 @@ model = {{ type = "hard_sphere", restitution = {e:e} }}
     for i in 0..n {
         sim.particles.pos[i] = sys.pos[i];
         sim.particles.vel[i] = sys.vel[i];
-        assert_eq!(sim.particles.id[i], i as u64);
+        assert_eq!(sim.particles.id.get(i), i as u64);
     }
     let mut out = Vec::new();
     while !sim.done() {
         sim.step().unwrap();
         let ids = &sim.particles.id;
         for ev in &sim.log().pairs {
-            let (a, b) = (ids[ev.i], ids[ev.j]);
+            let (a, b) = (ids.get(ev.i), ids.get(ev.j));
             out.push((ev.time, a.min(b), a.max(b)));
         }
     }
     let mut vel = vec![Vec3::zeros(); n];
     for i in 0..n {
-        vel[sim.particles.id[i] as usize] = sim.particles.vel[i];
+        vel[sim.particles.id.get(i) as usize] = sim.particles.vel[i];
     }
     (out, vel)
 }

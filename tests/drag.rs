@@ -52,7 +52,8 @@ fn max_velocity_error(dt: f64, steps: u64, d: f64, name: &str) -> f64 {
     let mut worst: f64 = 0.0;
     for i in 0..sim.particles.len() {
         assert_eq!(
-            sim.particles.id[i], i as u64,
+            sim.particles.id.get(i),
+            i as u64,
             "no particle is lost or reordered"
         );
         let v = u + (v0[i] - u) * (-t / tau).exp();

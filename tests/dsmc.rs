@@ -315,3 +315,56 @@ fn cells_cut_by_the_body_collide_at_the_density_of_their_fluid_part() {
         "{measured} vs {theory}"
     );
 }
+
+/// The reordering of the store by cell never takes more than 5 bytes a particle beyond
+/// what the run holds (the budget of `dsmc_ntc`), from the first sort of a store filled at
+/// random (by cycles, with no memory) to the later ones (a ring per field): a small store,
+/// whose particles cross a larger share of it between reorderings, is reordered sooner
+/// than every `sort_every` = 8 steps. Every particle is kept and energy is conserved.
+#[test]
+fn reordering_the_store_stays_within_its_memory_budget() {
+    // 3e4 particles of 10 um at volume fraction 0.004, 11^3 cells of about 20, moving
+    // about 0.4 of a cell a step
+    let (d, phi, v) = (1e-5, 0.004, 100.0);
+    let n_dens = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let size = (3e4 / n_dens).cbrt();
+    let dt = 0.4 * size / 11.0 / v;
+    let det = "type = \"dsmc_ntc\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 1.0 }\ncells = [11, 11, 11]\nsort_every = 8";
+    let dir = scratch("dsmc_reorder_budget");
+    let path = write_case(&dir, "case.toml", &case(size, d, phi, v, dt, 40, det));
+    let mut sim = simulation(&path, &dir.join("out"));
+    let n = sim.particles.len();
+    assert!((29_000..31_000).contains(&n), "{n}");
+    let e0 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+    let (mut since, mut early, mut reorders) = (0u64, 0, 0);
+    while !sim.done() {
+        sim.step().unwrap();
+        let extra = sim.peak_bytes() - sim.memory_bytes();
+        assert!(
+            extra as f64 <= 5.0 * n as f64,
+            "step {}: {extra} bytes beyond the held {}",
+            sim.scene.steps,
+            sim.memory_bytes()
+        );
+        let now = sim.scene.detector.save_state()["since_sort"]
+            .as_u64()
+            .unwrap();
+        if now == 0 {
+            reorders += 1;
+            if since + 1 < 8 {
+                early += 1;
+            }
+        }
+        since = now;
+    }
+    assert!(
+        reorders >= 5 && early >= 3,
+        "{reorders} reorderings, {early} early"
+    );
+    let mut ids = sim.particles.id.to_vec();
+    ids.sort_unstable();
+    assert!(ids.iter().enumerate().all(|(k, &i)| i == k as u64));
+    let e1 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+    assert!((e1 - e0).abs() <= 1e-12 * e0, "{e0} -> {e1}");
+    assert!(sim.counts.pair_collisions > 0);
+}

@@ -86,7 +86,7 @@ impl Simulation {
                 omega: p.omega.iter().map(a3).collect(),
                 temp: p.temp.clone(),
                 species: p.species.clone(),
-                id: p.id.clone(),
+                id: p.id.to_vec(),
                 next_id: p.next_id(),
                 weight: p.weight,
             },
@@ -142,7 +142,7 @@ impl Simulation {
                 species: s.species[k],
             });
         }
-        p.id.clone_from(&s.id);
+        p.id = crate::ids::Ids::from_vec(s.id.clone());
         p.set_next_id(s.next_id);
         self.particles = p;
         self.step = c.step;

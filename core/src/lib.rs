@@ -16,6 +16,7 @@
 //!   step loop, the event log and the work counters;
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
+//! - [`ids`]: the particle id column (4 bytes an id while they fit);
 //! - [`parallel`]: keeping the pool's workers awake through a step;
 //! - [`air`]: the standard atmosphere and perfect-gas relations;
 //! - [`error`]: error types.
@@ -31,6 +32,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod events;
 pub mod fill;
+pub mod ids;
 pub mod input;
 pub mod math;
 pub mod output;

@@ -7,16 +7,18 @@
 //! | `omega`   | Vec3    | rad/s | only if the scene tracks rotation         |
 //! | `temp`    | f64     | K     | only if the scene tracks particle heating |
 //! | `species` | u16     | -     | always (radius, mass: [`SpeciesTable`])   |
-//! | `id`      | u64     | -     | always, unique over the run               |
+//! | `id`      | [`Ids`] | -     | always, unique over the run (4 or 8 bytes)|
 //!
 //! The weight F (real particles per computational particle) is one number for the whole
 //! store, [`Particles::weight`]: the probe factor of `dem_probe`, the `factor` of
 //! `dsmc_ntc`, 1 for full-scale DEM.
 //!
 //! A field that the scene does not need has length 0, so a collisionless run in vacuum
-//! costs 58 bytes per particle. Parallel stages split the store into [`BatchMut`] views of
+//! costs 54 bytes per particle (58 once an id exceeds `u32::MAX`, [`Ids`]). Parallel stages split the store into [`BatchMut`] views of
 //! at most [`crate::math::CHUNK`] particles.
 
+pub use crate::ids::Ids;
+use crate::ids::on_ids;
 use crate::math::{NeumaierSum, NeumaierSum3, Vec3};
 use crate::species::SpeciesTable;
 
@@ -49,7 +51,7 @@ pub struct Particles {
     /// Species indices.
     pub species: Vec<u16>,
     /// Unique ids, in order of creation.
-    pub id: Vec<u64>,
+    pub id: Ids,
     /// Real particles per computational particle, F >= 1.
     pub weight: f64,
     track_rotation: bool,
@@ -184,7 +186,7 @@ impl Particles {
         compact(&mut self.omega, keep);
         compact(&mut self.temp, keep);
         compact(&mut self.species, keep);
-        compact(&mut self.id, keep);
+        on_ids!(&mut self.id, v => compact(v, keep));
         before - self.len()
     }
 
@@ -200,7 +202,7 @@ impl Particles {
         scratch.apply(&mut self.omega);
         scratch.apply(&mut self.temp);
         scratch.apply(&mut self.species);
-        scratch.apply(&mut self.id);
+        on_ids!(&mut self.id, v => scratch.apply(v));
     }
 
     /// Removes the particles with the given indices (increasing, no repeats), keeping the
@@ -228,7 +230,7 @@ impl Particles {
         compact(&mut self.omega, gone);
         compact(&mut self.temp, gone);
         compact(&mut self.species, gone);
-        compact(&mut self.id, gone);
+        on_ids!(&mut self.id, v => compact(v, gone));
     }
 
     /// Reorders the store in place as [`Particles::permute`] does, moving every field of a
@@ -241,7 +243,7 @@ impl Particles {
             if order[s] as usize == s {
                 continue;
             }
-            let (p, v, sp, id) = (self.pos[s], self.vel[s], self.species[s], self.id[s]);
+            let (p, v, sp, id) = (self.pos[s], self.vel[s], self.species[s], self.id.get(s));
             let w = if rot { self.omega[s] } else { Vec3::zeros() };
             let t = if tem { self.temp[s] } else { 0.0 };
             let mut j = s;
@@ -252,7 +254,7 @@ impl Particles {
                     self.pos[j] = p;
                     self.vel[j] = v;
                     self.species[j] = sp;
-                    self.id[j] = id;
+                    on_ids!(&mut self.id, v => v[j] = id as _);
                     if rot {
                         self.omega[j] = w;
                     }
@@ -264,7 +266,7 @@ impl Particles {
                 self.pos[j] = self.pos[k];
                 self.vel[j] = self.vel[k];
                 self.species[j] = self.species[k];
-                self.id[j] = self.id[k];
+                on_ids!(&mut self.id, v => v[j] = v[k]);
                 if rot {
                     self.omega[j] = self.omega[k];
                 }
@@ -285,9 +287,26 @@ impl Particles {
     /// elements plus the far movers per field.
     /// `far` is [`far_moves`] of `order` and `window` (computed by the caller, who may
     /// reorder its own arrays with it too, and count its bytes).
-    pub fn permute_local(&mut self, order: &[u32], window: usize, far: &[(u32, u32)]) {
+    /// `at_once` is how many fields are permuted at once (each with its own ring): the
+    /// thread count, or 1 for the least memory, see [`Particles::permute_local_bytes`].
+    pub fn permute_local(
+        &mut self,
+        order: &[u32],
+        window: usize,
+        far: &[(u32, u32)],
+        at_once: usize,
+    ) {
         assert_eq!(order.len(), self.len());
         let window = window.max(1);
+        if at_once <= 1 {
+            permute_ring(&mut self.pos, order, window, far);
+            permute_ring(&mut self.vel, order, window, far);
+            permute_ring(&mut self.omega, order, window, far);
+            permute_ring(&mut self.temp, order, window, far);
+            permute_ring(&mut self.species, order, window, far);
+            on_ids!(&mut self.id, v => permute_ring(v, order, window, far));
+            return;
+        }
         let (pos, vel, omega, temp, species, id) = (
             &mut self.pos,
             &mut self.vel,
@@ -302,13 +321,13 @@ impl Particles {
             s.spawn(|_| permute_ring(omega, order, window, far));
             s.spawn(|_| permute_ring(temp, order, window, far));
             s.spawn(|_| permute_ring(species, order, window, far));
-            s.spawn(|_| permute_ring(id, order, window, far));
+            s.spawn(|_| on_ids!(id, v => permute_ring(v, order, window, far)));
         });
     }
 
     /// The most working memory (bytes) of [`Particles::permute_local`] with `window` and
-    /// `far` side-table places on `threads` threads: the side table's places once, and the
-    /// ring and side-table values of as many fields at once as there are threads, the
+    /// `far` side-table places and `threads` fields at once: the side table's places once,
+    /// and the ring and side-table values of as many fields at once as `threads`, the
     /// widest first.
     pub fn permute_local_bytes(&self, window: usize, far: usize, threads: usize) -> usize {
         let mut widths: Vec<usize> = [
@@ -317,7 +336,7 @@ impl Particles {
             (self.omega.len(), size_of::<Vec3>()),
             (self.temp.len(), size_of::<f64>()),
             (self.species.len(), size_of::<u16>()),
-            (self.id.len(), size_of::<u64>()),
+            (self.id.len(), self.id.width()),
         ]
         .iter()
         .filter(|(len, _)| *len > 0)
@@ -421,34 +440,58 @@ pub fn far_moves(order: &[u32], window: usize) -> Vec<(u32, u32)> {
 /// whole store (through a periodic face): a fixed window of N/32 left 17 % of the places
 /// of 1e6 particles (38 % of 1e5) to the side table; this one leaves about 2 % (8 %).
 pub fn local_window(order: &[u32], elem: usize) -> usize {
+    window_for(&move_histogram(order), order.len(), elem)
+}
+
+/// Backward moves of a permutation by bit length: `h[b]` counts the places k whose move
+/// back, `k - order[k]` (0 if forward), has `b` bits.
+pub type MoveHistogram = [usize; u32::BITS as usize + 1];
+
+/// The histogram of no moves.
+pub const NO_MOVES: MoveHistogram = [0; u32::BITS as usize + 1];
+
+/// Adds the move of place `k` reading `j` to `h`.
+#[inline(always)]
+pub fn count_move(h: &mut MoveHistogram, k: usize, j: usize) {
+    let back = k.saturating_sub(j);
+    h[(usize::BITS - back.leading_zeros()) as usize] += 1;
+}
+
+/// The [`MoveHistogram`] of `order` (in parallel).
+pub fn move_histogram(order: &[u32]) -> MoveHistogram {
     use rayon::prelude::*;
-    const BITS: usize = u32::BITS as usize + 1;
-    // h[b]: moves of bit length b (b = 0: none backwards)
-    let h = order
+    order
         .par_chunks(1 << 16)
         .enumerate()
         .map(|(c, chunk)| {
-            let mut h = [0usize; BITS];
+            let mut h = NO_MOVES;
             for (i, &j) in chunk.iter().enumerate() {
-                let back = ((c << 16) + i).saturating_sub(j as usize);
-                h[(usize::BITS - back.leading_zeros()) as usize] += 1;
+                count_move(&mut h, (c << 16) + i, j as usize);
             }
             h
         })
-        .reduce(
-            || [0usize; BITS],
-            |mut a, b| {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-                a
-            },
-        );
+        .reduce(|| NO_MOVES, add_moves)
+}
+
+/// The sum of two histograms.
+pub fn add_moves(mut a: MoveHistogram, b: MoveHistogram) -> MoveHistogram {
+    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+    a
+}
+
+/// The places of a permutation of `n` with histogram `h` that read further back than
+/// `window` (a power of two less one): the side table of [`permute_ring`].
+pub fn far_count(h: &MoveHistogram, window: usize) -> usize {
+    let b = (usize::BITS - window.leading_zeros()) as usize;
+    h[(b + 1).min(h.len())..].iter().sum()
+}
+
+/// [`local_window`] from the permutation's histogram `h` and length `n`.
+pub fn window_for(h: &MoveHistogram, n: usize, elem: usize) -> usize {
     // a window of 2^b - 1 leaves the moves of bit length above b
-    let cost = |b: usize| {
-        let far: usize = h[b + 1..].iter().sum();
-        permute_ring_bytes((1 << b) - 1, 2 * far, elem)
-    };
-    let top = (usize::BITS - order.len().leading_zeros()) as usize;
-    let b = (6..=top.clamp(6, BITS - 2))
+    let cost = |b: usize| permute_ring_bytes((1 << b) - 1, 2 * far_count(h, (1 << b) - 1), elem);
+    let top = (usize::BITS - n.leading_zeros()) as usize;
+    let b = (6..=top.clamp(6, h.len() - 2))
         .min_by_key(|&b| cost(b))
         .unwrap_or(6);
     (1 << b) - 1
@@ -643,9 +686,9 @@ mod tests {
         }
         let keep: Vec<bool> = (0..10).map(|i| i % 3 != 0).collect();
         assert_eq!(p.retain(&keep), 4);
-        assert_eq!(p.id, vec![1, 2, 4, 5, 7, 8]);
+        assert_eq!(p.id.to_vec(), vec![1, 2, 4, 5, 7, 8]);
         for i in 0..p.len() {
-            let x = p.id[i] as f64;
+            let x = p.id.get(i) as f64;
             assert_eq!(p.pos[i].x, x);
             assert_eq!(p.vel[i].y, x);
             assert_eq!(p.temp[i], 300.0 + x);
@@ -654,19 +697,19 @@ mod tests {
     }
 
     #[test]
-    fn permute_in_place_matches_a_gather() {
+    fn permute_matches_a_gather() {
         let mut p = Particles::new(1.0, true, true);
         for i in 0..50 {
             p.push(state(i as f64));
         }
         let order: Vec<u32> = (0..50u32).map(|k| (k * 17 + 3) % 50).collect();
-        let want: Vec<u64> = order.iter().map(|&k| p.id[k as usize]).collect();
+        let want: Vec<u64> = order.iter().map(|&k| p.id.get(k as usize)).collect();
         let mut s = PermuteScratch::default();
         p.permute(&order, &mut s);
-        assert_eq!(p.id, want);
+        assert_eq!(p.id.to_vec(), want);
         for i in 0..50 {
-            assert_eq!(p.pos[i].x, p.id[i] as f64);
-            assert_eq!(p.temp[i], 300.0 + p.id[i] as f64);
+            assert_eq!(p.pos[i].x, p.id.get(i) as f64);
+            assert_eq!(p.temp[i], 300.0 + p.id.get(i) as f64);
         }
     }
 
@@ -696,17 +739,17 @@ mod tests {
         let order: Vec<u32> = (0..100u32).map(|k| (k / 5) * 5 + (k % 5 + 3) % 5).collect();
         a.permute(&order, &mut PermuteScratch::default());
         let mut c = b.clone();
-        b.permute_local(&order, 4, &far_moves(&order, 4));
+        b.permute_local(&order, 4, &far_moves(&order, 4), 2);
         assert_eq!(a, b);
         // with a window too small, every longer move goes through the side table
-        c.permute_local(&order, 1, &far_moves(&order, 1));
+        c.permute_local(&order, 1, &far_moves(&order, 1), 1);
         assert_eq!(a, c);
         // a reversal: every move is far
         let rev: Vec<u32> = (0..100u32).rev().collect();
         let mut d = a.clone();
         let mut e = a.clone();
         d.permute(&rev, &mut PermuteScratch::default());
-        e.permute_local(&rev, 8, &far_moves(&rev, 8));
+        e.permute_local(&rev, 8, &far_moves(&rev, 8), 1);
         assert_eq!(d, e);
     }
 
@@ -750,10 +793,11 @@ mod tests {
             }
             let mut b = a.clone();
             a.permute(&order, &mut PermuteScratch::default());
-            b.permute_local(&order, w, &far_moves(&order, w));
+            b.permute_local(&order, w, &far_moves(&order, w), 3);
             assert_eq!(a, b);
         }
-        // the working memory: positions and velocities (24 bytes), ids (8), species (2)
+        // the working memory: positions and velocities (24 bytes), ids (4, 8 once
+        // wide), species (2)
         let mut a = Particles::new(1.0, false, false);
         a.push(state(0.0));
         let ring = |w: usize| 64 * w; // a window of 63: 64 places
@@ -761,6 +805,13 @@ mod tests {
             a.permute_local_bytes(63, 10, 1),
             10 * 8 + ring(24) + 10 * 24
         );
+        assert_eq!(
+            a.permute_local_bytes(63, 10, 3),
+            10 * 8 + 2 * (ring(24) + 10 * 24) + ring(4) + 10 * 4
+        );
+        a.set_next_id(1 << 40);
+        a.push(state(1.0));
+        assert_eq!(a.id.width(), 8);
         assert_eq!(
             a.permute_local_bytes(63, 10, 3),
             10 * 8 + 2 * (ring(24) + 10 * 24) + ring(8) + 10 * 8

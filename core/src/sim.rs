@@ -170,7 +170,7 @@ impl Simulation {
             + p.omega.capacity() * size_of::<crate::Vec3>()
             + p.temp.capacity() * 8
             + p.species.capacity() * 2
-            + p.id.capacity() * 8;
+            + p.id.bytes();
         let paths = self.paths.segments.capacity() * size_of::<Segment>()
             + self.paths.omega0.capacity() * size_of::<crate::Vec3>()
             + self.paths.temp0.capacity() * 8;

@@ -207,7 +207,7 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
                         &st,
                         &hit,
                         stage.time + t_hit,
-                        (i, ids[i]),
+                        (i, ids.get(i)),
                         weight,
                     );
                     log.wall(ev);

@@ -32,6 +32,7 @@ fn eight() -> u32 {
 /// factor = 1.0                         # F, real particles per computational one
 /// remainder = "carry"                  # or "random"
 /// sort_every = 8                       # steps between reorderings of the store by cell
+///                                      # (at most; sooner where the store is small)
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -52,7 +53,8 @@ pub struct DsmcNtcConfig {
     /// What to do with the fractional attempt count.
     #[serde(default)]
     pub remainder: Remainder,
-    /// Steps between reorderings of the store by cell; 0 never reorders.
+    /// Steps between reorderings of the store by cell, at most (sooner where the
+    /// reordering would take more than 5 bytes a particle); 0 never reorders.
     #[serde(default = "eight")]
     pub sort_every: u32,
 }

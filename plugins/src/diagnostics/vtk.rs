@@ -123,7 +123,7 @@ impl Vtk {
         let weight = vec![p.weight; n];
         let count: Vec<f64> =
             p.id.iter()
-                .map(|id| self.collisions.get(id).copied().unwrap_or(0) as f64)
+                .map(|id| self.collisions.get(&id).copied().unwrap_or(0) as f64)
                 .collect();
         let diameter: Vec<f64> = p
             .species
@@ -131,7 +131,7 @@ impl Vtk {
             .map(|&s| frame.species.get(s).diameter)
             .collect();
         let species: Vec<f64> = p.species.iter().map(|&s| s as f64).collect();
-        let id: Vec<f64> = p.id.iter().map(|&i| i as f64).collect();
+        let id: Vec<f64> = p.id.iter().map(|i| i as f64).collect();
         let one = |name, values| Array {
             name,
             components: 1,

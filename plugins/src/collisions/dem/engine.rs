@@ -590,7 +590,7 @@ impl Dem {
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
         let window = local_window(&self.order, size_of::<Segment>());
         let far = far_moves(&self.order, window);
-        p.permute_local(&self.order, window, &far);
+        p.permute_local(&self.order, window, &far, rayon::current_num_threads());
         permute_ring(&mut paths.segments, &self.order, window, &far);
         permute_ring(&mut paths.omega0, &self.order, window, &far);
         permute_ring(&mut paths.temp0, &self.order, window, &far);
@@ -626,7 +626,7 @@ impl Dem {
             self.recent.retain(|_, t| now - *t < tc);
             self.last.extend(
                 p.id.iter()
-                    .map(|id| self.recent.get(id).copied().unwrap_or(f64::NEG_INFINITY)),
+                    .map(|id| self.recent.get(&id).copied().unwrap_or(f64::NEG_INFINITY)),
             );
         }
 
@@ -713,7 +713,7 @@ impl Dem {
         if self.params.tc > 0.0 {
             for i in 0..n {
                 if self.last[i] > f64::NEG_INFINITY {
-                    self.recent.insert(p.id[i], self.last[i]);
+                    self.recent.insert(p.id.get(i), self.last[i]);
                 }
             }
         }
@@ -738,7 +738,7 @@ impl Dem {
         prefetch(p.pos[i..].as_ptr());
         prefetch(p.vel[i..].as_ptr());
         prefetch(p.species[i..].as_ptr());
-        prefetch(p.id[i..].as_ptr());
+        prefetch(p.id.ptr(i));
         for v in [p.omega.get(i), paths.omega0.get(i)].into_iter().flatten() {
             prefetch(v);
         }
@@ -1021,7 +1021,7 @@ impl Dem {
             &st,
             &hit,
             ctx.time + t,
-            (i, p.id[i]),
+            (i, p.id.get(i)),
             p.weight,
         );
         ctx.log.wall(ev);
@@ -1119,8 +1119,8 @@ impl Dem {
             time: now,
             i,
             j,
-            id_i: p.id[i],
-            id_j: p.id[j],
+            id_i: p.id.get(i),
+            id_j: p.id.get(j),
             position: xi + 0.5 * d,
             cos_angle: if speed > 0.0 {
                 n.dot(&g_rel) / speed
@@ -1229,7 +1229,8 @@ impl Dem {
 
     /// The error for too many collisions in a step.
     fn collapse_error(&self, ctx: &StepCtx<'_>, p: &Particles, cap: u64) -> RunError {
-        let mut worst: Vec<(u32, u64)> = (0..p.len()).map(|i| (self.count[i], p.id[i])).collect();
+        let mut worst: Vec<(u32, u64)> =
+            (0..p.len()).map(|i| (self.count[i], p.id.get(i))).collect();
         worst.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         let list: Vec<String> = worst
             .iter()

@@ -33,8 +33,13 @@
 //! particle), cells processed in parallel in fixed blocks, one random stream per
 //! (step, cell); every `sort_every` steps (default 8) the store itself is reordered by
 //! cell, so that a cell's particles are neighbours in memory (a streaming pass per field
-//! with a ring, see `Particles::permute_local`, whose size `local_window` picks from the
-//! moves themselves). Between reorderings,
+//! with a ring, see `Particles::permute_local`, whose size `window_for` picks from the
+//! moves themselves, counted by the sort). The reordering takes at most REORDER_BYTES (5)
+//! bytes a particle beyond the store: a small store is reordered sooner (1e5 particles:
+//! every 4 steps), the first sort of a store filled at random goes along the
+//! permutation's cycles, and where one ring per thread would not fit, the fields go one
+//! after another (1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held,
+//! 70.8 -> 62.5 at the peak, with the 4-byte ids of `Ids`). Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
 //! cache, and only what a trial needs is loaded: no positions when the sampler ignores
@@ -63,7 +68,9 @@ use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
-use dusty_core::particles::{Particles, far_moves, local_window};
+use dusty_core::particles::{
+    MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, far_moves, window_for,
+};
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
 use dusty_core::rng::{Purpose, stream};
 use dusty_core::work::Work;
@@ -84,6 +91,14 @@ pub enum Remainder {
 
 /// Particle chunks of the counting sort (fixed: the sort's result does not depend on it).
 const SORT_CHUNKS: usize = 4;
+/// The most working memory of a reordering of the store (bytes a particle, beyond the
+/// store and the engine's 4-byte order and cell state): the rings and side table of as
+/// many fields at once as fit (all of them, or one after another). The store is
+/// reordered sooner than `sort_every` steps where one field would need more (a small
+/// store, whose particles cross a larger share of it between reorderings), and by its
+/// cycles, with no memory but slowly, where it still would (the first sort of a store
+/// filled at random). 5 bytes keep a store of one species at 64 bytes a particle.
+const REORDER_BYTES: f64 = 5.0;
 /// Cells per parallel block of collision trials.
 const CELL_BLOCK: usize = 256;
 
@@ -140,6 +155,10 @@ pub struct Dsmc {
     start: Vec<u32>,
     order: Vec<u32>,
     hist: Vec<u32>,
+    /// Bytes of the sort's per-chunk cell counts, freed after each sort.
+    hist_bytes: usize,
+    /// The backward moves of the last sort's permutation, by bit length.
+    moves: MoveHistogram,
     since_sort: u32,
     /// The peak of the last reordering (bytes).
     permute_bytes: usize,
@@ -180,6 +199,8 @@ impl Dsmc {
             start: Vec::new(),
             order: Vec::new(),
             hist: Vec::new(),
+            hist_bytes: 0,
+            moves: NO_MOVES,
             since_sort: 0,
             permute_bytes: 0,
             restored: None,
@@ -198,13 +219,12 @@ impl Dsmc {
             + self.rem.capacity() * 4
             + self.start.capacity() * 4
             + self.order.capacity() * 4
-            + self.hist.capacity() * 4
     }
 
     /// The most bytes of the last reordering's transient buffers (rings and side tables of
     /// as many fields at once as there are threads).
     pub fn transient_bytes(&self) -> usize {
-        self.permute_bytes
+        self.permute_bytes.max(self.hist_bytes)
     }
 
     /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
@@ -319,15 +339,31 @@ impl Dsmc {
         self.sort(&grid, p);
         let t_sort = clock.elapsed().as_secs_f64();
         self.since_sort += 1;
-        if self.sort_every > 0 && self.since_sort >= self.sort_every {
+        if self.sort_every > 0 && (self.since_sort >= self.sort_every || self.reorder_soon(p)) {
             self.since_sort = 0;
             // particles move little between sorts: the permutation is nearly local, and
-            // streams through the store
-            let window = local_window(&self.order, size_of::<Vec3>());
-            let far = far_moves(&self.order, window);
-            p.permute_local(&self.order, window, &far);
-            self.permute_bytes =
-                p.permute_local_bytes(window, far.len(), rayon::current_num_threads());
+            // streams through the store (with a ring of `window` places per field), unless
+            // that would take more than REORDER_BYTES a particle (the first sort of a
+            // store filled at random, say): then it goes along its cycles, with no memory
+            let n = p.len();
+            let budget = (REORDER_BYTES * n as f64) as usize;
+            let window = window_for(&self.moves, n, size_of::<Vec3>());
+            let far = far_count(&self.moves, window);
+            let threads = rayon::current_num_threads();
+            if p.permute_local_bytes(window, far, 1) <= budget {
+                // every field at once where the budget allows, else one after another
+                let at_once = if p.permute_local_bytes(window, far, threads) <= budget {
+                    threads
+                } else {
+                    1
+                };
+                let far = far_moves(&self.order, window);
+                p.permute_local(&self.order, window, &far, at_once);
+                self.permute_bytes = p.permute_local_bytes(window, far.len(), at_once);
+            } else {
+                p.permute_consuming(&mut self.order);
+                self.permute_bytes = 0;
+            }
             self.order
                 .par_iter_mut()
                 .enumerate()
@@ -508,8 +544,8 @@ impl Dsmc {
                             time: t_end,
                             i,
                             j,
-                            id_i: ids[i],
-                            id_j: ids[j],
+                            id_i: ids.get(i),
+                            id_j: ids.get(j),
                             position: pos[i] + 0.5 * dr,
                             cos_angle: -nv.dot(&g) / gm,
                             relative_speed: gm,
@@ -571,17 +607,40 @@ impl Dsmc {
         self.start[cells] = off;
         self.order.resize(n, 0);
         let out = Disjoint::new(&mut self.order);
-        self.hist
+        self.moves = self
+            .hist
             .par_chunks_mut(cells)
             .enumerate()
-            .for_each(|(k, h)| {
+            .map(|(k, h)| {
                 let lo = (k * chunk).min(n);
                 let hi = ((k + 1) * chunk).min(n);
+                let mut moves = NO_MOVES;
                 grid.cells(&pos[lo..hi], |i, c| {
+                    let k = h[c] as usize;
                     // SAFETY: every slot is written by exactly one particle.
-                    unsafe { *out.get(h[c] as usize) = (lo + i) as u32 };
+                    unsafe { *out.get(k) = (lo + i) as u32 };
+                    count_move(&mut moves, k, lo + i);
                     h[c] += 1;
                 });
-            });
+                moves
+            })
+            .reduce(|| NO_MOVES, add_moves);
+        // the counts are needed again only at the next sort: not held between steps
+        self.hist_bytes = self.hist.capacity() * 4;
+        self.hist = Vec::new();
+    }
+
+    /// Whether to reorder the store now rather than at `sort_every`: when the reordering's
+    /// memory for its widest field (a ring and side table) at the next step, extrapolated
+    /// from this one's as the moves grow with the steps since the last reordering, would
+    /// exceed REORDER_BYTES a particle. From the permutation only, so that the choice, and
+    /// with it the run, does not depend on the thread count.
+    fn reorder_soon(&self, p: &Particles) -> bool {
+        let n = p.len();
+        let window = window_for(&self.moves, n, size_of::<Vec3>());
+        let far = far_count(&self.moves, window);
+        let now = p.permute_local_bytes(window, far, 1) as f64;
+        let s = self.since_sort as f64;
+        now * (s + 1.0) / s > REORDER_BYTES * n as f64
     }
 }
