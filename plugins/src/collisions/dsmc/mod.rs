@@ -37,8 +37,8 @@
 //! moves themselves, counted by the sort). The reordering takes at most REORDER_BYTES (5)
 //! bytes a particle beyond the store: a small store is reordered sooner (1e5 particles:
 //! every 4 steps), the first sort of a store filled at random goes along the
-//! permutation's cycles, and where one ring per thread would not fit, the fields go one
-//! after another (1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held,
+//! permutation's cycles, and where one ring per thread would not fit, fewer fields go at
+//! once (1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held,
 //! 70.8 -> 62.5 at the peak, with the 4-byte ids of `Ids`). Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
@@ -93,9 +93,9 @@ pub enum Remainder {
 const SORT_CHUNKS: usize = 4;
 /// The most working memory of a reordering of the store (bytes a particle, beyond the
 /// store and the engine's 4-byte order and cell state): the rings and side table of as
-/// many fields at once as fit (all of them, or one after another). The store is
-/// reordered sooner than `sort_every` steps where one field would need more (a small
-/// store, whose particles cross a larger share of it between reorderings), and by its
+/// many fields at once as fit (all of them, or fewer, down to one after another). The
+/// store is reordered sooner than `sort_every` steps where one field would need more (a
+/// small store, whose particles cross a larger share of it between reorderings), and by its
 /// cycles, with no memory but slowly, where it still would (the first sort of a store
 /// filled at random). 5 bytes keep a store of one species at 64 bytes a particle.
 const REORDER_BYTES: f64 = 5.0;
@@ -351,12 +351,11 @@ impl Dsmc {
             let far = far_count(&self.moves, window);
             let threads = rayon::current_num_threads();
             if p.permute_local_bytes(window, far, 1) <= budget {
-                // every field at once where the budget allows, else one after another
-                let at_once = if p.permute_local_bytes(window, far, threads) <= budget {
-                    threads
-                } else {
-                    1
-                };
+                // as many fields at once as the threads and the budget allow
+                let at_once = (1..=threads.max(1))
+                    .rev()
+                    .find(|&k| p.permute_local_bytes(window, far, k) <= budget)
+                    .unwrap_or(1);
                 let far = far_moves(&self.order, window);
                 p.permute_local(&self.order, window, &far, at_once);
                 self.permute_bytes = p.permute_local_bytes(window, far.len(), at_once);
@@ -634,7 +633,9 @@ impl Dsmc {
     /// memory for its widest field (a ring and side table) at the next step, extrapolated
     /// from this one's as the moves grow with the steps since the last reordering, would
     /// exceed REORDER_BYTES a particle. From the permutation only, so that the choice, and
-    /// with it the run, does not depend on the thread count.
+    /// with it the run, does not depend on the thread count. (Two fields at once as the
+    /// measure reorders a store of 1e5 every step, at 35-45 ns a particle each time,
+    /// against 40 every 4 steps: not chosen.)
     fn reorder_soon(&self, p: &Particles) -> bool {
         let n = p.len();
         let window = window_for(&self.moves, n, size_of::<Vec3>());
