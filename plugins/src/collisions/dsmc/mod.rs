@@ -221,8 +221,9 @@ impl Dsmc {
             + self.order.capacity() * 4
     }
 
-    /// The most bytes of the last reordering's transient buffers (rings and side tables of
-    /// as many fields at once as there are threads).
+    /// The most bytes of a step's transient buffers: the last reordering's rings and side
+    /// table (as many fields at once as fit REORDER_BYTES a particle), or the sort's
+    /// per-chunk cell counts.
     pub fn transient_bytes(&self) -> usize {
         self.permute_bytes.max(self.hist_bytes)
     }
@@ -339,16 +340,23 @@ impl Dsmc {
         self.sort(&grid, p);
         let t_sort = clock.elapsed().as_secs_f64();
         self.since_sort += 1;
-        if self.sort_every > 0 && (self.since_sort >= self.sort_every || self.reorder_soon(p)) {
+        let n = p.len();
+        let budget = (REORDER_BYTES * n as f64) as usize;
+        let window = window_for(&self.moves, n, size_of::<Vec3>());
+        let far = far_count(&self.moves, window);
+        // one field's memory now, extrapolated to the next step as the moves grow with
+        // the steps since the last reordering: reorder now if it would exceed the budget
+        // (from the permutation only, so that the choice, and with it the run, does not
+        // depend on the thread count; two fields as the measure reorder a store of 1e5
+        // every step, at 35-45 ns a particle each time, against 40 every 4 steps)
+        let s = self.since_sort as f64;
+        let soon = p.permute_local_bytes(window, far, 1) as f64 * (s + 1.0) / s > budget as f64;
+        if self.sort_every > 0 && (self.since_sort >= self.sort_every || soon) {
             self.since_sort = 0;
             // particles move little between sorts: the permutation is nearly local, and
             // streams through the store (with a ring of `window` places per field), unless
             // that would take more than REORDER_BYTES a particle (the first sort of a
             // store filled at random, say): then it goes along its cycles, with no memory
-            let n = p.len();
-            let budget = (REORDER_BYTES * n as f64) as usize;
-            let window = window_for(&self.moves, n, size_of::<Vec3>());
-            let far = far_count(&self.moves, window);
             let threads = rayon::current_num_threads();
             if p.permute_local_bytes(window, far, 1) <= budget {
                 // as many fields at once as the threads and the budget allow
@@ -627,21 +635,5 @@ impl Dsmc {
         // the counts are needed again only at the next sort: not held between steps
         self.hist_bytes = self.hist.capacity() * 4;
         self.hist = Vec::new();
-    }
-
-    /// Whether to reorder the store now rather than at `sort_every`: when the reordering's
-    /// memory for its widest field (a ring and side table) at the next step, extrapolated
-    /// from this one's as the moves grow with the steps since the last reordering, would
-    /// exceed REORDER_BYTES a particle. From the permutation only, so that the choice, and
-    /// with it the run, does not depend on the thread count. (Two fields at once as the
-    /// measure reorders a store of 1e5 every step, at 35-45 ns a particle each time,
-    /// against 40 every 4 steps: not chosen.)
-    fn reorder_soon(&self, p: &Particles) -> bool {
-        let n = p.len();
-        let window = window_for(&self.moves, n, size_of::<Vec3>());
-        let far = far_count(&self.moves, window);
-        let now = p.permute_local_bytes(window, far, 1) as f64;
-        let s = self.since_sort as f64;
-        now * (s + 1.0) / s > REORDER_BYTES * n as f64
     }
 }
