@@ -10,7 +10,8 @@
 //! of a cell per step.
 //!
 //! `cargo bench --bench dsmc` (`-- --quick`: 1e5 and 1e6 only; `-- --sizes 1e6,4e6
-//! --threads 1` for chosen rows). Medians of 7 timed blocks per thread count (8 steps at
+//! --threads 1` for chosen rows; `--sort-every K`, `--reorder-memory B` override the
+//! engine's defaults). Medians of 7 timed blocks per thread count (8 steps at
 //! 1e6 particles and above, 16 at 5e5, 64 at 1e5), the blocks of one and two threads
 //! taken in turn on the same run. `speedup` is the ratio of the medians; `quickest`, of
 //! the quickest blocks: the speed-up the code has where nothing else shares the machine
@@ -38,6 +39,9 @@ fn build(n: f64, steps: u64) -> Simulation {
     // `--sort-every K` overrides the engine's default
     let sort_every =
         list_arg("--sort-every").map_or(String::new(), |k| format!("sort_every = {}", k[0]));
+    // `--reorder-memory B` (bytes a particle) likewise
+    let reorder = list_arg("--reorder-memory")
+        .map_or(String::new(), |b| format!("reorder_memory = {:e}", b[0]));
     let text = format!(
         r#"
 [run]
@@ -56,6 +60,7 @@ sampler = {{ type = "bird" }}
 model = {{ type = "hard_sphere", restitution = 1.0 }}
 cells = [{c}, {c}, {c}]
 {sort_every}
+{reorder}
 [output]
 every = 1000000
 [[diagnostics]]

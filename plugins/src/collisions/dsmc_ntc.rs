@@ -33,6 +33,7 @@ fn eight() -> u32 {
 /// remainder = "carry"                  # or "random"
 /// sort_every = 8                       # steps between reorderings of the store by cell
 ///                                      # (at most; sooner where the store is small)
+/// reorder_memory = 5.0                 # bytes a particle a reordering may take
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -54,9 +55,17 @@ pub struct DsmcNtcConfig {
     #[serde(default)]
     pub remainder: Remainder,
     /// Steps between reorderings of the store by cell, at most (sooner where the
-    /// reordering would take more than 5 bytes a particle); 0 never reorders.
+    /// reordering would take more than `reorder_memory`); 0 never reorders.
     #[serde(default = "eight")]
     pub sort_every: u32,
+    /// The most working memory of a reordering of the store (bytes a particle, >= 0;
+    /// default 5, which keeps a one-species store at 64 bytes a particle at its peak).
+    #[serde(default = "five")]
+    pub reorder_memory: f64,
+}
+
+fn five() -> f64 {
+    crate::collisions::dsmc::REORDER_BYTES
 }
 
 #[typetag::serde(name = "dsmc_ntc")]
@@ -89,14 +98,9 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         };
         let sampler = self.sampler.build(&ctx.child("sampler"))?;
         let model = self.model.build(&ctx.child("model"))?;
-        Ok(Box::new(DsmcDetector(Dsmc::new(
-            f,
-            self.remainder,
-            self.sort_every,
-            cells,
-            sampler,
-            model,
-        ))))
+        let mut dsmc = Dsmc::new(f, self.remainder, self.sort_every, cells, sampler, model);
+        dsmc.reorder_bytes = ctx.non_negative("reorder_memory", self.reorder_memory)?;
+        Ok(Box::new(DsmcDetector(dsmc)))
     }
 
     fn weight(&self) -> f64 {

@@ -97,8 +97,9 @@ const SORT_CHUNKS: usize = 4;
 /// store is reordered sooner than `sort_every` steps where one field would need more (a
 /// small store, whose particles cross a larger share of it between reorderings), and by its
 /// cycles, with no memory but slowly, where it still would (the first sort of a store
-/// filled at random). 5 bytes keep a store of one species at 64 bytes a particle.
-const REORDER_BYTES: f64 = 5.0;
+/// filled at random). 5 bytes keep a store of one species at 64 bytes a particle; the
+/// case key `reorder_memory` sets another ([`Dsmc::reorder_bytes`]).
+pub const REORDER_BYTES: f64 = 5.0;
 /// Cells per parallel block of collision trials.
 const CELL_BLOCK: usize = 256;
 
@@ -138,8 +139,12 @@ pub struct Dsmc {
     pub factor: f64,
     /// Fraction handling.
     pub remainder: Remainder,
-    /// Steps between reorderings of the store by cell (0: never).
+    /// Steps between reorderings of the store by cell (0: never), at most.
     pub sort_every: u32,
+    /// The most working memory of a reordering (bytes a particle; default
+    /// [`REORDER_BYTES`]): more lets a small store be reordered less often, with the
+    /// fields side by side on several threads.
+    pub reorder_bytes: f64,
     /// Cells per axis, or the cell edge (m) to derive them from.
     pub cells: CellSpec,
     /// The normal sampler.
@@ -189,6 +194,7 @@ impl Dsmc {
             factor,
             remainder,
             sort_every,
+            reorder_bytes: REORDER_BYTES,
             cells,
             sampler,
             model,
@@ -341,7 +347,7 @@ impl Dsmc {
         let t_sort = clock.elapsed().as_secs_f64();
         self.since_sort += 1;
         let n = p.len();
-        let budget = (REORDER_BYTES * n as f64) as usize;
+        let budget = (self.reorder_bytes * n as f64).min(usize::MAX as f64) as usize;
         let window = window_for(&self.moves, n, size_of::<Vec3>());
         let far = far_count(&self.moves, window);
         // one field's memory now, extrapolated to the next step as the moves grow with
@@ -355,7 +361,7 @@ impl Dsmc {
             self.since_sort = 0;
             // particles move little between sorts: the permutation is nearly local, and
             // streams through the store (with a ring of `window` places per field), unless
-            // that would take more than REORDER_BYTES a particle (the first sort of a
+            // that would take more than `reorder_bytes` a particle (the first sort of a
             // store filled at random, say): then it goes along its cycles, with no memory
             let threads = rayon::current_num_threads();
             if p.permute_local_bytes(window, far, 1) <= budget {
