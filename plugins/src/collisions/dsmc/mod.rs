@@ -30,7 +30,9 @@
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
 //! thread count; the cells of four particles at a time with AVX2 where the processor has
 //! it, [`CellGrid::cells`]: the whole step at 1e6 particles on one thread 38 -> 34 ns a
-//! particle), cells processed in parallel in fixed blocks, one random stream per
+//! particle; computed once for the counting and the scattering pass, kept in a transient
+//! 4 bytes a particle: the sort 17.5-22 -> 14 ns a particle, medians of three runs each),
+//! cells processed in parallel in fixed blocks, one random stream per
 //! (step, cell); every `sort_every` steps (default 8) the store itself is reordered by
 //! cell, so that a cell's particles are neighbours in memory (a streaming pass per field
 //! with a ring, see `Particles::permute_local`, whose size `window_for` picks from the
@@ -228,8 +230,8 @@ impl Dsmc {
     }
 
     /// The most bytes of a step's transient buffers: the last reordering's rings and side
-    /// table (as many fields at once as fit REORDER_BYTES a particle), or the sort's
-    /// per-chunk cell counts.
+    /// table (as many fields at once as fit `reorder_bytes` a particle), or the sort's
+    /// per-chunk cell counts and each particle's cell.
     pub fn transient_bytes(&self) -> usize {
         self.permute_bytes.max(self.hist_bytes)
     }
@@ -588,7 +590,8 @@ impl Dsmc {
         Ok(())
     }
 
-    /// The stable counting sort of particle indices by cell into `order` and `start`.
+    /// The stable counting sort of particle indices by cell into `order` and `start`,
+    /// counting the permutation's moves into `moves`.
     fn sort(&mut self, grid: &CellGrid, p: &Particles) {
         let n = p.len();
         let cells = grid.count();
@@ -596,13 +599,20 @@ impl Dsmc {
         self.hist.clear();
         self.hist.resize(SORT_CHUNKS * cells, 0);
         let pos = &p.pos;
+        // each particle's cell, computed once for both passes (a transient 4 bytes a
+        // particle, freed with the counts)
+        let mut cell_of: Vec<u32> = vec![0; n];
         self.hist
             .par_chunks_mut(cells)
+            .zip(cell_of.par_chunks_mut(chunk))
             .enumerate()
-            .for_each(|(k, h)| {
+            .for_each(|(k, (h, co))| {
                 let lo = (k * chunk).min(n);
                 let hi = ((k + 1) * chunk).min(n);
-                grid.cells(&pos[lo..hi], |_, c| h[c] += 1);
+                grid.cells(&pos[lo..hi], |i, c| {
+                    h[c] += 1;
+                    co[i] = c as u32;
+                });
             });
         // offsets: cell by cell, chunk by chunk
         self.start.clear();
@@ -623,23 +633,25 @@ impl Dsmc {
         self.moves = self
             .hist
             .par_chunks_mut(cells)
+            .zip(cell_of.par_chunks(chunk))
             .enumerate()
-            .map(|(k, h)| {
-                let lo = (k * chunk).min(n);
-                let hi = ((k + 1) * chunk).min(n);
+            .map(|(k, (h, co))| {
+                let lo = k * chunk;
                 let mut moves = NO_MOVES;
-                grid.cells(&pos[lo..hi], |i, c| {
+                for (i, &c) in co.iter().enumerate() {
+                    let c = c as usize;
                     let k = h[c] as usize;
                     // SAFETY: every slot is written by exactly one particle.
                     unsafe { *out.get(k) = (lo + i) as u32 };
                     count_move(&mut moves, k, lo + i);
                     h[c] += 1;
-                });
+                }
                 moves
             })
             .reduce(|| NO_MOVES, add_moves);
-        // the counts are needed again only at the next sort: not held between steps
-        self.hist_bytes = self.hist.capacity() * 4;
+        // the counts and cells are needed again only at the next sort: not held between
+        // steps
+        self.hist_bytes = (self.hist.capacity() + cell_of.capacity()) * 4;
         self.hist = Vec::new();
     }
 }
