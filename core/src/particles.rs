@@ -287,8 +287,9 @@ impl Particles {
     /// elements plus the far movers per field.
     /// `far` is [`far_moves`] of `order` and `window` (computed by the caller, who may
     /// reorder its own arrays with it too, and count its bytes).
-    /// `at_once` is how many fields are permuted at once (each with its own ring): the
-    /// thread count, or 1 for the least memory, see [`Particles::permute_local_bytes`].
+    /// `at_once` is how many fields are permuted at once, widest first (each with its own
+    /// ring): the thread count, or fewer for less memory, see
+    /// [`Particles::permute_local_bytes`].
     pub fn permute_local(
         &mut self,
         order: &[u32],
@@ -298,31 +299,41 @@ impl Particles {
     ) {
         assert_eq!(order.len(), self.len());
         let window = window.max(1);
-        if at_once <= 1 {
-            permute_ring(&mut self.pos, order, window, far);
-            permute_ring(&mut self.vel, order, window, far);
-            permute_ring(&mut self.omega, order, window, far);
-            permute_ring(&mut self.temp, order, window, far);
-            permute_ring(&mut self.species, order, window, far);
-            on_ids!(&mut self.id, v => permute_ring(v, order, window, far));
-            return;
+        type Job<'a> = (usize, Box<dyn FnOnce() + Send + 'a>);
+        fn job<'a, T: Copy + Send>(
+            v: &'a mut [T],
+            order: &'a [u32],
+            window: usize,
+            far: &'a [(u32, u32)],
+        ) -> Option<Job<'a>> {
+            (!v.is_empty()).then(|| {
+                let f: Box<dyn FnOnce() + Send + 'a> =
+                    Box::new(move || permute_ring(v, order, window, far));
+                (size_of::<T>(), f)
+            })
         }
-        let (pos, vel, omega, temp, species, id) = (
-            &mut self.pos,
-            &mut self.vel,
-            &mut self.omega,
-            &mut self.temp,
-            &mut self.species,
-            &mut self.id,
-        );
-        rayon::scope(|s| {
-            s.spawn(|_| permute_ring(pos, order, window, far));
-            s.spawn(|_| permute_ring(vel, order, window, far));
-            s.spawn(|_| permute_ring(omega, order, window, far));
-            s.spawn(|_| permute_ring(temp, order, window, far));
-            s.spawn(|_| permute_ring(species, order, window, far));
-            s.spawn(|_| on_ids!(id, v => permute_ring(v, order, window, far)));
-        });
+        // the fields widest first, `at_once` at a time, as permute_local_bytes counts them
+        let mut jobs: Vec<Job<'_>> = [
+            job(&mut self.pos, order, window, far),
+            job(&mut self.vel, order, window, far),
+            job(&mut self.omega, order, window, far),
+            job(&mut self.temp, order, window, far),
+            job(&mut self.species, order, window, far),
+            on_ids!(&mut self.id, v => job(v, order, window, far)),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        jobs.sort_by_key(|j| std::cmp::Reverse(j.0));
+        let mut jobs = jobs.into_iter().peekable();
+        while jobs.peek().is_some() {
+            let group: Vec<Job<'_>> = jobs.by_ref().take(at_once.max(1)).collect();
+            rayon::scope(|s| {
+                for (_, f) in group {
+                    s.spawn(move |_| f());
+                }
+            });
+        }
     }
 
     /// The most working memory (bytes) of [`Particles::permute_local`] with `window` and

@@ -365,13 +365,11 @@ impl Dsmc {
             // streams through the store (with a ring of `window` places per field), unless
             // that would take more than `reorder_bytes` a particle (the first sort of a
             // store filled at random, say): then it goes along its cycles, with no memory
-            let threads = rayon::current_num_threads();
-            if p.permute_local_bytes(window, far, 1) <= budget {
-                // as many fields at once as the threads and the budget allow
-                let at_once = (1..=threads.max(1))
-                    .rev()
-                    .find(|&k| p.permute_local_bytes(window, far, k) <= budget)
-                    .unwrap_or(1);
+            // as many fields at once as the threads and the budget allow
+            let at_once = (1..=rayon::current_num_threads().max(1))
+                .rev()
+                .find(|&k| p.permute_local_bytes(window, far, k) <= budget);
+            if let Some(at_once) = at_once {
                 let far = far_moves(&self.order, window);
                 p.permute_local(&self.order, window, &far, at_once);
                 self.permute_bytes = p.permute_local_bytes(window, far.len(), at_once);
