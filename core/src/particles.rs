@@ -278,70 +278,30 @@ impl Particles {
         }
     }
 
-    /// Reorders the store as [`Particles::permute`] does, in one streaming pass per field
-    /// (the fields in parallel): values overwritten are kept in a ring of `window`
-    /// elements for the later places that read them, and the few particles that move back
-    /// by more than `window` places (through a periodic face, say) are read from a side
-    /// table filled before the pass. Cheap and cache-friendly for the nearly local
-    /// permutations of a store that is re-sorted every few steps; memory about `window`
-    /// elements plus the far movers per field.
-    /// `far` is [`far_moves`] of `order` and `window` (computed by the caller, who may
-    /// reorder its own arrays with it too, and count its bytes).
-    /// `at_once` is how many fields are permuted at once, widest first (each with its own
-    /// ring): the thread count, or fewer for less memory, see
+    /// Reorders the store as [`Particles::permute`] does, in one streaming pass per field,
+    /// the fields one after another, each split into `chunks` ranges of places done in
+    /// parallel ([`permute_ring`]): values overwritten are kept in a ring of `window`
+    /// elements for the later places that read them, and the few reads that a range's
+    /// pass cannot serve from the store or its ring (a move back by more than `window`
+    /// places, through a periodic face say, or a read across the range's ends) are
+    /// gathered before the pass. Cheap and cache-friendly for the nearly local
+    /// permutations of a store that is re-sorted every few steps; memory
     /// [`Particles::permute_local_bytes`].
-    pub fn permute_local(
-        &mut self,
-        order: &[u32],
-        window: usize,
-        far: &[(u32, u32)],
-        at_once: usize,
-    ) {
+    pub fn permute_local(&mut self, order: &[u32], window: usize, chunks: usize) {
         assert_eq!(order.len(), self.len());
-        let window = window.max(1);
-        type Job<'a> = (usize, Box<dyn FnOnce() + Send + 'a>);
-        fn job<'a, T: Copy + Send>(
-            v: &'a mut [T],
-            order: &'a [u32],
-            window: usize,
-            far: &'a [(u32, u32)],
-        ) -> Option<Job<'a>> {
-            (!v.is_empty()).then(|| {
-                let f: Box<dyn FnOnce() + Send + 'a> =
-                    Box::new(move || permute_ring(v, order, window, far));
-                (size_of::<T>(), f)
-            })
-        }
-        // the fields widest first, `at_once` at a time, as permute_local_bytes counts them
-        let mut jobs: Vec<Job<'_>> = [
-            job(&mut self.pos, order, window, far),
-            job(&mut self.vel, order, window, far),
-            job(&mut self.omega, order, window, far),
-            job(&mut self.temp, order, window, far),
-            job(&mut self.species, order, window, far),
-            on_ids!(&mut self.id, v => job(v, order, window, far)),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        jobs.sort_by_key(|j| std::cmp::Reverse(j.0));
-        let mut jobs = jobs.into_iter().peekable();
-        while jobs.peek().is_some() {
-            let group: Vec<Job<'_>> = jobs.by_ref().take(at_once.max(1)).collect();
-            rayon::scope(|s| {
-                for (_, f) in group {
-                    s.spawn(move |_| f());
-                }
-            });
-        }
+        permute_ring(&mut self.pos, order, window, chunks);
+        permute_ring(&mut self.vel, order, window, chunks);
+        permute_ring(&mut self.omega, order, window, chunks);
+        permute_ring(&mut self.temp, order, window, chunks);
+        permute_ring(&mut self.species, order, window, chunks);
+        on_ids!(&mut self.id, v => permute_ring(v, order, window, chunks));
     }
 
-    /// The most working memory (bytes) of [`Particles::permute_local`] with `window` and
-    /// `far` side-table places and `threads` fields at once: the side table's places once,
-    /// and the ring and side-table values of as many fields at once as `threads`, the
-    /// widest first.
-    pub fn permute_local_bytes(&self, window: usize, far: usize, threads: usize) -> usize {
-        let mut widths: Vec<usize> = [
+    /// The most working memory (bytes) of [`Particles::permute_local`] with `window`,
+    /// `chunks` and `side` reads gathered ([`side_count`] of the permutation): that of
+    /// [`permute_ring`] on the widest field present.
+    pub fn permute_local_bytes(&self, window: usize, side: usize, chunks: usize) -> usize {
+        [
             (self.pos.len(), size_of::<Vec3>()),
             (self.vel.len(), size_of::<Vec3>()),
             (self.omega.len(), size_of::<Vec3>()),
@@ -351,15 +311,9 @@ impl Particles {
         ]
         .iter()
         .filter(|(len, _)| *len > 0)
-        .map(|&(_, w)| w)
-        .collect();
-        widths.sort_unstable_by(|a, b| b.cmp(a));
-        let values: usize = widths
-            .iter()
-            .take(threads.max(1))
-            .map(|&w| permute_ring_bytes(window, far, w) - far * 8)
-            .sum();
-        far * 8 + values
+        .map(|&(_, w)| permute_ring_bytes(window, side, w, chunks))
+        .max()
+        .unwrap_or(0)
     }
 
     /// A mutable view of all particles.
@@ -428,30 +382,69 @@ impl Particles {
     }
 }
 
-/// The places k of the permutation `order` that read further back than `window`
-/// (`order[k] + window < k`), as `(k, order[k])` increasing in k: the side table of
-/// [`permute_ring`].
-pub fn far_moves(order: &[u32], window: usize) -> Vec<(u32, u32)> {
+/// The bounds of range `c` of `chunks` over `n` places (as [`permute_ring`] splits them):
+/// `c n / chunks .. (c + 1) n / chunks`.
+fn chunk_range(n: usize, chunks: usize, c: usize) -> std::ops::Range<usize> {
+    c * n / chunks..(c + 1) * n / chunks
+}
+
+/// Whether the pass of [`permute_ring`] over places `a..b` serves place `k`'s read of
+/// `j`, `a <= j < b` and `k - j <= window`: from the store if `j >= k` (not yet
+/// overwritten), else from its ring; the others are gathered before the pass.
+#[inline(always)]
+fn serves(a: usize, b: usize, k: usize, j: usize, window: usize) -> bool {
+    j.wrapping_sub(a) < b - a && j + window >= k
+}
+
+/// How many places ahead [`permute_ring`] asks for the value it will read there: the
+/// reads of a reordering by cell are scattered over a window of several layers of cells,
+/// each a miss of the caches, and one at a time they leave the memory idle.
+const PREFETCH_AHEAD: usize = 64;
+
+/// Asks for the cache line at `p` (any address: nothing is read, and a bad one is ignored).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing and cannot fault, whatever the address
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// The reads of the permutation `order` that [`permute_ring`] with `window` and `chunks`
+/// gathers before its pass (in parallel): with one range, the places that read further
+/// back than `window` ([`far_count`] of its histogram); with more, also the reads across
+/// the ranges' ends.
+pub fn side_count(order: &[u32], window: usize, chunks: usize) -> usize {
     use rayon::prelude::*;
-    let window = window.max(1);
-    order
-        .par_iter()
-        .enumerate()
-        .filter(|&(k, &j)| (j as usize) + window < k)
-        .map(|(k, &j)| (k as u32, j))
-        .collect()
+    let n = order.len();
+    let chunks = chunks.clamp(1, n.max(1));
+    (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let r = chunk_range(n, chunks, c);
+            let (a, b) = (r.start, r.end);
+            order[r]
+                .iter()
+                .enumerate()
+                .filter(|&(i, &j)| !serves(a, b, a + i, j as usize, window.max(1)))
+                .count()
+        })
+        .sum()
 }
 
 /// The window (a power of two less one, at least 63) for [`permute_ring`] of `order` on
 /// fields of `elem` bytes that costs least: the ring, (window + 1) elem bytes, plus twice
-/// the side table, (8 + elem) bytes a place that reads further back than the window (a
-/// side read is a random load, a ring read a near one). From a histogram of the
+/// the gathered reads, elem bytes a place that reads further back than the window (a
+/// gathered read is a random load, a ring read a near one), for one range. From a histogram of the
 /// backward moves `k - order[k]` by powers of two. A store re-sorted by cell a few steps
 /// after its last sort has most moves within a few layers of cells and a few across the
 /// whole store (through a periodic face): a fixed window of N/32 left 17 % of the places
-/// of 1e6 particles (38 % of 1e5) to the side table; this one leaves about 2 % (8 %).
-pub fn local_window(order: &[u32], elem: usize) -> usize {
-    window_for(&move_histogram(order), order.len(), elem)
+/// of 1e6 particles (38 % of 1e5) to the gathered reads; this one leaves about 2 % (8 %).
+pub fn local_window(order: &[u32], elem: usize, chunks: usize) -> usize {
+    window_for(&move_histogram(order), order.len(), elem, chunks)
 }
 
 /// Backward moves of a permutation by bit length: `h[b]` counts the places k whose move
@@ -491,16 +484,19 @@ pub fn add_moves(mut a: MoveHistogram, b: MoveHistogram) -> MoveHistogram {
 }
 
 /// The places of a permutation of `n` with histogram `h` that read further back than
-/// `window` (a power of two less one): the side table of [`permute_ring`].
+/// `window` (a power of two less one): the reads [`permute_ring`] gathers with one range.
 pub fn far_count(h: &MoveHistogram, window: usize) -> usize {
     let b = (usize::BITS - window.leading_zeros()) as usize;
     h[(b + 1).min(h.len())..].iter().sum()
 }
 
-/// [`local_window`] from the permutation's histogram `h` and length `n`.
-pub fn window_for(h: &MoveHistogram, n: usize, elem: usize) -> usize {
+/// [`local_window`] from the permutation's histogram `h` and length `n`, for `chunks`
+/// ranges (a ring each) of [`permute_ring`]: the reads across the ranges' ends, not in
+/// `h`, are left out of the cost.
+pub fn window_for(h: &MoveHistogram, n: usize, elem: usize, chunks: usize) -> usize {
     // a window of 2^b - 1 leaves the moves of bit length above b
-    let cost = |b: usize| permute_ring_bytes((1 << b) - 1, 2 * far_count(h, (1 << b) - 1), elem);
+    let cost =
+        |b: usize| permute_ring_bytes((1 << b) - 1, 2 * far_count(h, (1 << b) - 1), elem, chunks);
     let top = (usize::BITS - n.leading_zeros()) as usize;
     let b = (6..=top.clamp(6, h.len() - 2))
         .min_by_key(|&b| cost(b))
@@ -508,39 +504,92 @@ pub fn window_for(h: &MoveHistogram, n: usize, elem: usize) -> usize {
     (1 << b) - 1
 }
 
-/// The working memory of [`permute_ring`] (bytes) with `window` and `far` side-table
-/// places on elements of `elem` bytes: the ring, (window + 1) rounded up to a power of two
-/// elements, and (8 + elem) bytes a side-table place.
-pub fn permute_ring_bytes(window: usize, far: usize, elem: usize) -> usize {
-    (window.max(1) + 1).next_power_of_two() * elem + far * (8 + elem)
+/// The working memory of [`permute_ring`] (bytes) with `window`, `chunks` and `side`
+/// reads gathered ([`side_count`]) on elements of `elem` bytes: a ring per range, (window
+/// + 1) rounded up to a power of two elements, and one element a gathered read.
+pub fn permute_ring_bytes(window: usize, side: usize, elem: usize, chunks: usize) -> usize {
+    chunks.max(1) * (window.max(1) + 1).next_power_of_two() * elem + side * elem
 }
 
-/// `v[k] <- v[order[k]]` in one pass: a value overwritten at place j is kept in a ring of
-/// `window` (rounded up to a power of two) for a later k <= j + window that reads it; the
-/// places k that read further back are listed in `far` as `(k, order[k])`, increasing in k.
+/// `v[k] <- v[order[k]]` in one pass over each of `chunks` ranges of places, the ranges in
+/// parallel (the result does not depend on `chunks`): within a range, a value overwritten
+/// at place j is kept in a ring of `window` + 1 (rounded up to a power of two) for a later
+/// k <= j + window that reads it; the reads that the range's pass cannot serve (further back than the window, or
+/// outside the range: [`side_count`]) are gathered, in k order, before any range writes.
 /// An empty `v` is left alone.
-pub fn permute_ring<T: Copy>(v: &mut [T], order: &[u32], window: usize, far: &[(u32, u32)]) {
-    if v.is_empty() {
+pub fn permute_ring<T: Copy + Send + Sync>(
+    v: &mut [T],
+    order: &[u32],
+    window: usize,
+    chunks: usize,
+) {
+    use rayon::prelude::*;
+    let n = v.len();
+    if n == 0 {
         return;
     }
+    assert_eq!(order.len(), n);
+    let window = window.max(1);
+    let chunks = chunks.clamp(1, n);
     let size = (window + 1).next_power_of_two();
     let mask = size - 1;
-    let far_vals: Vec<T> = far.iter().map(|&(_, j)| v[j as usize]).collect();
-    let mut ring: Vec<T> = vec![v[0]; size];
-    let mut next = 0;
-    for k in 0..v.len() {
-        let j = order[k] as usize;
-        let val = if j >= k {
-            v[j]
-        } else if next < far.len() && far[next].0 as usize == k {
-            next += 1;
-            far_vals[next - 1]
-        } else {
-            ring[j & mask]
-        };
-        ring[k & mask] = v[k];
-        v[k] = val;
+    // 1. every range's reads that its pass cannot serve, before any write
+    let gather = |c: usize| -> Vec<T> {
+        let r = chunk_range(n, chunks, c);
+        let (a, b) = (r.start, r.end);
+        order[r]
+            .iter()
+            .enumerate()
+            .filter(|&(i, &j)| !serves(a, b, a + i, j as usize, window))
+            .map(|(_, &j)| v[j as usize])
+            .collect()
+    };
+    let sides: Vec<Vec<T>> = if chunks == 1 {
+        vec![gather(0)]
+    } else {
+        (0..chunks).into_par_iter().map(gather).collect()
+    };
+    // 2. the passes, each writing its own range: the old value at place k goes to the
+    // ring as its new one is written, for a later place within the window that reads it
+    let pass = |a: usize, s: &mut [T], side: &[T]| {
+        let b = a + s.len();
+        let mut ring: Vec<T> = vec![s[0]; size];
+        let mut next = 0;
+        for k in a..b {
+            let j = order[k] as usize;
+            // the read some places ahead, from memory into the cache in the meantime
+            if let Some(&ahead) = order.get(k + PREFETCH_AHEAD) {
+                prefetch(s.as_ptr().wrapping_add((ahead as usize).wrapping_sub(a)));
+            }
+            let val = if !serves(a, b, k, j, window) {
+                next += 1;
+                side[next - 1]
+            } else if j >= k {
+                s[j - a]
+            } else {
+                ring[j & mask]
+            };
+            ring[k & mask] = s[k - a];
+            s[k - a] = val;
+        }
+        debug_assert_eq!(next, side.len());
+    };
+    if chunks == 1 {
+        pass(0, v, &sides[0]);
+        return;
     }
+    let mut parts: Vec<(usize, &mut [T])> = Vec::with_capacity(chunks);
+    let mut rest = v;
+    for c in 0..chunks {
+        let r = chunk_range(n, chunks, c);
+        let (head, tail) = rest.split_at_mut(r.len());
+        parts.push((r.start, head));
+        rest = tail;
+    }
+    parts
+        .into_par_iter()
+        .zip(sides.par_iter())
+        .for_each(|((a, s), side)| pass(a, s, side));
 }
 
 /// A permutation in cycle form, to apply to several arrays in place (reusable memory:
@@ -745,23 +794,72 @@ mod tests {
         for i in 0..100 {
             a.push(state(i as f64));
         }
-        let mut b = a.clone();
+        let b = a.clone();
         // swap neighbours in blocks of 5, rotated: moves of at most 4
         let order: Vec<u32> = (0..100u32).map(|k| (k / 5) * 5 + (k % 5 + 3) % 5).collect();
         a.permute(&order, &mut PermuteScratch::default());
-        let mut c = b.clone();
-        b.permute_local(&order, 4, &far_moves(&order, 4), 2);
-        assert_eq!(a, b);
-        // with a window too small, every longer move goes through the side table
-        c.permute_local(&order, 1, &far_moves(&order, 1), 1);
-        assert_eq!(a, c);
-        // a reversal: every move is far
+        // every window (a window too small sends every longer move back to the gathered
+        // reads) and every number of ranges, up to more than the places
+        for window in [1, 4, 8] {
+            for chunks in [1, 2, 3, 7, 100, 150] {
+                let mut c = b.clone();
+                c.permute_local(&order, window, chunks);
+                assert_eq!(a, c, "window {window}, {chunks} ranges");
+            }
+        }
+        // a reversal: every move is far, forward or back
         let rev: Vec<u32> = (0..100u32).rev().collect();
         let mut d = a.clone();
-        let mut e = a.clone();
         d.permute(&rev, &mut PermuteScratch::default());
-        e.permute_local(&rev, 8, &far_moves(&rev, 8), 1);
-        assert_eq!(d, e);
+        for chunks in [1, 2, 5] {
+            let mut e = a.clone();
+            e.permute_local(&rev, 8, chunks);
+            assert_eq!(d, e, "{chunks} ranges");
+        }
+    }
+
+    #[test]
+    fn the_gathered_reads_are_those_no_pass_serves() {
+        // brute force: a read is served if it is forward within its range, or back by at
+        // most the window within its range
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
+        let n = 3000;
+        let keys: Vec<f64> = (0..n)
+            .map(|k| {
+                if rng.random::<f64>() < 0.05 {
+                    rng.random::<f64>() * n as f64
+                } else {
+                    k as f64 + 60.0 * (rng.random::<f64>() - 0.5)
+                }
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.sort_by(|&a, &b| keys[a as usize].total_cmp(&keys[b as usize]));
+        for window in [1, 15, 63] {
+            // one range: exactly the places reading further back than the window
+            let far = far_count(&move_histogram(&order), window);
+            assert_eq!(side_count(&order, window, 1), far);
+            assert!(far > 0);
+            for chunks in [1usize, 2, 3, 16] {
+                let mut want = 0;
+                for c in 0..chunks {
+                    let (a, b) = (c * n / chunks, (c + 1) * n / chunks);
+                    for (k, &j) in order.iter().enumerate().take(b).skip(a) {
+                        let j = j as usize;
+                        let ok = (j >= k && j < b) || (j < k && j >= a && k - j <= window);
+                        want += usize::from(!ok);
+                    }
+                }
+                assert_eq!(side_count(&order, window, chunks), want);
+                // reads across the ends are gathered too
+                assert!(chunks == 1 || want > far, "{chunks} ranges");
+                let mut v: Vec<u64> = (0..n as u64).map(|x| x * 3 + 1).collect();
+                permute_ring(&mut v, &order, window, chunks);
+                let gathered: Vec<u64> = order.iter().map(|&j| j as u64 * 3 + 1).collect();
+                assert_eq!(v, gathered, "window {window}, {chunks} ranges");
+            }
+        }
     }
 
     #[test]
@@ -787,12 +885,21 @@ mod tests {
             let mut order: Vec<u32> = (0..n as u32).collect();
             order.sort_by(|&a, &b| keys[a as usize].total_cmp(&keys[b as usize]));
             let elem = 24;
-            // the cost by its definition, from the side table itself
-            let cost = |w: usize| (w + 1) * elem + 2 * far_moves(&order, w).len() * (8 + elem);
-            let w = local_window(&order, elem);
+            // the cost by its definition, from the places themselves
+            let far = |w: usize| {
+                order
+                    .iter()
+                    .enumerate()
+                    .filter(|&(k, &j)| j as usize + w < k)
+                    .count()
+            };
+            let cost = |w: usize| (w + 1) * elem + 2 * far(w) * elem;
+            let w = local_window(&order, elem, 1);
+            assert_eq!(side_count(&order, w, 1), far(w));
+            assert_eq!(permute_ring_bytes(w, 3, elem, 1), (w + 1) * elem + 3 * elem);
             assert_eq!(
-                permute_ring_bytes(w, 3, elem),
-                (w + 1) * elem + 3 * (8 + elem)
+                permute_ring_bytes(w, 3, elem, 2),
+                2 * (w + 1) * elem + 3 * elem
             );
             assert!((w + 1).is_power_of_two() && w >= 63, "{w}");
             let best = (6..=20).map(|b| cost((1 << b) - 1)).min().unwrap();
@@ -804,28 +911,19 @@ mod tests {
             }
             let mut b = a.clone();
             a.permute(&order, &mut PermuteScratch::default());
-            b.permute_local(&order, w, &far_moves(&order, w), 3);
+            b.permute_local(&order, w, 3);
             assert_eq!(a, b);
         }
-        // the working memory: positions and velocities (24 bytes), ids (4, 8 once
-        // wide), species (2)
+        // the working memory: that of the widest field, positions and velocities (24
+        // bytes); ids (4, 8 once wide) and species (2) are narrower
         let mut a = Particles::new(1.0, false, false);
         a.push(state(0.0));
         let ring = |w: usize| 64 * w; // a window of 63: 64 places
+        assert_eq!(a.permute_local_bytes(63, 10, 1), ring(24) + 10 * 24);
+        assert_eq!(a.permute_local_bytes(63, 10, 3), 3 * ring(24) + 10 * 24);
         assert_eq!(
-            a.permute_local_bytes(63, 10, 1),
-            10 * 8 + ring(24) + 10 * 24
-        );
-        assert_eq!(
-            a.permute_local_bytes(63, 10, 3),
-            10 * 8 + 2 * (ring(24) + 10 * 24) + ring(4) + 10 * 4
-        );
-        a.set_next_id(1 << 40);
-        a.push(state(1.0));
-        assert_eq!(a.id.width(), 8);
-        assert_eq!(
-            a.permute_local_bytes(63, 10, 3),
-            10 * 8 + 2 * (ring(24) + 10 * 24) + ring(8) + 10 * 8
+            Particles::new(1.0, false, false).permute_local_bytes(63, 10, 3),
+            0
         );
     }
 

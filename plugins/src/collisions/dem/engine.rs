@@ -52,7 +52,7 @@ use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
 use dusty_core::particles::{
-    BatchMut, ParticleState, Particles, far_moves, local_window, permute_ring, permute_ring_bytes,
+    BatchMut, ParticleState, Particles, local_window, permute_ring, permute_ring_bytes, side_count,
 };
 use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
@@ -459,8 +459,8 @@ impl Dem {
             + self.recent.capacity() * 24
     }
 
-    /// The most bytes of the last reordering's transient buffers (ring and side table of
-    /// the widest field, or of the store's fields at once on several threads).
+    /// The most bytes of the last reordering's transient buffers (the rings, one a thread,
+    /// and gathered reads of the widest field).
     pub fn transient_bytes(&self) -> usize {
         self.permute_bytes
     }
@@ -588,18 +588,18 @@ impl Dem {
         let t_sort = clock.elapsed().as_secs_f64();
         // the store was sorted by cell last step: the reordering is nearly local, and
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
-        let window = local_window(&self.order, size_of::<Segment>());
-        let far = far_moves(&self.order, window);
-        p.permute_local(&self.order, window, &far, rayon::current_num_threads());
-        permute_ring(&mut paths.segments, &self.order, window, &far);
-        permute_ring(&mut paths.omega0, &self.order, window, &far);
-        permute_ring(&mut paths.temp0, &self.order, window, &far);
-        permute_ring(&mut self.bx, &self.order, window, &far);
-        permute_ring(&mut self.keys, &self.order, window, &far);
-        // the peak of the reordering: the ring and side table of the widest field, or of
-        // the store's fields at once on several threads
-        self.permute_bytes = permute_ring_bytes(window, far.len(), size_of::<Segment>())
-            .max(p.permute_local_bytes(window, far.len(), rayon::current_num_threads()));
+        let chunks = rayon::current_num_threads().max(1);
+        let window = local_window(&self.order, size_of::<Segment>(), chunks);
+        p.permute_local(&self.order, window, chunks);
+        permute_ring(&mut paths.segments, &self.order, window, chunks);
+        permute_ring(&mut paths.omega0, &self.order, window, chunks);
+        permute_ring(&mut paths.temp0, &self.order, window, chunks);
+        permute_ring(&mut self.bx, &self.order, window, chunks);
+        permute_ring(&mut self.keys, &self.order, window, chunks);
+        // the peak of the reordering: the rings and gathered reads of the widest field
+        let side = side_count(&self.order, window, chunks);
+        self.permute_bytes = permute_ring_bytes(window, side, size_of::<Segment>(), chunks)
+            .max(p.permute_local_bytes(window, side, chunks));
         let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
         self.t0.clear();

@@ -38,10 +38,11 @@
 //! with a ring, see `Particles::permute_local`, whose size `window_for` picks from the
 //! moves themselves, counted by the sort). The reordering takes at most REORDER_BYTES (5)
 //! bytes a particle beyond the store: a small store is reordered sooner (1e5 particles:
-//! every 4 steps), the first sort of a store filled at random goes along the
-//! permutation's cycles, and where one ring per thread would not fit, fewer fields go at
-//! once (1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held,
-//! 70.8 -> 62.5 at the peak, with the 4-byte ids of `Ids`). Between reorderings,
+//! every 5 steps), the first sort of a store filled at random goes along the
+//! permutation's cycles, and each field is split into as many ranges done in parallel
+//! (a ring each) as the threads and the budget allow (1e5 and 1e6 particles: one, 4e6:
+//! two; 1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held, 70.8 -> 63.6
+//! at the peak, with the 4-byte ids of `Ids`). Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
 //! cache, and only what a trial needs is loaded: no positions when the sampler ignores
@@ -55,11 +56,11 @@
 //! a third; counting runs of one cell in a register in the sort lost more to branch
 //! misses than it saved. Memory: the store plus 4 bytes per
 //! particle and about 36 bytes per cell (44 with an obstacle); while the store is
-//! reordered, a ring and side-table values per field being reordered, one field a thread,
-//! and the side table's places ([`Dsmc::transient_bytes`], at 1e5, 1e6 and 4e6
-//! particles, 20 per cell: 6.5, 3.7 and 2.3 bytes a particle on one thread, 12.2, 7.2
-//! and 4.4 on two; with the fixed ring of N/32 it replaced, which left 17-38 % of the
-//! particles to the side table, one thread's were 14, 7.2 and 6.4).
+//! reordered, a ring per range of the field being reordered and its gathered reads
+//! ([`Dsmc::transient_bytes`]; before the budget, at 1e5, 1e6 and 4e6 particles, 20 per
+//! cell: 6.5, 3.7 and 2.3 bytes a particle on one thread; with the fixed ring of N/32 the
+//! moves' window replaced, which left 17-38 % of the particles to the side table, 14, 7.2
+//! and 6.4).
 
 mod grid;
 
@@ -71,7 +72,7 @@ use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
 use dusty_core::particles::{
-    MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, far_moves, window_for,
+    MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, side_count, window_for,
 };
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
 use dusty_core::rng::{Purpose, stream};
@@ -94,8 +95,8 @@ pub enum Remainder {
 /// Particle chunks of the counting sort (fixed: the sort's result does not depend on it).
 const SORT_CHUNKS: usize = 4;
 /// The most working memory of a reordering of the store (bytes a particle, beyond the
-/// store and the engine's 4-byte order and cell state): the rings and side table of as
-/// many fields at once as fit (all of them, or fewer, down to one after another). The
+/// store and the engine's 4-byte order and cell state): the rings of as many ranges of a
+/// field at once as fit, and their gathered reads (`Particles::permute_local`). The
 /// store is reordered sooner than `sort_every` steps where one field would need more (a
 /// small store, whose particles cross a larger share of it between reorderings), and by its
 /// cycles, with no memory but slowly, where it still would (the first sort of a store
@@ -229,8 +230,8 @@ impl Dsmc {
             + self.order.capacity() * 4
     }
 
-    /// The most bytes of a step's transient buffers: the last reordering's rings and side
-    /// table (as many fields at once as fit `reorder_bytes` a particle), or the sort's
+    /// The most bytes of a step's transient buffers: the last reordering's rings and
+    /// gathered reads (as many ranges at once as fit `reorder_bytes` a particle), or the sort's
     /// per-chunk cell counts and each particle's cell.
     pub fn transient_bytes(&self) -> usize {
         self.permute_bytes.max(self.hist_bytes)
@@ -350,13 +351,14 @@ impl Dsmc {
         self.since_sort += 1;
         let n = p.len();
         let budget = (self.reorder_bytes * n as f64).min(usize::MAX as f64) as usize;
-        let window = window_for(&self.moves, n, size_of::<Vec3>());
+        let window = window_for(&self.moves, n, size_of::<Vec3>(), 1);
         let far = far_count(&self.moves, window);
         // one field's memory now, extrapolated to the next step as the moves grow with
         // the steps since the last reordering: reorder now if it would exceed the budget
         // (from the permutation only, so that the choice, and with it the run, does not
-        // depend on the thread count; two fields as the measure reorder a store of 1e5
-        // every step, at 35-45 ns a particle each time, against 40 every 4 steps)
+        // depend on the thread count; two fields, or two ranges, as the measure reorder a
+        // store of 1e5 every step or two: 1e5 particles, one thread, 35 -> 50 ns a
+        // particle-step with two ranges)
         let s = self.since_sort as f64;
         let soon = p.permute_local_bytes(window, far, 1) as f64 * (s + 1.0) / s > budget as f64;
         if self.sort_every > 0 && (self.since_sort >= self.sort_every || soon) {
@@ -364,15 +366,30 @@ impl Dsmc {
             // particles move little between sorts: the permutation is nearly local, and
             // streams through the store (with a ring of `window` places per field), unless
             // that would take more than `reorder_bytes` a particle (the first sort of a
-            // store filled at random, say): then it goes along its cycles, with no memory
-            // as many fields at once as the threads and the budget allow
-            let at_once = (1..=rayon::current_num_threads().max(1))
-                .rev()
-                .find(|&k| p.permute_local_bytes(window, far, k) <= budget);
-            if let Some(at_once) = at_once {
-                let far = far_moves(&self.order, window);
-                p.permute_local(&self.order, window, &far, at_once);
-                self.permute_bytes = p.permute_local_bytes(window, far.len(), at_once);
+            // store filled at random, say): then it goes along its cycles, with no memory.
+            // Each field is split into as many ranges, done in parallel, as the threads
+            // and the budget allow (a ring per range, and the reads across their ends;
+            // 4e6 particles: two ranges, 1e5 and 1e6: one)
+            let threads = rayon::current_num_threads().max(1);
+            let fits = |c: usize| {
+                let (w, side) = if c == 1 {
+                    (window, far)
+                } else {
+                    let w = window_for(&self.moves, n, size_of::<Vec3>(), c);
+                    (w, side_count(&self.order, w, c))
+                };
+                let bytes = p.permute_local_bytes(w, side, c);
+                (bytes <= budget).then_some((c, w, bytes))
+            };
+            if let Some((chunks, window, bytes)) = (1..=threads).rev().find_map(fits) {
+                p.permute_local(&self.order, window, chunks);
+                if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
+                    eprintln!(
+                        "dsmc reorder: window {window}, {chunks} ranges, {bytes} bytes \
+                         (budget {budget})"
+                    );
+                }
+                self.permute_bytes = bytes;
             } else {
                 p.permute_consuming(&mut self.order);
                 self.permute_bytes = 0;
