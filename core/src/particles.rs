@@ -289,12 +289,13 @@ impl Particles {
     /// [`Particles::permute_local_bytes`].
     pub fn permute_local(&mut self, order: &[u32], window: usize, chunks: usize) {
         assert_eq!(order.len(), self.len());
-        permute_ring(&mut self.pos, order, window, chunks);
-        permute_ring(&mut self.vel, order, window, chunks);
-        permute_ring(&mut self.omega, order, window, chunks);
-        permute_ring(&mut self.temp, order, window, chunks);
-        permute_ring(&mut self.species, order, window, chunks);
-        on_ids!(&mut self.id, v => permute_ring(v, order, window, chunks));
+        let reads = RingReads::new(order, window, chunks);
+        permute_ring_with(&mut self.pos, order, &reads);
+        permute_ring_with(&mut self.vel, order, &reads);
+        permute_ring_with(&mut self.omega, order, &reads);
+        permute_ring_with(&mut self.temp, order, &reads);
+        permute_ring_with(&mut self.species, order, &reads);
+        on_ids!(&mut self.id, v => permute_ring_with(v, order, &reads));
     }
 
     /// The most working memory (bytes) of [`Particles::permute_local`] with `window`,
@@ -505,45 +506,111 @@ pub fn window_for(h: &MoveHistogram, n: usize, elem: usize, chunks: usize) -> us
 }
 
 /// The working memory of [`permute_ring`] (bytes) with `window`, `chunks` and `side`
-/// reads gathered ([`side_count`]) on elements of `elem` bytes: a ring per range, (window
-/// + 1) rounded up to a power of two elements, and one element a gathered read.
+/// reads gathered ([`side_count`]) on elements of `elem` bytes: a ring per range of
+/// `window + 1` rounded up to a power of two elements, and a gathered read's place (4
+/// bytes, [`RingReads`]) and value.
 pub fn permute_ring_bytes(window: usize, side: usize, elem: usize, chunks: usize) -> usize {
-    chunks.max(1) * (window.max(1) + 1).next_power_of_two() * elem + side * elem
+    chunks.max(1) * (window.max(1) + 1).next_power_of_two() * elem + side * (4 + elem)
+}
+
+/// The reads of a permutation that the passes of [`permute_ring`] cannot serve (further
+/// back than the window, or outside their range: [`side_count`]), as their places in the
+/// array, in k order, per range: found once for all the arrays reordered with the same
+/// permutation, window and ranges (4 bytes a read).
+#[derive(Clone, Debug)]
+pub struct RingReads {
+    window: usize,
+    reads: Vec<Vec<u32>>,
+}
+
+impl RingReads {
+    /// The reads of `order` not served with `window` and `chunks` ranges (in parallel).
+    pub fn new(order: &[u32], window: usize, chunks: usize) -> Self {
+        use rayon::prelude::*;
+        let n = order.len();
+        let window = window.max(1);
+        let chunks = chunks.clamp(1, n.max(1));
+        // a block of places at a time, without a branch on each
+        let find = |c: usize| -> Vec<u32> {
+            const BLOCK: usize = 1024;
+            let r = chunk_range(n, chunks, c);
+            let (a, b) = (r.start, r.end);
+            let mut found = Vec::new();
+            let mut block_reads = [0u32; BLOCK];
+            for (q, block) in order[r].chunks(BLOCK).enumerate() {
+                let k0 = a + q * BLOCK;
+                let mut m = 0;
+                for (i, &j) in block.iter().enumerate() {
+                    block_reads[m] = j;
+                    m += usize::from(!serves(a, b, k0 + i, j as usize, window));
+                }
+                found.extend_from_slice(&block_reads[..m]);
+            }
+            found
+        };
+        let reads = if chunks == 1 {
+            vec![find(0)]
+        } else {
+            (0..chunks).into_par_iter().map(find).collect()
+        };
+        RingReads { window, reads }
+    }
+
+    /// The number of reads not served, [`side_count`].
+    pub fn len(&self) -> usize {
+        self.reads.iter().map(Vec::len).sum()
+    }
+
+    /// Whether every read is served.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The number of ranges.
+    pub fn chunks(&self) -> usize {
+        self.reads.len()
+    }
+
+    /// The memory they hold (bytes).
+    pub fn bytes(&self) -> usize {
+        self.len() * size_of::<u32>()
+    }
 }
 
 /// `v[k] <- v[order[k]]` in one pass over each of `chunks` ranges of places, the ranges in
 /// parallel (the result does not depend on `chunks`): within a range, a value overwritten
 /// at place j is kept in a ring of `window` + 1 (rounded up to a power of two) for a later
-/// k <= j + window that reads it; the reads that the range's pass cannot serve (further back than the window, or
-/// outside the range: [`side_count`]) are gathered, in k order, before any range writes.
-/// An empty `v` is left alone.
+/// k <= j + window that reads it; the reads that the range's pass cannot serve (further
+/// back than the window, or outside the range: [`side_count`]) are gathered, in k order,
+/// before any range writes. An empty `v` is left alone. For several arrays, see
+/// [`permute_ring_with`].
 pub fn permute_ring<T: Copy + Send + Sync>(
     v: &mut [T],
     order: &[u32],
     window: usize,
     chunks: usize,
 ) {
+    if !v.is_empty() {
+        permute_ring_with(v, order, &RingReads::new(order, window, chunks));
+    }
+}
+
+/// [`permute_ring`] with the reads not served found beforehand ([`RingReads::new`] of
+/// `order`, whose window and ranges it uses).
+pub fn permute_ring_with<T: Copy + Send + Sync>(v: &mut [T], order: &[u32], reads: &RingReads) {
     use rayon::prelude::*;
     let n = v.len();
     if n == 0 {
         return;
     }
     assert_eq!(order.len(), n);
-    let window = window.max(1);
-    let chunks = chunks.clamp(1, n);
+    let window = reads.window;
+    let chunks = reads.chunks();
     let size = (window + 1).next_power_of_two();
     let mask = size - 1;
-    // 1. every range's reads that its pass cannot serve, before any write
-    let gather = |c: usize| -> Vec<T> {
-        let r = chunk_range(n, chunks, c);
-        let (a, b) = (r.start, r.end);
-        order[r]
-            .iter()
-            .enumerate()
-            .filter(|&(i, &j)| !serves(a, b, a + i, j as usize, window))
-            .map(|(_, &j)| v[j as usize])
-            .collect()
-    };
+    // 1. every range's reads that its pass cannot serve, before any write (a loop of
+    // independent loads, each a miss of the caches, that the processor overlaps)
+    let gather = |c: usize| -> Vec<T> { reads.reads[c].iter().map(|&j| v[j as usize]).collect() };
     let sides: Vec<Vec<T>> = if chunks == 1 {
         vec![gather(0)]
     } else {
@@ -852,12 +919,18 @@ mod tests {
                     }
                 }
                 assert_eq!(side_count(&order, window, chunks), want);
+                let reads = RingReads::new(&order, window, chunks);
+                assert_eq!((reads.len(), reads.bytes()), (want, 4 * want));
                 // reads across the ends are gathered too
                 assert!(chunks == 1 || want > far, "{chunks} ranges");
                 let mut v: Vec<u64> = (0..n as u64).map(|x| x * 3 + 1).collect();
                 permute_ring(&mut v, &order, window, chunks);
                 let gathered: Vec<u64> = order.iter().map(|&j| j as u64 * 3 + 1).collect();
                 assert_eq!(v, gathered, "window {window}, {chunks} ranges");
+                // and with the reads found once, for another array
+                let mut w: Vec<u16> = (0..n as u16).collect();
+                permute_ring_with(&mut w, &order, &reads);
+                assert!(w.iter().zip(&order).all(|(&x, &j)| x as u32 == j));
             }
         }
     }
@@ -893,13 +966,16 @@ mod tests {
                     .filter(|&(k, &j)| j as usize + w < k)
                     .count()
             };
-            let cost = |w: usize| (w + 1) * elem + 2 * far(w) * elem;
+            let cost = |w: usize| (w + 1) * elem + 2 * far(w) * (4 + elem);
             let w = local_window(&order, elem, 1);
             assert_eq!(side_count(&order, w, 1), far(w));
-            assert_eq!(permute_ring_bytes(w, 3, elem, 1), (w + 1) * elem + 3 * elem);
+            assert_eq!(
+                permute_ring_bytes(w, 3, elem, 1),
+                (w + 1) * elem + 3 * (4 + elem)
+            );
             assert_eq!(
                 permute_ring_bytes(w, 3, elem, 2),
-                2 * (w + 1) * elem + 3 * elem
+                2 * (w + 1) * elem + 3 * (4 + elem)
             );
             assert!((w + 1).is_power_of_two() && w >= 63, "{w}");
             let best = (6..=20).map(|b| cost((1 << b) - 1)).min().unwrap();
@@ -919,8 +995,8 @@ mod tests {
         let mut a = Particles::new(1.0, false, false);
         a.push(state(0.0));
         let ring = |w: usize| 64 * w; // a window of 63: 64 places
-        assert_eq!(a.permute_local_bytes(63, 10, 1), ring(24) + 10 * 24);
-        assert_eq!(a.permute_local_bytes(63, 10, 3), 3 * ring(24) + 10 * 24);
+        assert_eq!(a.permute_local_bytes(63, 10, 1), ring(24) + 10 * 28);
+        assert_eq!(a.permute_local_bytes(63, 10, 3), 3 * ring(24) + 10 * 28);
         assert_eq!(
             Particles::new(1.0, false, false).permute_local_bytes(63, 10, 3),
             0

@@ -52,7 +52,8 @@ use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
 use dusty_core::particles::{
-    BatchMut, ParticleState, Particles, local_window, permute_ring, permute_ring_bytes, side_count,
+    BatchMut, ParticleState, Particles, RingReads, local_window, permute_ring_bytes,
+    permute_ring_with,
 };
 use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
@@ -591,13 +592,14 @@ impl Dem {
         let chunks = rayon::current_num_threads().max(1);
         let window = local_window(&self.order, size_of::<Segment>(), chunks);
         p.permute_local(&self.order, window, chunks);
-        permute_ring(&mut paths.segments, &self.order, window, chunks);
-        permute_ring(&mut paths.omega0, &self.order, window, chunks);
-        permute_ring(&mut paths.temp0, &self.order, window, chunks);
-        permute_ring(&mut self.bx, &self.order, window, chunks);
-        permute_ring(&mut self.keys, &self.order, window, chunks);
+        let reads = RingReads::new(&self.order, window, chunks);
+        permute_ring_with(&mut paths.segments, &self.order, &reads);
+        permute_ring_with(&mut paths.omega0, &self.order, &reads);
+        permute_ring_with(&mut paths.temp0, &self.order, &reads);
+        permute_ring_with(&mut self.bx, &self.order, &reads);
+        permute_ring_with(&mut self.keys, &self.order, &reads);
         // the peak of the reordering: the rings and gathered reads of the widest field
-        let side = side_count(&self.order, window, chunks);
+        let side = reads.len();
         self.permute_bytes = permute_ring_bytes(window, side, size_of::<Segment>(), chunks)
             .max(p.permute_local_bytes(window, side, chunks));
         let t_perm = clock.elapsed().as_secs_f64();
