@@ -288,14 +288,19 @@ impl Particles {
     /// permutations of a store that is re-sorted every few steps; memory
     /// [`Particles::permute_local_bytes`].
     pub fn permute_local(&mut self, order: &[u32], window: usize, chunks: usize) {
+        self.permute_local_with(order, &RingReads::new(order, window, chunks));
+    }
+
+    /// [`Particles::permute_local`] with the reads not served found beforehand (for the
+    /// caller's own arrays too, [`permute_ring_with`]).
+    pub fn permute_local_with(&mut self, order: &[u32], reads: &RingReads) {
         assert_eq!(order.len(), self.len());
-        let reads = RingReads::new(order, window, chunks);
-        permute_ring_with(&mut self.pos, order, &reads);
-        permute_ring_with(&mut self.vel, order, &reads);
-        permute_ring_with(&mut self.omega, order, &reads);
-        permute_ring_with(&mut self.temp, order, &reads);
-        permute_ring_with(&mut self.species, order, &reads);
-        on_ids!(&mut self.id, v => permute_ring_with(v, order, &reads));
+        permute_ring_with(&mut self.pos, order, reads);
+        permute_ring_with(&mut self.vel, order, reads);
+        permute_ring_with(&mut self.omega, order, reads);
+        permute_ring_with(&mut self.temp, order, reads);
+        permute_ring_with(&mut self.species, order, reads);
+        on_ids!(&mut self.id, v => permute_ring_with(v, order, reads));
     }
 
     /// The most working memory (bytes) of [`Particles::permute_local`] with `window`,

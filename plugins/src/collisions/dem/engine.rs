@@ -591,8 +591,8 @@ impl Dem {
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
         let chunks = rayon::current_num_threads().max(1);
         let window = local_window(&self.order, size_of::<Segment>(), chunks);
-        p.permute_local(&self.order, window, chunks);
         let reads = RingReads::new(&self.order, window, chunks);
+        p.permute_local_with(&self.order, &reads);
         permute_ring_with(&mut paths.segments, &self.order, &reads);
         permute_ring_with(&mut paths.omega0, &self.order, &reads);
         permute_ring_with(&mut paths.temp0, &self.order, &reads);
