@@ -653,13 +653,24 @@ impl Dsmc {
             .map(|(k, (h, co))| {
                 let lo = k * chunk;
                 let mut moves = NO_MOVES;
+                // a run of particles of one cell takes its slots from a register, not
+                // from memory (a store re-sorted by cell is mostly such runs, whose counts
+                // would each wait on the last: 1e5 particles, the sort 11.0 -> 10.1 ns a
+                // particle; 1e6 unchanged)
+                let (mut cur, mut next) = (u32::MAX, 0u32);
                 for (i, &c) in co.iter().enumerate() {
-                    let c = c as usize;
-                    let k = h[c] as usize;
+                    if c != cur {
+                        if cur != u32::MAX {
+                            h[cur as usize] = next;
+                        }
+                        cur = c;
+                        next = h[c as usize];
+                    }
+                    let k = next as usize;
+                    next += 1;
                     // SAFETY: every slot is written by exactly one particle.
                     unsafe { *out.get(k) = (lo + i) as u32 };
                     count_move(&mut moves, k, lo + i);
-                    h[c] += 1;
                 }
                 moves
             })
