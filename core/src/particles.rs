@@ -442,9 +442,10 @@ pub fn side_count(order: &[u32], window: usize, chunks: usize) -> usize {
 }
 
 /// The window (a power of two less one, at least 63) for [`permute_ring`] of `order` on
-/// fields of `elem` bytes that costs least: the ring, (window + 1) elem bytes, plus twice
-/// the gathered reads, elem bytes a place that reads further back than the window (a
-/// gathered read is a random load, a ring read a near one), for one range. From a histogram of the
+/// fields of `elem` bytes in `chunks` ranges that costs least: a ring per range of
+/// `window + 1` elements of `elem` bytes, plus twice the gathered reads, `4 + elem`
+/// bytes a place that reads further back than the window ([`permute_ring_bytes`]; a
+/// gathered read is a random load, a ring read a near one). From a histogram of the
 /// backward moves `k - order[k]` by powers of two. A store re-sorted by cell a few steps
 /// after its last sort has most moves within a few layers of cells and a few across the
 /// whole store (through a periodic face): a fixed window of N/32 left 17 % of the places
