@@ -132,26 +132,19 @@ fn collision_frequency_matches_dem_exact_and_kinetic_theory_for_every_sampler() 
     );
 }
 
-#[test]
-fn thread_count_does_not_change_a_single_bit() {
-    let d = scratch("dsmc_threads");
+/// Runs `file` on one and on two threads and asserts that `outputs` and the summary are
+/// the same, byte for byte.
+fn same_on_one_and_two_threads(file: &str, d: &std::path::Path, outputs: &[&str]) {
     let (one, two) = (d.join("t1"), d.join("t2"));
     for (dir, t) in [(&one, "1"), (&two, "2")] {
-        let out = dusty_out(&[
-            "run",
-            "cases/box_dsmc_bird_inelastic.toml",
-            "--out",
-            dir.to_str().unwrap(),
-            "--threads",
-            t,
-        ]);
+        let out = dusty_out(&["run", file, "--out", dir.to_str().unwrap(), "--threads", t]);
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    for f in ["energy.csv", "collision_angles.csv"] {
+    for f in outputs {
         assert_eq!(
             std::fs::read(one.join(f)).unwrap(),
             std::fs::read(two.join(f)).unwrap(),
@@ -159,6 +152,29 @@ fn thread_count_does_not_change_a_single_bit() {
         );
     }
     assert_eq!(comparable(summary(&one)), comparable(summary(&two)));
+}
+
+#[test]
+fn thread_count_does_not_change_a_single_bit() {
+    let d = scratch("dsmc_threads");
+    same_on_one_and_two_threads(
+        "cases/box_dsmc_bird_inelastic.toml",
+        &d,
+        &["energy.csv", "collision_angles.csv"],
+    );
+}
+
+/// Without a diagnostic that keeps pair events, two threads reorder the positions while
+/// the trials run, on the store as it was before the reordering (one thread reorders
+/// first): the same bits all the same.
+#[test]
+fn thread_count_does_not_change_a_single_bit_with_the_reordering_beside_the_trials() {
+    let d = scratch("dsmc_threads_beside");
+    let text = std::fs::read_to_string("cases/box_dsmc_bird_inelastic.toml").unwrap()
+        + "\n[[diagnostics]]\ntype = \"energy\"\n";
+    let file = write_case(&d, "case.toml", &text);
+    same_on_one_and_two_threads(file.to_str().unwrap(), &d, &["energy.csv"]);
+    assert!(!d.join("t1/collision_angles.csv").exists());
 }
 
 /// The paper's first experiment with e = 0.5, run with every method from the case files:

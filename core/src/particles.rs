@@ -59,6 +59,24 @@ pub struct Particles {
     next_id: u64,
 }
 
+/// A set of the store's fields (for work that touches only some of them:
+/// [`Particles::permute_local_beside`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fields {
+    /// Positions.
+    pub pos: bool,
+    /// Velocities.
+    pub vel: bool,
+    /// Angular velocities.
+    pub omega: bool,
+    /// Temperatures.
+    pub temp: bool,
+    /// Species indices.
+    pub species: bool,
+    /// Ids.
+    pub id: bool,
+}
+
 impl Particles {
     /// An empty store with weight `weight`; `rotation` and `temperature` say which optional
     /// fields exist.
@@ -295,11 +313,108 @@ impl Particles {
     /// caller's own arrays too, [`permute_ring_with`]).
     pub fn permute_local_with(&mut self, order: &[u32], reads: &RingReads) {
         assert_eq!(order.len(), self.len());
+        self.permute_fields_with(order, reads);
+    }
+
+    /// [`Particles::permute_local`] beside other work on the store: `work` runs with the
+    /// fields `uses` names in place and, in parallel with it (`rayon::join`), the other
+    /// fields are reordered (taken out of the store meanwhile: `work` finds them empty,
+    /// and must not ask the store its length through them); then the fields `uses` names
+    /// are reordered after `work`, with the same reads ([`RingReads`], found once). The
+    /// store ends as after [`Particles::permute_local`] then `work` on the reordered
+    /// store, if `work` reads and writes particle `order[k]` where it would have read and
+    /// written particle k. Memory as [`Particles::permute_local`] (one field at a time is
+    /// reordered). Used by DSMC: the collision trials touch only the velocities (and
+    /// spins) where the sampler ignores the separation, and the positions are reordered
+    /// meanwhile on the other thread.
+    pub fn permute_local_beside<R: Send>(
+        &mut self,
+        order: &[u32],
+        window: usize,
+        chunks: usize,
+        uses: Fields,
+        work: impl FnOnce(&mut Particles) -> R + Send,
+    ) -> R {
+        use std::mem::take;
+        assert_eq!(order.len(), self.len());
+        let mut apart = Particles {
+            pos: if uses.pos {
+                Vec::new()
+            } else {
+                take(&mut self.pos)
+            },
+            vel: if uses.vel {
+                Vec::new()
+            } else {
+                take(&mut self.vel)
+            },
+            omega: if uses.omega {
+                Vec::new()
+            } else {
+                take(&mut self.omega)
+            },
+            temp: if uses.temp {
+                Vec::new()
+            } else {
+                take(&mut self.temp)
+            },
+            species: if uses.species {
+                Vec::new()
+            } else {
+                take(&mut self.species)
+            },
+            id: if uses.id {
+                Ids::default()
+            } else {
+                take(&mut self.id)
+            },
+            ..Particles::default()
+        };
+        let (reads, out) = rayon::join(
+            || {
+                let reads = RingReads::new(order, window, chunks);
+                apart.permute_fields_with(order, &reads);
+                reads
+            },
+            || work(self),
+        );
+        let give = |mine: &mut Vec<_>, theirs: &mut Vec<_>, used: bool| {
+            if used {
+                permute_ring_with(mine, order, &reads);
+            } else {
+                *mine = take(theirs);
+            }
+        };
+        give(&mut self.pos, &mut apart.pos, uses.pos);
+        give(&mut self.vel, &mut apart.vel, uses.vel);
+        give(&mut self.omega, &mut apart.omega, uses.omega);
+        if uses.temp {
+            permute_ring_with(&mut self.temp, order, &reads);
+        } else {
+            self.temp = take(&mut apart.temp);
+        }
+        if uses.species {
+            permute_uniform(&mut self.species, order, &reads);
+        } else {
+            self.species = take(&mut apart.species);
+        }
+        if uses.id {
+            on_ids!(&mut self.id, v => permute_ring_with(v, order, &reads));
+        } else {
+            self.id = take(&mut apart.id);
+        }
+        out
+    }
+
+    /// Every field of the store, present or not, reordered with `reads` (an empty field is
+    /// left alone; the store's length is not checked: see
+    /// [`Particles::permute_local_beside`]).
+    fn permute_fields_with(&mut self, order: &[u32], reads: &RingReads) {
         permute_ring_with(&mut self.pos, order, reads);
         permute_ring_with(&mut self.vel, order, reads);
         permute_ring_with(&mut self.omega, order, reads);
         permute_ring_with(&mut self.temp, order, reads);
-        permute_ring_with(&mut self.species, order, reads);
+        permute_uniform(&mut self.species, order, reads);
         on_ids!(&mut self.id, v => permute_ring_with(v, order, reads));
     }
 
@@ -665,6 +780,18 @@ pub fn permute_ring_with<T: Copy + Send + Sync>(v: &mut [T], order: &[u32], read
         .for_each(|((a, s), side)| pass(a, s, side));
 }
 
+/// [`permute_ring_with`], skipped where every element is the same (the species of a
+/// store of one species: a scan of 2 bytes a particle instead of a pass).
+fn permute_uniform<T: Copy + PartialEq + Send + Sync>(
+    v: &mut [T],
+    order: &[u32],
+    reads: &RingReads,
+) {
+    if v.first().is_some_and(|&a| v.iter().any(|&b| b != a)) {
+        permute_ring_with(v, order, reads);
+    }
+}
+
 /// A permutation in cycle form, to apply to several arrays in place (reusable memory:
 /// 4 bytes per element plus one per cycle).
 #[derive(Clone, Debug, Default)]
@@ -888,6 +1015,51 @@ mod tests {
             let mut e = a.clone();
             e.permute_local(&rev, 8, chunks);
             assert_eq!(d, e, "{chunks} ranges");
+        }
+    }
+
+    #[test]
+    fn permute_local_beside_matches_work_after_the_reordering() {
+        // work that reads and writes particle order[k] where it would have touched k ends
+        // as the same work after the reordering, for every field set; the fields not named
+        // are away (empty) while it runs
+        let order: Vec<u32> = (0..200u32)
+            .map(|k| (k / 10) * 10 + (k % 10 + 7) % 10)
+            .collect();
+        for mixed in [false, true] {
+            let mut base = Particles::new(1.0, true, true);
+            for i in 0..200 {
+                let mut s = state(i as f64);
+                s.species = if mixed { (i % 3) as u16 } else { 2 };
+                base.push(s);
+            }
+            let mut want = base.clone();
+            want.permute(&order, &mut PermuteScratch::default());
+            for k in 0..200 {
+                want.vel[k].z += k as f64;
+                want.omega[k].x -= k as f64;
+            }
+            for pos in [false, true] {
+                for chunks in [1, 3] {
+                    let mut got = base.clone();
+                    let uses = Fields {
+                        pos,
+                        vel: true,
+                        omega: true,
+                        ..Fields::default()
+                    };
+                    let seen = got.permute_local_beside(&order, 4, chunks, uses, |p| {
+                        for (k, &i) in order.iter().enumerate() {
+                            p.vel[i as usize].z += k as f64;
+                            p.omega[i as usize].x -= k as f64;
+                        }
+                        (p.pos.len(), p.temp.len(), p.species.len(), p.id.len())
+                    });
+                    let pos_len = if pos { 200 } else { 0 };
+                    assert_eq!(seen, (pos_len, 0, 0, 0), "pos {pos}");
+                    assert_eq!(got, want, "mixed {mixed}, pos {pos}, {chunks} ranges");
+                }
+            }
         }
     }
 

@@ -42,7 +42,12 @@
 //! permutation's cycles, and each field is split into as many ranges done in parallel
 //! (a ring each) as the threads and the budget allow (1e5 and 1e6 particles: one, 4e6:
 //! two; 1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held, 70.8 -> 63.6
-//! at the peak, with the 4-byte ids of `Ids`). Between reorderings,
+//! at the peak, with the 4-byte ids of `Ids`). On several threads, where no pair event
+//! is kept, the fields the trials do not touch (the positions, where the sampler ignores
+//! the separation, the ids, ...) are reordered while the trials run on the store as it
+//! was sorted, through the sorted indices, and the velocities after them
+//! (`Particles::permute_local_beside`; the same bits as reordering first, on one thread).
+//! Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
 //! cache, and only what a trial needs is loaded: no positions when the sampler ignores
@@ -72,7 +77,8 @@ use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
 use dusty_core::particles::{
-    MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, side_count, window_for,
+    Fields, MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, side_count,
+    window_for,
 };
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
 use dusty_core::rng::{Purpose, stream};
@@ -172,6 +178,26 @@ pub struct Dsmc {
     permute_bytes: usize,
     /// Cell state from a checkpoint, applied when the grid is built.
     restored: Option<(Vec<f64>, Vec<f32>)>,
+}
+
+/// What a step does with the store's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Plan {
+    /// Left as it is.
+    Keep,
+    /// Reordered before the trials.
+    Done,
+    /// Reordered beside the trials (ranges, window): the fields they do not touch while
+    /// they run, the others after.
+    Beside(usize, usize),
+}
+
+/// `order[k] = k`: the store is in sorted order.
+fn identity(order: &mut [u32]) {
+    order
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(k, o)| *o = k as u32);
 }
 
 /// How the cells are given.
@@ -361,6 +387,8 @@ impl Dsmc {
         // particle-step with two ranges)
         let s = self.since_sort as f64;
         let soon = p.permute_local_bytes(window, far, 1) as f64 * (s + 1.0) / s > budget as f64;
+        let keep = ctx.log.keep_pairs;
+        let mut plan = Plan::Keep;
         if self.sort_every > 0 && (self.since_sort >= self.sort_every || soon) {
             self.since_sort = 0;
             // particles move little between sorts: the permutation is nearly local, and
@@ -381,23 +409,34 @@ impl Dsmc {
                 let bytes = p.permute_local_bytes(w, side, c);
                 (bytes <= budget).then_some((c, w, bytes))
             };
-            if let Some((chunks, window, bytes)) = (1..=threads).rev().find_map(fits) {
-                p.permute_local(&self.order, window, chunks);
-                if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
-                    eprintln!(
-                        "dsmc reorder: window {window}, {chunks} ranges, {bytes} bytes \
-                         (budget {budget})"
-                    );
+            plan = match (1..=threads).rev().find_map(fits) {
+                Some((chunks, window, bytes)) => {
+                    if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
+                        eprintln!(
+                            "dsmc reorder: window {window}, {chunks} ranges, {bytes} bytes \
+                             (budget {budget})"
+                        );
+                    }
+                    self.permute_bytes = bytes;
+                    // on several threads, and with no pair event to keep (whose indices
+                    // are places in the store), the fields the trials do not touch are
+                    // reordered while they run, on the store as it was sorted
+                    if threads > 1 && !keep {
+                        Plan::Beside(chunks, window)
+                    } else {
+                        p.permute_local(&self.order, window, chunks);
+                        Plan::Done
+                    }
                 }
-                self.permute_bytes = bytes;
-            } else {
-                p.permute_consuming(&mut self.order);
-                self.permute_bytes = 0;
+                None => {
+                    p.permute_consuming(&mut self.order);
+                    self.permute_bytes = 0;
+                    Plan::Done
+                }
+            };
+            if plan == Plan::Done {
+                identity(&mut self.order);
             }
-            self.order
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(k, o)| *o = k as u32);
         }
 
         let t_perm = clock.elapsed().as_secs_f64();
@@ -407,7 +446,6 @@ impl Dsmc {
         let sigma_max = std::f64::consts::PI * 4.0 * r_max * r_max;
         let (seed, step, dt, weight) = (ctx.seed, ctx.step, ctx.dt, p.weight);
         let t_end = ctx.time + dt;
-        let keep = ctx.log.keep_pairs;
         let periods = ctx.domain.periods();
         let min_image = move |mut d: Vec3| {
             for (k, p) in periods.iter().enumerate() {
@@ -436,156 +474,174 @@ impl Dsmc {
         let factor = self.factor;
         let full = 1.0 / grid.volume;
         let inv_volume = &self.inv_volume;
-        let vel = Disjoint::new(&mut p.vel);
-        let omega = Disjoint::new(&mut p.omega);
         let spin = !p.omega.is_empty();
-        let pos = &p.pos;
-        let spec = &p.species;
-        let ids = &p.id;
         let order = &self.order;
         let start = &self.start;
-        let results: Vec<(EventLog, usize)> = self
-            .sg_max
-            .par_chunks_mut(CELL_BLOCK)
-            .zip(self.rem.par_chunks_mut(CELL_BLOCK))
-            .enumerate()
-            .map(|(blk, (sgm, rem))| {
-                let mut log = EventLog {
-                    keep_pairs: keep,
-                    ..Default::default()
-                };
-                let mut attempts_total = 0usize;
-                for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
-                    let c = blk * CELL_BLOCK + o;
-                    // the particles of the cell after next, asked for now: those that
-                    // came from other cells since the store was last reordered lie
-                    // elsewhere in memory, and their loads would otherwise stall the
-                    // trials one by one
-                    if c + PREFETCH < start.len() - 1 {
-                        let ahead =
-                            &order[start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize];
-                        for &i in ahead {
-                            // SAFETY: a prefetch reads nothing; the pointers are in bounds.
-                            unsafe {
-                                prefetch(vel.ptr.add(i as usize));
-                                if need_pos {
-                                    prefetch(pos.as_ptr().add(i as usize));
-                                }
-                                if !single {
-                                    prefetch(spec.as_ptr().add(i as usize));
+        let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
+        let mut trials = |p: &mut Particles| -> Vec<(EventLog, usize)> {
+            let vel = Disjoint::new(&mut p.vel);
+            let omega = Disjoint::new(&mut p.omega);
+            let pos = &p.pos;
+            let spec = &p.species;
+            let ids = &p.id;
+            sg_max_all
+                .par_chunks_mut(CELL_BLOCK)
+                .zip(rem_all.par_chunks_mut(CELL_BLOCK))
+                .enumerate()
+                .map(|(blk, (sgm, rem))| {
+                    let mut log = EventLog {
+                        keep_pairs: keep,
+                        ..Default::default()
+                    };
+                    let mut attempts_total = 0usize;
+                    for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
+                        let c = blk * CELL_BLOCK + o;
+                        // the particles of the cell after next, asked for now: those that
+                        // came from other cells since the store was last reordered lie
+                        // elsewhere in memory, and their loads would otherwise stall the
+                        // trials one by one
+                        if c + PREFETCH < start.len() - 1 {
+                            let ahead = &order
+                                [start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize];
+                            for &i in ahead {
+                                // SAFETY: a prefetch reads nothing; the pointers are in bounds.
+                                unsafe {
+                                    prefetch(vel.ptr.add(i as usize));
+                                    if need_pos {
+                                        prefetch(pos.as_ptr().add(i as usize));
+                                    }
+                                    if !single {
+                                        prefetch(spec.as_ptr().add(i as usize));
+                                    }
                                 }
                             }
                         }
-                    }
-                    let list = &order[start[c] as usize..start[c + 1] as usize];
-                    let nc = list.len();
-                    if nc < 2 {
-                        continue;
-                    }
-                    // SAFETY: each particle index belongs to exactly one cell.
-                    let v = |i: u32| unsafe { *vel.get(i as usize) };
-                    if *sg_max == 0.0 {
-                        let vmax = list.iter().map(|&i| v(i).norm()).fold(0.0, f64::max);
-                        *sg_max = sigma_max * 2.0 * vmax;
+                        let list = &order[start[c] as usize..start[c + 1] as usize];
+                        let nc = list.len();
+                        if nc < 2 {
+                            continue;
+                        }
+                        // SAFETY: each particle index belongs to exactly one cell.
+                        let v = |i: u32| unsafe { *vel.get(i as usize) };
                         if *sg_max == 0.0 {
-                            continue;
-                        }
-                    }
-                    let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
-                    if *rem < 0.0 {
-                        *rem = rng.random::<f32>();
-                    }
-                    let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
-                    let inv_v = inv_volume.get(c).copied().unwrap_or(full);
-                    let mut expected = pairs * factor * *sg_max * dt * inv_v;
-                    match remainder {
-                        Remainder::Carry => expected += *rem as f64,
-                        Remainder::Random => expected += rng.random::<f64>(),
-                    }
-                    let attempts = expected.floor();
-                    if remainder == Remainder::Carry {
-                        *rem = (expected - attempts) as f32;
-                    }
-                    let attempts = attempts as usize;
-                    attempts_total += attempts;
-                    for _ in 0..attempts {
-                        let a = rng.random_range(0..nc);
-                        let mut b = rng.random_range(0..nc - 1);
-                        if b >= a {
-                            b += 1;
-                        }
-                        let (i, j) = (list[a] as usize, list[b] as usize);
-                        let (si, sj) = match only {
-                            Some(s) => (s, s),
-                            None => (species.get(spec[i]), species.get(spec[j])),
-                        };
-                        // SAFETY: i and j belong to this cell only.
-                        let (vi, vj) = unsafe { (*vel.get(i), *vel.get(j)) };
-                        let g = vj - vi;
-                        let gm = g.norm();
-                        let d = si.radius + sj.radius;
-                        let sg = std::f64::consts::PI * d * d * gm;
-                        if sg > *sg_max {
-                            *sg_max = sg;
-                        }
-                        if rng.random::<f64>() * *sg_max >= sg {
-                            continue;
-                        }
-                        let dr = if need_pos {
-                            min_image(pos[j] - pos[i])
-                        } else {
-                            Vec3::zeros()
-                        };
-                        let mut nrm = [Vec3::zeros()];
-                        sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
-                        let nv = nrm[0];
-                        if nv.dot(&g) >= 0.0 {
-                            continue; // not approaching along n
-                        }
-                        let (wi, wj) = if spin {
-                            unsafe { (*omega.get(i), *omega.get(j)) }
-                        } else {
-                            (Vec3::zeros(), Vec3::zeros())
-                        };
-                        let mut im = [Impact {
-                            n: nv,
-                            v1: vi,
-                            v2: vj,
-                            w1: wi,
-                            w2: wj,
-                            m1: si.mass,
-                            m2: sj.mass,
-                            a1: si.radius,
-                            a2: sj.radius,
-                            force_elastic: false,
-                            dissipated: 0.0,
-                        }];
-                        model.collide(&mut im);
-                        unsafe {
-                            *vel.get(i) = im[0].v1;
-                            *vel.get(j) = im[0].v2;
-                            if spin {
-                                *omega.get(i) = im[0].w1;
-                                *omega.get(j) = im[0].w2;
+                            let vmax = list.iter().map(|&i| v(i).norm()).fold(0.0, f64::max);
+                            *sg_max = sigma_max * 2.0 * vmax;
+                            if *sg_max == 0.0 {
+                                continue;
                             }
                         }
-                        let dissipated = weight * im[0].dissipated;
-                        log.pair_with(dissipated, || PairEvent {
-                            time: t_end,
-                            i,
-                            j,
-                            id_i: ids.get(i),
-                            id_j: ids.get(j),
-                            position: pos[i] + 0.5 * dr,
-                            cos_angle: -nv.dot(&g) / gm,
-                            relative_speed: gm,
-                            dissipated,
-                        });
+                        let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
+                        if *rem < 0.0 {
+                            *rem = rng.random::<f32>();
+                        }
+                        let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
+                        let inv_v = inv_volume.get(c).copied().unwrap_or(full);
+                        let mut expected = pairs * factor * *sg_max * dt * inv_v;
+                        match remainder {
+                            Remainder::Carry => expected += *rem as f64,
+                            Remainder::Random => expected += rng.random::<f64>(),
+                        }
+                        let attempts = expected.floor();
+                        if remainder == Remainder::Carry {
+                            *rem = (expected - attempts) as f32;
+                        }
+                        let attempts = attempts as usize;
+                        attempts_total += attempts;
+                        for _ in 0..attempts {
+                            let a = rng.random_range(0..nc);
+                            let mut b = rng.random_range(0..nc - 1);
+                            if b >= a {
+                                b += 1;
+                            }
+                            let (i, j) = (list[a] as usize, list[b] as usize);
+                            let (si, sj) = match only {
+                                Some(s) => (s, s),
+                                None => (species.get(spec[i]), species.get(spec[j])),
+                            };
+                            // SAFETY: i and j belong to this cell only.
+                            let (vi, vj) = unsafe { (*vel.get(i), *vel.get(j)) };
+                            let g = vj - vi;
+                            let gm = g.norm();
+                            let d = si.radius + sj.radius;
+                            let sg = std::f64::consts::PI * d * d * gm;
+                            if sg > *sg_max {
+                                *sg_max = sg;
+                            }
+                            if rng.random::<f64>() * *sg_max >= sg {
+                                continue;
+                            }
+                            let dr = if need_pos {
+                                min_image(pos[j] - pos[i])
+                            } else {
+                                Vec3::zeros()
+                            };
+                            let mut nrm = [Vec3::zeros()];
+                            sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
+                            let nv = nrm[0];
+                            if nv.dot(&g) >= 0.0 {
+                                continue; // not approaching along n
+                            }
+                            let (wi, wj) = if spin {
+                                unsafe { (*omega.get(i), *omega.get(j)) }
+                            } else {
+                                (Vec3::zeros(), Vec3::zeros())
+                            };
+                            let mut im = [Impact {
+                                n: nv,
+                                v1: vi,
+                                v2: vj,
+                                w1: wi,
+                                w2: wj,
+                                m1: si.mass,
+                                m2: sj.mass,
+                                a1: si.radius,
+                                a2: sj.radius,
+                                force_elastic: false,
+                                dissipated: 0.0,
+                            }];
+                            model.collide(&mut im);
+                            unsafe {
+                                *vel.get(i) = im[0].v1;
+                                *vel.get(j) = im[0].v2;
+                                if spin {
+                                    *omega.get(i) = im[0].w1;
+                                    *omega.get(j) = im[0].w2;
+                                }
+                            }
+                            let dissipated = weight * im[0].dissipated;
+                            log.pair_with(dissipated, || PairEvent {
+                                time: t_end,
+                                i,
+                                j,
+                                id_i: ids.get(i),
+                                id_j: ids.get(j),
+                                position: pos[i] + 0.5 * dr,
+                                cos_angle: -nv.dot(&g) / gm,
+                                relative_speed: gm,
+                                dissipated,
+                            });
+                        }
                     }
-                }
-                (log, attempts_total)
-            })
-            .collect();
+                    (log, attempts_total)
+                })
+                .collect()
+        };
+        let results = match plan {
+            Plan::Beside(chunks, window) => {
+                let uses = Fields {
+                    pos: need_pos,
+                    vel: true,
+                    omega: spin,
+                    temp: false,
+                    species: !single,
+                    id: keep,
+                };
+                let out = p.permute_local_beside(order, window, chunks, uses, trials);
+                identity(&mut self.order);
+                out
+            }
+            Plan::Keep | Plan::Done => trials(p),
+        };
         let mut attempts = 0;
         for (log, a) in &results {
             ctx.log.merge(log);
