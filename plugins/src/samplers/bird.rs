@@ -44,13 +44,21 @@ pub struct Bird;
 /// disc and scaled to the circle (no trigonometric call).
 #[inline]
 pub fn unit_circle(rng: &mut Stream) -> (f64, f64) {
+    let (x, y, r2) = disc_point(rng);
+    let r = r2.sqrt();
+    (x / r, y / r)
+}
+
+/// A point (x, y) drawn uniformly in the unit disc (by rejection from the square, the
+/// centre left out) and its squared radius: (x, y) / r is uniform on the circle.
+#[inline]
+fn disc_point(rng: &mut Stream) -> (f64, f64, f64) {
     loop {
         let x: f64 = 2.0 * rng.random::<f64>() - 1.0;
         let y: f64 = 2.0 * rng.random::<f64>() - 1.0;
         let r2 = x * x + y * y;
         if r2 > 1e-12 && r2 <= 1.0 {
-            let r = r2.sqrt();
-            return (x / r, y / r);
+            return (x, y, r2);
         }
     }
 }
@@ -78,17 +86,79 @@ impl NormalSampler for Bird {
                 *n = unit_from_uniform(rng.random(), rng.random());
                 continue;
             }
-            let axis = -p.g / gl; // (v_i - v_j) / |v_i - v_j|
-            let (j, k) = normal_pair(&axis);
+            let axis = p.g * (-1.0 / gl); // (v_i - v_j) / |v_i - v_j|
+            // j'' = t / |t| and k'' = axis x j'' = w / |t| (normal_pair's), and the circle's
+            // point (x, y) / r: the tangential part sin chi (x j'' + y k'') / r with one
+            // square root and one division, not three of each (a chain of them that each
+            // accepted pair waited on)
+            let e = if axis.x.abs() < 0.57 {
+                Vec3::x()
+            } else if axis.y.abs() < 0.57 {
+                Vec3::y()
+            } else {
+                Vec3::z()
+            };
+            let t = axis.cross(&e);
+            let w = axis.cross(&t);
             let beta: f64 = rng.random();
             let c = beta.sqrt();
-            let s = (1.0 - beta).max(0.0).sqrt();
-            let (ce, se) = unit_circle(rng);
-            *n = axis * c + j * (s * ce) + k * (s * se);
+            let (x, y, r2) = disc_point(rng);
+            let q = ((1.0 - beta).max(0.0) / (r2 * t.norm_squared())).sqrt();
+            *n = axis * c + (t * x + w * y) * q;
         }
     }
 
     fn uses_separation(&self) -> bool {
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dusty_core::rng::{Purpose, stream};
+
+    /// The sampler as Bird writes it: i'' from the relative velocity, (j'', k'') normal to
+    /// it, and the azimuth's cosine and sine, each normalised on its own.
+    fn bird_as_written(g: Vec3, rng: &mut Stream) -> Vec3 {
+        let axis = -g / g.norm();
+        let (j, k) = normal_pair(&axis);
+        let beta: f64 = rng.random();
+        let (c, s) = (beta.sqrt(), (1.0 - beta).sqrt());
+        let (ce, se) = unit_circle(rng);
+        axis * c + j * (s * ce) + k * (s * se)
+    }
+
+    #[test]
+    fn the_folded_normalisations_give_birds_normal_to_rounding() {
+        // the same draws, relative velocities of every direction and of magnitudes 1e-6
+        // to 1e4 m/s, each axis the least aligned one somewhere
+        let mut draw = stream(7, 0, Purpose::Collisions, 0);
+        for case in 0..2000u64 {
+            let g = unit_from_uniform(draw.random(), draw.random())
+                * 10f64.powf(draw.random_range(-6.0..4.0));
+            let (mut a, mut b) = (
+                stream(3, case, Purpose::Collisions, 1),
+                stream(3, case, Purpose::Collisions, 1),
+            );
+            let mut n = [Vec3::zeros()];
+            Bird.sample(
+                &[PairGeometry {
+                    dr: Vec3::zeros(),
+                    g,
+                }],
+                &mut a,
+                &mut n,
+            );
+            let want = bird_as_written(g, &mut b);
+            assert!(
+                (n[0] - want).norm() < 1e-14,
+                "g {g:?}: {:?} vs {want:?}",
+                n[0]
+            );
+            assert!((n[0].norm() - 1.0).abs() < 1e-14);
+            // both consumed the same draws
+            assert_eq!(a.random::<u64>(), b.random::<u64>());
+        }
     }
 }
