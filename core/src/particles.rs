@@ -1019,6 +1019,36 @@ mod tests {
     }
 
     #[test]
+    fn permute_ring_matches_a_gather_at_every_window_and_range_count() {
+        // windows shorter and longer than the moves (of either direction, up to 700
+        // places, and a few across the whole array), ranges of any length
+        use crate::rng::{Purpose, stream};
+        use rand::RngExt;
+        let n = 3001;
+        let mut rng = stream(5, 0, Purpose::Fill, 0);
+        let keys: Vec<f64> = (0..n)
+            .map(|i| {
+                if rng.random::<f64>() < 0.01 {
+                    rng.random_range(0.0..n as f64)
+                } else {
+                    i as f64 + rng.random_range(-700.0..700.0)
+                }
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.sort_by(|&a, &b| keys[a as usize].total_cmp(&keys[b as usize]));
+        let v: Vec<[f64; 3]> = (0..n).map(|i| [i as f64, -(i as f64), 0.5]).collect();
+        let want: Vec<[f64; 3]> = order.iter().map(|&j| v[j as usize]).collect();
+        for window in [4, 63, 255, 300, 1023, 4095] {
+            for chunks in [1, 2, 3, 7] {
+                let mut got = v.clone();
+                permute_ring(&mut got, &order, window, chunks);
+                assert!(got == want, "window {window}, {chunks} ranges");
+            }
+        }
+    }
+
+    #[test]
     fn permute_local_beside_matches_work_after_the_reordering() {
         // work that reads and writes particle order[k] where it would have touched k ends
         // as the same work after the reordering, for every field set; the fields not named
