@@ -177,6 +177,50 @@ fn thread_count_does_not_change_a_single_bit_with_the_reordering_beside_the_tria
     assert!(!d.join("t1/collision_angles.csv").exists());
 }
 
+/// The kept pair events are the same on one thread (the store reordered before the trials)
+/// and on two (reordered beside them, the events' places, ids and positions filled in
+/// from the reordered store): bit for bit, and each names the particle at its place at
+/// the step's end, with the midpoint of the two centres.
+#[test]
+fn pair_events_are_the_same_with_the_reordering_beside_the_trials() {
+    let d = scratch("dsmc_events_beside");
+    let text = std::fs::read_to_string("cases/box_dsmc_bird_inelastic.toml")
+        .unwrap()
+        .replace("steps = 400", "steps = 60");
+    let path = write_case(&d, "case.toml", &text);
+    let l = 1.5e-3;
+    let events = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = simulation(&path, &d.join(format!("out{threads}")));
+            let mut all = Vec::new();
+            while !sim.done() {
+                sim.step().unwrap();
+                let p = &sim.particles;
+                for e in &sim.log().pairs {
+                    assert_eq!(p.id.get(e.i), e.id_i);
+                    assert_eq!(p.id.get(e.j), e.id_j);
+                    let mut dr = p.pos[e.j] - p.pos[e.i];
+                    let mut off = e.position - p.pos[e.i];
+                    for k in 0..3 {
+                        dr[k] -= l * (dr[k] / l).round();
+                        off[k] -= l * (off[k] / l).round();
+                    }
+                    assert!((off - 0.5 * dr).norm() < 1e-12 * l, "{e:?}");
+                    all.push((e.i, e.j, e.id_i, e.id_j, e.position, e.cos_angle.to_bits()));
+                }
+            }
+            all
+        })
+    };
+    let (one, two) = (events(1), events(2));
+    assert!(one.len() > 1000, "{} events", one.len());
+    assert!(one == two, "the events differ");
+}
+
 /// The paper's first experiment with e = 0.5, run with every method from the case files:
 /// the angle histograms (figure 3) and the dissipated energy (figure 4) after the same
 /// time. Bird's sampler reproduces the full-scale DEM (hard-sphere angle density sin 2 chi,

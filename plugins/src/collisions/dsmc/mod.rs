@@ -42,11 +42,13 @@
 //! permutation's cycles, and each field is split into as many ranges done in parallel
 //! (a ring each) as the threads and the budget allow (1e5 and 1e6 particles: one, 4e6:
 //! two; 1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held, 70.8 -> 63.6
-//! at the peak, with the 4-byte ids of `Ids`). On several threads, where no pair event
-//! is kept, the fields the trials do not touch (the positions, where the sampler ignores
-//! the separation, the ids, ...) are reordered while the trials run on the store as it
-//! was sorted, through the sorted indices, and the velocities after them
-//! (`Particles::permute_local_beside`; the same bits as reordering first, on one thread).
+//! at the peak, with the 4-byte ids of `Ids`). On several threads, the fields the trials
+//! do not touch (the positions, where the sampler ignores the separation, the ids, ...)
+//! are reordered while the trials run on the store as it was sorted, through the sorted
+//! indices, and the velocities after them (`Particles::permute_local_beside`; kept pair
+//! events get their places, ids and positions from the reordered store afterwards: the
+//! same bits as reordering first, on one thread; 1e5 particles on two threads, a
+//! reordering step 41 -> 23 ns a particle).
 //! Between reorderings,
 //! the particles that moved in from other cells lie elsewhere in memory: while a cell's
 //! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
@@ -418,10 +420,9 @@ impl Dsmc {
                         );
                     }
                     self.permute_bytes = bytes;
-                    // on several threads, and with no pair event to keep (whose indices
-                    // are places in the store), the fields the trials do not touch are
+                    // on several threads, the fields the trials do not touch are
                     // reordered while they run, on the store as it was sorted
-                    if threads > 1 && !keep {
+                    if threads > 1 {
                         Plan::Beside(chunks, window)
                     } else {
                         p.permute_local(&self.order, window, chunks);
@@ -461,8 +462,11 @@ impl Dsmc {
         };
         let sampler = self.sampler.as_ref();
         // positions are read only by a sampler that uses the separation, or for kept
-        // pair events; species only where there are several
-        let need_pos = keep || sampler.uses_separation();
+        // pair events (beside a reordering, their places in the store, ids and positions
+        // are those of the reordered store, filled in after it); species only where there
+        // are several
+        let beside = matches!(plan, Plan::Beside(..));
+        let need_pos = (keep && !beside) || sampler.uses_separation();
         let only = if species.len() == 1 {
             species.iter().next()
         } else {
@@ -609,16 +613,23 @@ impl Dsmc {
                                 }
                             }
                             let dissipated = weight * im[0].dissipated;
-                            log.pair_with(dissipated, || PairEvent {
-                                time: t_end,
-                                i,
-                                j,
-                                id_i: ids.get(i),
-                                id_j: ids.get(j),
-                                position: pos[i] + 0.5 * dr,
-                                cos_angle: -nv.dot(&g) / gm,
-                                relative_speed: gm,
-                                dissipated,
+                            log.pair_with(dissipated, || {
+                                let first = start[c] as usize;
+                                PairEvent {
+                                    time: t_end,
+                                    i: if beside { first + a } else { i },
+                                    j: if beside { first + b } else { j },
+                                    id_i: if beside { 0 } else { ids.get(i) },
+                                    id_j: if beside { 0 } else { ids.get(j) },
+                                    position: if beside {
+                                        Vec3::zeros()
+                                    } else {
+                                        pos[i] + 0.5 * dr
+                                    },
+                                    cos_angle: -nv.dot(&g) / gm,
+                                    relative_speed: gm,
+                                    dissipated,
+                                }
                             });
                         }
                     }
@@ -626,7 +637,7 @@ impl Dsmc {
                 })
                 .collect()
         };
-        let results = match plan {
+        let mut results = match plan {
             Plan::Beside(chunks, window) => {
                 let uses = Fields {
                     pos: need_pos,
@@ -634,7 +645,7 @@ impl Dsmc {
                     omega: spin,
                     temp: false,
                     species: !single,
-                    id: keep,
+                    id: false,
                 };
                 let out = p.permute_local_beside(order, window, chunks, uses, trials);
                 identity(&mut self.order);
@@ -642,6 +653,18 @@ impl Dsmc {
             }
             Plan::Keep | Plan::Done => trials(p),
         };
+        if beside && keep {
+            // the kept events' ids and positions, from the reordered store (the same
+            // values as the trials would have read from it)
+            results.par_iter_mut().for_each(|(log, _)| {
+                for e in &mut log.pairs {
+                    let (pi, pj) = (p.pos[e.i], p.pos[e.j]);
+                    e.id_i = p.id.get(e.i);
+                    e.id_j = p.id.get(e.j);
+                    e.position = pi + 0.5 * min_image(pj - pi);
+                }
+            });
+        }
         let mut attempts = 0;
         for (log, a) in &results {
             ctx.log.merge(log);
