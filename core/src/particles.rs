@@ -77,6 +77,20 @@ pub struct Fields {
     pub id: bool,
 }
 
+impl Fields {
+    /// The fields this set does not name.
+    pub fn others(self) -> Fields {
+        Fields {
+            pos: !self.pos,
+            vel: !self.vel,
+            omega: !self.omega,
+            temp: !self.temp,
+            species: !self.species,
+            id: !self.id,
+        }
+    }
+}
+
 impl Particles {
     /// An empty store with weight `weight`; `rotation` and `temperature` say which optional
     /// fields exist.
@@ -335,41 +349,10 @@ impl Particles {
         uses: Fields,
         work: impl FnOnce(&mut Particles) -> R + Send,
     ) -> R {
-        use std::mem::take;
         assert_eq!(order.len(), self.len());
-        let mut apart = Particles {
-            pos: if uses.pos {
-                Vec::new()
-            } else {
-                take(&mut self.pos)
-            },
-            vel: if uses.vel {
-                Vec::new()
-            } else {
-                take(&mut self.vel)
-            },
-            omega: if uses.omega {
-                Vec::new()
-            } else {
-                take(&mut self.omega)
-            },
-            temp: if uses.temp {
-                Vec::new()
-            } else {
-                take(&mut self.temp)
-            },
-            species: if uses.species {
-                Vec::new()
-            } else {
-                take(&mut self.species)
-            },
-            id: if uses.id {
-                Ids::default()
-            } else {
-                take(&mut self.id)
-            },
-            ..Particles::default()
-        };
+        // the fields `work` does not use, taken out of the store
+        let mut apart = Particles::default();
+        self.swap_fields(&mut apart, uses.others());
         let (reads, out) = rayon::join(
             || {
                 let reads = RingReads::new(order, window, chunks);
@@ -378,32 +361,33 @@ impl Particles {
             },
             || work(self),
         );
-        let give = |mine: &mut Vec<_>, theirs: &mut Vec<_>, used: bool| {
-            if used {
-                permute_ring_with(mine, order, &reads);
-            } else {
-                *mine = take(theirs);
-            }
-        };
-        give(&mut self.pos, &mut apart.pos, uses.pos);
-        give(&mut self.vel, &mut apart.vel, uses.vel);
-        give(&mut self.omega, &mut apart.omega, uses.omega);
-        if uses.temp {
-            permute_ring_with(&mut self.temp, order, &reads);
-        } else {
-            self.temp = take(&mut apart.temp);
-        }
-        if uses.species {
-            permute_uniform(&mut self.species, order, &reads);
-        } else {
-            self.species = take(&mut apart.species);
-        }
-        if uses.id {
-            on_ids!(&mut self.id, v => permute_ring_with(v, order, &reads));
-        } else {
-            self.id = take(&mut apart.id);
-        }
+        // the fields `work` used (the others are empty here), then the others back
+        self.permute_fields_with(order, &reads);
+        self.swap_fields(&mut apart, uses.others());
         out
+    }
+
+    /// Exchanges the fields `which` names with those of `other`.
+    fn swap_fields(&mut self, other: &mut Particles, which: Fields) {
+        use std::mem::swap;
+        if which.pos {
+            swap(&mut self.pos, &mut other.pos);
+        }
+        if which.vel {
+            swap(&mut self.vel, &mut other.vel);
+        }
+        if which.omega {
+            swap(&mut self.omega, &mut other.omega);
+        }
+        if which.temp {
+            swap(&mut self.temp, &mut other.temp);
+        }
+        if which.species {
+            swap(&mut self.species, &mut other.species);
+        }
+        if which.id {
+            swap(&mut self.id, &mut other.id);
+        }
     }
 
     /// Every field of the store, present or not, reordered with `reads` (an empty field is

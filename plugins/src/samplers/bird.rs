@@ -66,16 +66,22 @@ fn disc_point(rng: &mut Stream) -> (f64, f64, f64) {
 /// An orthonormal pair (j'', k'') normal to the unit vector `a`.
 #[inline]
 pub fn normal_pair(a: &Vec3) -> (Vec3, Vec3) {
-    // the axis least aligned with a, for a well-conditioned cross product
-    let e = if a.x.abs() < 0.57 {
+    let j = a.cross(&least_aligned_axis(a)).normalize();
+    (j, a.cross(&j))
+}
+
+/// The first of x and y whose component along the unit vector `a` is below 0.57, else z,
+/// whose component is then at most sqrt(1 - 2 x 0.57^2) = 0.59: an axis at least 53
+/// degrees from `a`, for a well-conditioned cross product.
+#[inline]
+fn least_aligned_axis(a: &Vec3) -> Vec3 {
+    if a.x.abs() < 0.57 {
         Vec3::x()
     } else if a.y.abs() < 0.57 {
         Vec3::y()
     } else {
         Vec3::z()
-    };
-    let j = a.cross(&e).normalize();
-    (j, a.cross(&j))
+    }
 }
 
 impl NormalSampler for Bird {
@@ -91,14 +97,7 @@ impl NormalSampler for Bird {
             // point (x, y) / r: the tangential part sin chi (x j'' + y k'') / r with one
             // square root and one division, not three of each (a chain of them that each
             // accepted pair waited on)
-            let e = if axis.x.abs() < 0.57 {
-                Vec3::x()
-            } else if axis.y.abs() < 0.57 {
-                Vec3::y()
-            } else {
-                Vec3::z()
-            };
-            let t = axis.cross(&e);
+            let t = axis.cross(&least_aligned_axis(&axis));
             let w = axis.cross(&t);
             let beta: f64 = rng.random();
             let c = beta.sqrt();
