@@ -275,3 +275,129 @@ fn the_tc_model_resolves_inelastic_collapse_and_keeps_momentum() {
     assert!(sim.counts.pair_collisions >= 3);
     assert!(sim.counts.pair_collisions < 100);
 }
+
+/// A closed box of reflecting faces, 1 mm a side, with `fill` particles of 10 um.
+fn reflecting_box(dt: f64, steps: u64, fill: &str, collisions: &str) -> String {
+    format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+
+[domain]
+type = "box"
+min = [0.0, 0.0, 0.0]
+max = ["1 mm", "1 mm", "1 mm"]
+faces = {{ x = "reflect", y = "reflect", z = "reflect" }}
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = "10 um"
+fill = {fill}
+
+[collisions]
+{collisions}
+
+[output]
+every = {steps}
+"#
+    )
+}
+
+/// Was wrong: the DEM took reflecting faces only at the step end (mirroring the end
+/// position), so a particle reflected mid-step flew on outside the box for the rest of the
+/// step and missed the partner its reflected path meets. A at x = 50 um flies at -10 m/s
+/// to the face x = 0 (t = 5 us), comes back and touches B, at rest at x = 150 um, when
+/// its centre is at 140 um (t = 19 us): head-on and elastic, A stops there and B leaves
+/// at 10 m/s, at x = 210 um when the 25 us step ends.
+#[test]
+fn a_particle_reflected_at_a_face_mid_step_meets_its_partner_in_the_same_step() {
+    let phi = 2.0 * std::f64::consts::PI * 1e-15 / 6.0 / 1e-9;
+    let text = reflecting_box(
+        25e-6,
+        1,
+        &format!("{{ volume_fraction = {phi:e}, speed = 1.0 }}"),
+        "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
+    );
+    let dir = scratch("dem_reflect_pair");
+    let path = write_case(&dir, "case.toml", &text);
+    let mut sim = simulation(&path, &dir.join("out"));
+    assert_eq!(sim.particles.len(), 2);
+    let y = 500e-6;
+    sim.particles.pos[0] = Vec3::new(50e-6, y, y);
+    sim.particles.vel[0] = Vec3::new(-10.0, 0.0, 0.0);
+    sim.particles.pos[1] = Vec3::new(150e-6, y, y);
+    sim.particles.vel[1] = Vec3::zeros();
+    let (a, b) = (sim.particles.id.get(0), sim.particles.id.get(1));
+    sim.step().unwrap();
+    let pairs = &sim.log().pairs;
+    assert_eq!(pairs.len(), 1, "{pairs:?}");
+    assert!(
+        (pairs[0].time - 19e-6).abs() < 1e-12 * 19e-6,
+        "{}",
+        pairs[0].time
+    );
+    let at = |id: u64| (0..2).find(|&i| sim.particles.id.get(i) == id).unwrap();
+    let (ia, ib) = (at(a), at(b));
+    let close = |x: Vec3, y: Vec3, s: f64| (x - y).norm() <= 1e-12 * s;
+    assert!(
+        close(sim.particles.vel[ia], Vec3::zeros(), 10.0),
+        "{:?}",
+        sim.particles.vel[ia]
+    );
+    assert!(close(
+        sim.particles.vel[ib],
+        Vec3::new(10.0, 0.0, 0.0),
+        10.0
+    ));
+    assert!(close(sim.particles.pos[ia], Vec3::new(140e-6, y, y), 1e-3));
+    assert!(close(sim.particles.pos[ib], Vec3::new(210e-6, y, y), 1e-3));
+}
+
+/// A dense elastic gas in a closed box of 0.2 mm, a diameter of travel a step, 40 steps
+/// (each particle crosses the box about once, some several times near its faces), on
+/// straight paths and on curved ones (a gas with drag): after every step every centre is
+/// inside the box and no pair overlaps by more than 1e-9 of the diameter; without gas the
+/// kinetic energy stays to 1e-12.
+#[test]
+fn an_elastic_gas_in_a_reflecting_box_keeps_its_energy_and_stays_inside() {
+    for gas in [false, true] {
+        let mut text = reflecting_box(
+            1e-7,
+            40,
+            "{ volume_fraction = 0.15, speed = 100.0 }",
+            "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
+        )
+        .replace("\"1 mm\"", "\"0.2 mm\"");
+        if gas {
+            text.push_str(
+                "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\nvelocity = [30.0, -10.0, 5.0]\nviscosity = 1e-2\n",
+            );
+        }
+        let dir = scratch(&format!("dem_reflect_gas_{gas}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        let species = sim.scene.species.clone();
+        let e0 = sim.particles.totals(&species).kinetic_energy;
+        let (l, d) = (2e-4, 1e-5);
+        while !sim.done() {
+            sim.step().unwrap();
+            for x in &sim.particles.pos {
+                assert!(x.iter().all(|&c| (0.0..=l).contains(&c)), "{x:?} outside");
+            }
+            // no wrapping in a closed box: the plain distance
+            let p = &sim.particles.pos;
+            for i in 0..p.len() {
+                for j in 0..i {
+                    let w = (d - (p[i] - p[j]).norm()) / d;
+                    assert!(w <= 1e-9, "overlap {w} after step {} (gas {gas})", sim.step);
+                }
+            }
+        }
+        assert!(sim.counts.pair_collisions > 5 * sim.particles.len() as u64);
+        if !gas {
+            let e1 = sim.particles.totals(&species).kinetic_energy;
+            assert!((e1 - e0).abs() <= 1e-12 * e0, "{e0} -> {e1}");
+        }
+    }
+}

@@ -129,7 +129,8 @@ dusty_core::register_plugin!(
 ///
 /// At the end of a step a particle whose centre is outside the box is wrapped (periodic),
 /// mirrored with its normal velocity reversed (reflect), or removed (outflow, inflow).
-/// Reflection mirrors the end position, which is exact for straight paths.
+/// Reflection mirrors the end position, which is exact for straight paths; the DEM reflects
+/// a particle at the face itself, mid-step, and leaves none outside for this.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoxDomain {
     bounds: Aabb,

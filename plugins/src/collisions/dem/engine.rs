@@ -40,6 +40,12 @@
 //! these took the event phase from 0.91 to 0.65 s a step, the cost per collision from
 //! 1.53 to 1.30-1.45 times that at 1e4.
 //!
+//! Walls are events of the same queue: hits on the obstacle, and the crossings of the
+//! domain's reflecting faces by particle centres ([`first_exit`]), where the particle is
+//! reflected at the face mid-step (the domain's own reflection, of the end position at the
+//! step end, would let it fly on outside the box for the rest of the step and miss the
+//! partners its reflected path meets).
+//!
 //! Inelastic collapse cannot hang a run: the TC model (Luding and McNamara 1998) makes a
 //! collision elastic when either particle collided less than `tc` ago, and more than
 //! `max_events` collisions per particle in a step end the run with an error naming the
@@ -55,7 +61,7 @@ use dusty_core::particles::{
     BatchMut, ParticleState, Particles, RingReads, local_window, permute_ring_bytes,
     permute_ring_with,
 };
-use dusty_core::plugin::{CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
+use dusty_core::plugin::{Boundary, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
 use dusty_core::work::Work;
 use std::cmp::Ordering;
@@ -75,6 +81,10 @@ pub struct DemParams {
 
 /// The partner index of a wall event.
 const WALL: u32 = u32::MAX;
+
+/// The first partner index of a face event: `j = FACE + 2 k + (1 at the upper face)`,
+/// a reflecting face of the domain on axis k.
+const FACE: u32 = u32::MAX - 7;
 
 /// A predicted contact (with a particle `j`, or with the obstacle when `j` is [`WALL`]).
 #[derive(Clone, Copy, Debug)]
@@ -345,6 +355,9 @@ pub struct Dem {
     last: Vec<f64>,
     // grids
     origin: Vec3,
+    // the domain's reflecting faces (per axis, lower and upper) and its upper corner
+    reflect: [[bool; 2]; 3],
+    top: Vec3,
     grid: Grid,
     cell_start: Vec<u32>,
     big_grid: Grid,
@@ -415,6 +428,8 @@ impl Dem {
             big_home: Vec::new(),
             last: Vec::new(),
             origin: Vec3::zeros(),
+            reflect: [[false; 2]; 3],
+            top: Vec3::zeros(),
             grid: Grid::default(),
             cell_start: Vec::new(),
             big_grid: Grid::default(),
@@ -499,6 +514,10 @@ impl Dem {
             periodic: periods.map(|x| x.is_some()),
         };
         self.origin = bounds.min;
+        self.top = bounds.max;
+        self.reflect = std::array::from_fn(|k| {
+            [false, true].map(|upper| ctx.domain.boundary(k, upper) == Boundary::Reflect)
+        });
 
         // 1. boxes of the paths and the cell size
         let scale = self.params.factor.sqrt();
@@ -640,9 +659,12 @@ impl Dem {
         for i in 0..n {
             tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
         }
-        if ctx.obstacle.is_some() {
+        // particles can hit something other than each other: the obstacle or a reflecting
+        // face of the domain
+        let bounded = ctx.obstacle.is_some() || self.reflect.iter().flatten().any(|&r| r);
+        if bounded {
             for i in 0..n {
-                self.predict_wall(ctx, p, paths, i, 0.0);
+                self.predict_bounds(ctx, p, paths, i, 0.0);
             }
         }
 
@@ -655,7 +677,7 @@ impl Dem {
         while let Some(ev) = self.queue.pop() {
             popped += 1;
             let i = ev.i as usize;
-            let wall = ev.j == WALL;
+            let wall = ev.j >= FACE;
             if self.count[i] != ev.ci || (!wall && self.count[ev.j as usize] != ev.cj) {
                 continue;
             }
@@ -665,7 +687,7 @@ impl Dem {
             // is a separate miss in a large store
             if let Some(next) = self.queue.peek_current() {
                 self.prefetch_particle(p, paths, next.i as usize);
-                if next.j != WALL {
+                if next.j < FACE {
                     self.prefetch_particle(p, paths, next.j as usize);
                 }
             }
@@ -675,18 +697,23 @@ impl Dem {
                 return Err(self.collapse_error(ctx, p, cap));
             }
             if wall {
-                self.hit_wall(ctx, p, paths, i, ev.t);
+                if ev.j == WALL {
+                    self.hit_wall(ctx, p, paths, i, ev.t);
+                } else {
+                    let code = (ev.j - FACE) as usize;
+                    self.hit_face(ctx, p, paths, i, ev.t, code / 2, code % 2 == 1);
+                }
                 tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
-                self.predict_wall(ctx, p, paths, i, ev.t);
+                self.predict_bounds(ctx, p, paths, i, ev.t);
                 continue;
             }
             let j = ev.j as usize;
             self.collide(ctx, p, paths, &geom, i, j, ev.t);
             tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
             tests += self.predict(p, paths, &geom, j, ev.t, Partners::AllBut(i));
-            if ctx.obstacle.is_some() {
-                self.predict_wall(ctx, p, paths, i, ev.t);
-                self.predict_wall(ctx, p, paths, j, ev.t);
+            if bounded {
+                self.predict_bounds(ctx, p, paths, i, ev.t);
+                self.predict_bounds(ctx, p, paths, j, ev.t);
             }
         }
         Work::add(&ctx.env.work.pair_tests, tests);
@@ -953,6 +980,83 @@ impl Dem {
         // an approach slower than 1e-10 of the speeds cannot be resolved by a collision
         let v_eps = 1e-10 * (vi.abs().max() + vj.abs().max());
         contact_time(a0, a1, a2, d, g.dt - t, v_eps).map(|s| t + s)
+    }
+
+    /// Queues the first hits of particle `i` after step time `t` on the obstacle and on
+    /// the reflecting faces of the domain.
+    fn predict_bounds(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+    ) {
+        self.predict_wall(ctx, p, paths, i, t);
+        self.predict_faces(ctx, paths, i, t);
+    }
+
+    /// Queues the first crossing, after step time `t`, of a reflecting face by the centre
+    /// of particle `i` moving outwards (where the domain reflects a particle: its centre
+    /// mirrored in the face at the step end, its normal velocity reversed). Solved on the
+    /// path's component normal to the face, x(s) = r0 + r1 s + r2 s^2, by the stable
+    /// quadratic roots; a centre on or past the face moving outwards hits it at once.
+    fn predict_faces(&mut self, ctx: &StepCtx<'_>, paths: &StepPaths, i: usize, t: f64) {
+        let b = self.bx[i];
+        let seg = &paths.segments[i];
+        let u = t - self.t0[i];
+        let end = ctx.dt - self.t0[i];
+        for k in 0..3 {
+            for (upper, face, reaches) in [
+                (
+                    false,
+                    self.origin[k],
+                    b.lo[k] as f64 + self.origin[k] <= self.origin[k],
+                ),
+                (
+                    true,
+                    self.top[k],
+                    b.hi[k] as f64 + self.origin[k] >= self.top[k],
+                ),
+            ] {
+                if !self.reflect[k][upper as usize] || !reaches {
+                    continue;
+                }
+                // g(s) > 0 inside: the distance of the centre from the face
+                let sg = if upper { -1.0 } else { 1.0 };
+                let (c, b1, a) = (sg * (seg.r0[k] - face), sg * seg.r1[k], sg * seg.r2[k]);
+                if let Some(s) = first_exit(a, b1, c, u, end) {
+                    Work::add(&ctx.env.work.wall_queries, 1);
+                    self.queue.push(Event {
+                        t: self.t0[i] + s,
+                        i: i as u32,
+                        j: FACE + 2 * k as u32 + upper as u32,
+                        ci: self.count[i],
+                        cj: 0,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Reflects particle `i` at a face of axis `k` at step time `t`: its centre on the
+    /// face, the normal component of its velocity reversed (specular, as the domain
+    /// does), and its new path.
+    #[allow(clippy::too_many_arguments)]
+    fn hit_face(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        i: usize,
+        t: f64,
+        k: usize,
+        upper: bool,
+    ) {
+        let (mut x, mut v, w, temp) = self.state_at(ctx, p, paths, i, t);
+        x[k] = if upper { self.top[k] } else { self.origin[k] };
+        v[k] = -v[k];
+        self.restart(ctx, p, paths, i, t, x, v, w, temp);
     }
 
     /// Queues the first hit of particle `i` on the obstacle after step time `t` (with its
@@ -1250,6 +1354,32 @@ impl Dem {
     }
 }
 
+/// The first s in [u, end] where g(s) = a s^2 + b s + c (the distance from a face, > 0
+/// inside) falls through zero, or u itself where g(u) <= 0 and g is falling there (a
+/// centre on or past the face moving outwards; one just reflected there moves inwards,
+/// and only a path curving back out meets the face again). The roots by the stable form
+/// q = -(b + sign(b) sqrt(b^2 - 4 a c)) / 2, s = q / a and c / q.
+fn first_exit(a: f64, b: f64, c: f64, u: f64, end: f64) -> Option<f64> {
+    let g = |s: f64| (a * s + b) * s + c;
+    let slope = |s: f64| 2.0 * a * s + b;
+    if g(u) <= 0.0 && slope(u) < 0.0 {
+        return Some(u);
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let roots = [
+        if a != 0.0 { q / a } else { f64::NAN },
+        if q != 0.0 { c / q } else { f64::NAN },
+    ];
+    roots
+        .into_iter()
+        .filter(|&s| s > u && s <= end && slope(s) < 0.0)
+        .min_by(f64::total_cmp)
+}
+
 /// Whether boxes `bi` and `bj` overlap, in the periodic image of `bj` nearest to `bi`;
 /// that image (in periods per axis) if they do.
 #[inline(always)]
@@ -1317,6 +1447,30 @@ fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunE
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_face_is_met_where_the_distance_to_it_falls_through_zero() {
+        // straight: 1 from the face at 2 towards it
+        assert_eq!(first_exit(0.0, -2.0, 1.0, 0.0, 1.0), Some(0.5));
+        // too far for the step, or moving away
+        assert_eq!(first_exit(0.0, -2.0, 1.0, 0.0, 0.4), None);
+        assert_eq!(first_exit(0.0, 2.0, 1.0, 0.0, 10.0), None);
+        // on the face: outwards now, inwards never (a particle just reflected)
+        assert_eq!(first_exit(0.0, -1.0, 0.0, 0.25, 1.0), Some(0.25));
+        assert_eq!(first_exit(0.0, 1.0, 0.0, 0.0, 1.0), None);
+        // just reflected and curving back: g = s - s^2 meets the face again at s = 1
+        assert_eq!(first_exit(-1.0, 1.0, 0.0, 0.0, 2.0), Some(1.0));
+        // a path grazing the face, g = (s - 1)^2, does not cross it
+        assert_eq!(first_exit(1.0, -2.0, 1.0, 0.0, 2.0), None);
+        // the first of two crossings, g = (s - 1)(s - 3) from inside: at 1 (out), 3 is in
+        assert_eq!(first_exit(1.0, -4.0, 3.0, 0.0, 5.0), Some(1.0));
+        // past the face and moving out at the window's start: at once
+        assert_eq!(first_exit(0.0, -1.0, -1e-18, 0.5, 1.0), Some(0.5));
+        // the stable roots: 1e-3 from the face at 1 m/s with a large acceleration towards
+        // it, s = 1e-3 to first order, where q / a would cancel
+        let s = first_exit(-1e6, -1.0, 1e-3, 0.0, 1.0).unwrap();
+        assert!((-1e6 * s * s - s + 1e-3).abs() < 1e-18, "{s}");
+    }
 
     proptest! {
         /// The f32 box holds the f64 box it was made from, whatever the magnitude and
