@@ -276,31 +276,19 @@ fn the_tc_model_resolves_inelastic_collapse_and_keeps_momentum() {
     assert!(sim.counts.pair_collisions < 100);
 }
 
-/// A closed box of reflecting faces, 1 mm a side, with `fill` particles of 10 um.
-fn reflecting_box(dt: f64, steps: u64, fill: &str, collisions: &str) -> String {
-    format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-
-[domain]
-type = "box"
-min = [0.0, 0.0, 0.0]
-max = ["1 mm", "1 mm", "1 mm"]
-faces = {{ x = "reflect", y = "reflect", z = "reflect" }}
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = "10 um"
-fill = {fill}
-
-[collisions]
-{collisions}
-
-[output]
-every = {steps}
-"#
+/// [`case`] in a closed box of reflecting faces, `size` a side, particles of 10 um colliding
+/// elastically, `extra` tables appended.
+fn reflecting_box(size: f64, phi: f64, speed: f64, dt: f64, steps: u64, extra: &str) -> String {
+    let elastic = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
+    let text = case(size, 1e-5, phi, speed, dt, steps, elastic, extra);
+    let periodic = format!("type = \"periodic_box\"\nsize = [{size:e}, {size:e}, {size:e}]");
+    assert!(text.contains(&periodic));
+    text.replace(
+        &periodic,
+        &format!(
+            "type = \"box\"\nmin = [0.0, 0.0, 0.0]\nmax = [{size:e}, {size:e}, {size:e}]\n\
+             faces = {{ x = \"reflect\", y = \"reflect\", z = \"reflect\" }}"
+        ),
     )
 }
 
@@ -313,12 +301,7 @@ every = {steps}
 #[test]
 fn a_particle_reflected_at_a_face_mid_step_meets_its_partner_in_the_same_step() {
     let phi = 2.0 * std::f64::consts::PI * 1e-15 / 6.0 / 1e-9;
-    let text = reflecting_box(
-        25e-6,
-        1,
-        &format!("{{ volume_fraction = {phi:e}, speed = 1.0 }}"),
-        "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
-    );
+    let text = reflecting_box(1e-3, phi, 1.0, 25e-6, 1, "");
     let dir = scratch("dem_reflect_pair");
     let path = write_case(&dir, "case.toml", &text);
     let mut sim = simulation(&path, &dir.join("out"));
@@ -362,18 +345,12 @@ fn a_particle_reflected_at_a_face_mid_step_meets_its_partner_in_the_same_step() 
 #[test]
 fn an_elastic_gas_in_a_reflecting_box_keeps_its_energy_and_stays_inside() {
     for gas in [false, true] {
-        let mut text = reflecting_box(
-            1e-7,
-            40,
-            "{ volume_fraction = 0.15, speed = 100.0 }",
-            "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
-        )
-        .replace("\"1 mm\"", "\"0.2 mm\"");
-        if gas {
-            text.push_str(
-                "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\nvelocity = [30.0, -10.0, 5.0]\nviscosity = 1e-2\n",
-            );
-        }
+        let gas_table = if gas {
+            "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\nvelocity = [30.0, -10.0, 5.0]\nviscosity = 1e-2\n"
+        } else {
+            ""
+        };
+        let text = reflecting_box(2e-4, 0.15, 100.0, 1e-7, 40, gas_table);
         let dir = scratch(&format!("dem_reflect_gas_{gas}"));
         let path = write_case(&dir, "case.toml", &text);
         let mut sim = simulation(&path, &dir.join("out"));
