@@ -86,7 +86,8 @@ const WALL: u32 = u32::MAX;
 /// a reflecting face of the domain on axis k.
 const FACE: u32 = u32::MAX - 7;
 
-/// A predicted contact (with a particle `j`, or with the obstacle when `j` is [`WALL`]).
+/// A predicted contact: with a particle `j`, with the obstacle when `j` is [`WALL`], or
+/// with a reflecting face of the domain when `j` is [`FACE`] or after.
 #[derive(Clone, Copy, Debug)]
 struct Event {
     t: f64,
@@ -677,8 +678,9 @@ impl Dem {
         while let Some(ev) = self.queue.pop() {
             popped += 1;
             let i = ev.i as usize;
-            let wall = ev.j >= FACE;
-            if self.count[i] != ev.ci || (!wall && self.count[ev.j as usize] != ev.cj) {
+            // a hit on the obstacle or a face
+            let bound = ev.j >= FACE;
+            if self.count[i] != ev.ci || (!bound && self.count[ev.j as usize] != ev.cj) {
                 continue;
             }
             events += 1;
@@ -696,7 +698,7 @@ impl Dem {
                 Work::add(&ctx.env.work.events, popped);
                 return Err(self.collapse_error(ctx, p, cap));
             }
-            if wall {
+            if bound {
                 if ev.j == WALL {
                     self.hit_wall(ctx, p, paths, i, ev.t);
                 } else {
@@ -1007,26 +1009,23 @@ impl Dem {
         let u = t - self.t0[i];
         let end = ctx.dt - self.t0[i];
         for k in 0..3 {
+            // (box coordinates are from the domain's lower corner)
             for (upper, face, reaches) in [
-                (
-                    false,
-                    self.origin[k],
-                    b.lo[k] as f64 + self.origin[k] <= self.origin[k],
-                ),
+                (false, self.origin[k], b.lo[k] <= 0.0),
                 (
                     true,
                     self.top[k],
-                    b.hi[k] as f64 + self.origin[k] >= self.top[k],
+                    b.hi[k] as f64 >= self.top[k] - self.origin[k],
                 ),
             ] {
                 if !self.reflect[k][upper as usize] || !reaches {
                     continue;
                 }
+                Work::add(&ctx.env.work.wall_queries, 1);
                 // g(s) > 0 inside: the distance of the centre from the face
                 let sg = if upper { -1.0 } else { 1.0 };
                 let (c, b1, a) = (sg * (seg.r0[k] - face), sg * seg.r1[k], sg * seg.r2[k]);
                 if let Some(s) = first_exit(a, b1, c, u, end) {
-                    Work::add(&ctx.env.work.wall_queries, 1);
                     self.queue.push(Event {
                         t: self.t0[i] + s,
                         i: i as u32,
