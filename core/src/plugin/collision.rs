@@ -2,6 +2,7 @@
 
 use crate::build::{BuildCtx, ParamError};
 use crate::math::Vec3;
+use crate::species::Species;
 use std::fmt;
 
 /// One impact of sphere 1 on sphere 2 (physics.md section 6), filled in by the detector and
@@ -35,6 +36,32 @@ pub struct Impact {
 }
 
 impl Impact {
+    /// The impact of two particles of species `s1` and `s2` (their masses and radii), with
+    /// normal `n` from 1 to 2, velocities (m/s) and angular velocities (rad/s), nothing
+    /// dissipated yet.
+    #[inline]
+    pub fn pair(
+        n: Vec3,
+        (v1, w1): (Vec3, Vec3),
+        (v2, w2): (Vec3, Vec3),
+        (s1, s2): (&Species, &Species),
+        force_elastic: bool,
+    ) -> Self {
+        Self {
+            n,
+            v1,
+            v2,
+            w1,
+            w2,
+            m1: s1.mass,
+            m2: s2.mass,
+            a1: s1.radius,
+            a2: s2.radius,
+            force_elastic,
+            dissipated: 0.0,
+        }
+    }
+
     /// The mass fractions (m2/M, m1/M), M = m1 + m2; (1, 0) for a wall.
     #[inline]
     pub fn mass_fractions(&self) -> (f64, f64) {

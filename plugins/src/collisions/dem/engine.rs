@@ -1203,19 +1203,7 @@ impl Dem {
         let now = ctx.time + t;
         let elastic = self.params.tc > 0.0
             && (now - self.last[i] < self.params.tc || now - self.last[j] < self.params.tc);
-        let mut im = [Impact {
-            n,
-            v1: vi,
-            v2: vj,
-            w1: wi,
-            w2: wj,
-            m1: si.mass,
-            m2: sj.mass,
-            a1: si.radius,
-            a2: sj.radius,
-            force_elastic: elastic,
-            dissipated: 0.0,
-        }];
+        let mut im = [Impact::pair(n, (vi, wi), (vj, wj), (si, sj), elastic)];
         self.model.collide(&mut im);
         let im = im[0];
         let g_rel = vi - vj;

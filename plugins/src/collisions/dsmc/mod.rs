@@ -590,19 +590,7 @@ impl Dsmc {
                             } else {
                                 (Vec3::zeros(), Vec3::zeros())
                             };
-                            let mut im = [Impact {
-                                n: nv,
-                                v1: vi,
-                                v2: vj,
-                                w1: wi,
-                                w2: wj,
-                                m1: si.mass,
-                                m2: sj.mass,
-                                a1: si.radius,
-                                a2: sj.radius,
-                                force_elastic: false,
-                                dissipated: 0.0,
-                            }];
+                            let mut im = [Impact::pair(nv, (vi, wi), (vj, wj), (si, sj), false)];
                             model.collide(&mut im);
                             unsafe {
                                 *vel.get(i) = im[0].v1;
