@@ -130,14 +130,6 @@ fn round(x: f64) -> f64 {
     floor(x + 0.5)
 }
 
-/// The nearest integer to x in f32 (|x| < 2^23).
-#[inline(always)]
-fn round32(x: f32) -> f32 {
-    let y = x + 0.5;
-    let t = y as i32 as f32;
-    if t > y { t - 1.0 } else { t }
-}
-
 /// A path's bounding box in `f32`, relative to the grid origin, rounded outwards.
 #[derive(Clone, Copy, Debug, Default)]
 struct Box32 {
@@ -882,22 +874,31 @@ impl Dem {
             // paths or flags; the paths of those left are asked of the cache while the
             // other boxes are tested, and solved after
             let mut cand = std::mem::take(&mut self.cand);
-            cand.clear();
+            // every box of the runs tested without a branch on the outcome (which axis
+            // parts a pair is random, and a branch on it was mispredicted about once a
+            // test): the candidate is written at the end of the list, which grows by
+            // one where the boxes overlap
+            let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
+            if cand.len() < total {
+                cand.resize(total, (0, [0.0; 3]));
+            }
+            let mut found_boxes = 0usize;
             for &(a, b) in &runs {
                 for j in a as usize..b as usize {
-                    if j == skip || j == i {
-                        continue;
-                    }
-                    tests += 1;
-                    let Some(image) = overlap(g, &bi, &self.bx[j]) else {
-                        continue;
-                    };
-                    let seg = paths.segments[j..].as_ptr();
-                    prefetch(seg);
-                    prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
-                    prefetch(self.t0[j..].as_ptr());
-                    cand.push((j as u32, image));
+                    let other = j != skip && j != i;
+                    tests += other as usize;
+                    let (hit, image) = overlap(g, &bi, &self.bx[j]);
+                    cand[found_boxes] = (j as u32, image);
+                    found_boxes += (hit && other) as usize;
                 }
+            }
+            cand.truncate(found_boxes);
+            for &(j, _) in &cand {
+                let j = j as usize;
+                let seg = paths.segments[j..].as_ptr();
+                prefetch(seg);
+                prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
+                prefetch(self.t0[j..].as_ptr());
             }
             for &(j, image) in &cand {
                 let j = j as usize;
@@ -931,9 +932,10 @@ impl Dem {
                                 continue;
                             }
                             tests += 1;
-                            let Some(image) = overlap(g, &bi, &self.bx[j]) else {
+                            let (hit, image) = overlap(g, &bi, &self.bx[j]);
+                            if !hit {
                                 continue;
-                            };
+                            }
                             if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
                                 found.push((s, j as u32));
                             }
@@ -1367,28 +1369,25 @@ fn first_exit(a: f64, b: f64, c: f64, u: f64, end: f64) -> Option<f64> {
         .min_by(f64::total_cmp)
 }
 
-/// Whether boxes `bi` and `bj` overlap, in the periodic image of `bj` nearest to `bi`;
-/// that image (in periods per axis) if they do.
+/// Whether boxes `bi` and `bj` overlap, in the periodic image of `bj` nearest to `bi`,
+/// and that image (in periods per axis), without a branch on the outcome. Box centres
+/// lie within a period of each other (particles lie in the domain and boxes are shorter
+/// than half a period), so one image step suffices.
 #[inline(always)]
-fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> Option<[f32; 3]> {
+fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
     let mut image = [0.0f32; 3];
+    let mut hit = true;
     for (k, im) in image.iter_mut().enumerate() {
         let mut d = (bj.lo[k] + bj.hi[k]) - (bi.lo[k] + bi.hi[k]); // twice the distance
         if g.periodic[k] {
-            // box centres lie within a period of the box, so one image step suffices
-            // (the rounding covers the rest)
             let l2 = 2.0 * g.period[k] as f32;
-            if d > 0.5 * l2 || d < -0.5 * l2 {
-                let m = round32(d / l2);
-                *im = m;
-                d -= m * l2;
-            }
+            let m = (d > 0.5 * l2) as i32 as f32 - (d < -0.5 * l2) as i32 as f32;
+            *im = m;
+            d -= m * l2;
         }
-        if d.abs() > (bi.hi[k] - bi.lo[k]) + (bj.hi[k] - bj.lo[k]) {
-            return None;
-        }
+        hit &= d.abs() <= (bi.hi[k] - bi.lo[k]) + (bj.hi[k] - bj.lo[k]);
     }
-    Some(image)
+    (hit, image)
 }
 
 /// The bounding box of `seg` over s in [0, span], grown by `r` (m).
@@ -1457,6 +1456,72 @@ mod tests {
         // it, s = 1e-3 to first order, where q / a would cancel
         let s = first_exit(-1e6, -1.0, 1e-3, 0.0, 1.0).unwrap();
         assert!((-1e6 * s * s - s + 1e-3).abs() < 1e-18, "{s}");
+    }
+
+    /// The branch-free box test against the images written out: two boxes (shorter than
+    /// half a period, centres in the domain) overlap where, on every axis, the interval
+    /// of `bj` shifted by one of -1, 0, +1 periods (on a periodic axis; 0 on another)
+    /// meets that of `bi`, and the image returned is that shift.
+    #[test]
+    fn boxes_overlap_where_an_image_of_one_meets_the_other() {
+        let g = StepGeom {
+            dt: 1.0,
+            period: [1.0, 0.0, 2.0],
+            periodic: [true, false, true],
+        };
+        let top = [1.0, 1.0, 2.0];
+        let mut rng = dusty_core::rng::stream(11, 0, dusty_core::rng::Purpose::Fill, 0);
+        use rand::RngExt;
+        let (mut hits, mut wrapped) = (0, 0);
+        for _ in 0..200_000 {
+            let make = |rng: &mut rand::rngs::Xoshiro256PlusPlus| {
+                let c = Vec3::from_fn(|k, _| rng.random_range(0.0..top[k]));
+                let e = Vec3::from_fn(|_, _| rng.random_range(0.0..0.45));
+                (c - 0.5 * e, c + 0.5 * e)
+            };
+            let (lo_i, hi_i) = make(&mut rng);
+            let (lo_j, hi_j) = make(&mut rng);
+            let mut expected = Some([0.0f32; 3]);
+            let mut near_touch = false;
+            for k in 0..3 {
+                let shifts: &[f64] = if g.periodic[k] {
+                    &[-1.0, 0.0, 1.0]
+                } else {
+                    &[0.0]
+                };
+                let mut meets = None;
+                for &m in shifts {
+                    let l = m * g.period[k];
+                    let gap = (lo_j[k] - l - hi_i[k]).max(lo_i[k] - (hi_j[k] - l));
+                    near_touch |= gap.abs() < 1e-5;
+                    if gap <= 0.0 {
+                        meets = Some(m as f32);
+                    }
+                }
+                match (meets, expected.as_mut()) {
+                    (Some(m), Some(im)) => im[k] = m,
+                    _ => expected = None,
+                }
+            }
+            if near_touch {
+                continue;
+            }
+            let (bi, bj) = (
+                Box32::new(&lo_i, &hi_i, &Vec3::zeros()),
+                Box32::new(&lo_j, &hi_j, &Vec3::zeros()),
+            );
+            let (hit, image) = overlap(&g, &bi, &bj);
+            assert_eq!(hit, expected.is_some(), "{bi:?} {bj:?}");
+            if let Some(im) = expected {
+                assert_eq!(image, im, "{bi:?} {bj:?}");
+                hits += 1;
+                wrapped += im.iter().any(|&m| m != 0.0) as usize;
+            }
+        }
+        assert!(
+            hits > 1000 && wrapped > 100,
+            "{hits} hits, {wrapped} across a face"
+        );
     }
 
     proptest! {
