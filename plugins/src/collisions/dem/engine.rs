@@ -884,6 +884,7 @@ impl Dem {
             }
             let mut found_boxes = 0usize;
             for &(a, b) in &runs {
+                let run_start = found_boxes;
                 for j in a as usize..b as usize {
                     let other = j != skip && j != i;
                     tests += other as usize;
@@ -891,15 +892,17 @@ impl Dem {
                     cand[found_boxes] = (j as u32, image);
                     found_boxes += (hit && other) as usize;
                 }
+                // the paths of the run's candidates asked of the cache while the other
+                // runs are tested
+                for &(j, _) in &cand[run_start..found_boxes] {
+                    let j = j as usize;
+                    let seg = paths.segments[j..].as_ptr();
+                    prefetch(seg);
+                    prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
+                    prefetch(self.t0[j..].as_ptr());
+                }
             }
             cand.truncate(found_boxes);
-            for &(j, _) in &cand {
-                let j = j as usize;
-                let seg = paths.segments[j..].as_ptr();
-                prefetch(seg);
-                prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
-                prefetch(self.t0[j..].as_ptr());
-            }
             for &(j, image) in &cand {
                 let j = j as usize;
                 if self.big[j] {
