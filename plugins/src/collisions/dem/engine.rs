@@ -1211,22 +1211,26 @@ impl Dem {
         let mut im = [Impact::pair(n, (vi, wi), (vj, wj), (si, sj), elastic)];
         self.model.collide(&mut im);
         let im = im[0];
-        let g_rel = vi - vj;
-        let speed = g_rel.norm();
-        ctx.log.pair(PairEvent {
-            time: now,
-            i,
-            j,
-            id_i: p.id.get(i),
-            id_j: p.id.get(j),
-            position: xi + 0.5 * d,
-            cos_angle: if speed > 0.0 {
-                n.dot(&g_rel) / speed
-            } else {
-                1.0
-            },
-            relative_speed: speed,
-            dissipated: p.weight * im.dissipated,
+        // the event is built only where a diagnostic keeps it
+        let dissipated = p.weight * im.dissipated;
+        ctx.log.pair_with(dissipated, || {
+            let g_rel = vi - vj;
+            let speed = g_rel.norm();
+            PairEvent {
+                time: now,
+                i,
+                j,
+                id_i: p.id.get(i),
+                id_j: p.id.get(j),
+                position: xi + 0.5 * d,
+                cos_angle: if speed > 0.0 {
+                    n.dot(&g_rel) / speed
+                } else {
+                    1.0
+                },
+                relative_speed: speed,
+                dissipated,
+            }
         });
         if self.params.tc > 0.0 {
             self.last[i] = now;
