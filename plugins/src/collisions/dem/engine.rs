@@ -876,8 +876,9 @@ impl Dem {
             let mut cand = std::mem::take(&mut self.cand);
             // every box of the runs tested without a branch on the outcome (which axis
             // parts a pair is random, and a branch on it was mispredicted about once a
-            // test): the candidate is written at the end of the list, which grows by
-            // one where the boxes overlap
+            // test): the candidate is written after the ones found, whose count grows by
+            // one where the boxes overlap (the list keeps its longest length, so that it
+            // is not refilled each prediction)
             let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
             if cand.len() < total {
                 cand.resize(total, (0, [0.0; 3]));
@@ -902,8 +903,7 @@ impl Dem {
                     prefetch(self.t0[j..].as_ptr());
                 }
             }
-            cand.truncate(found_boxes);
-            for &(j, image) in &cand {
+            for &(j, image) in &cand[..found_boxes] {
                 let j = j as usize;
                 if self.big[j] {
                     continue;
