@@ -7,7 +7,8 @@
 //! - Effective volume fraction up to 0.25: random sequential addition (RSA) with a cell
 //!   grid; uniform and cheap (the RSA jamming limit is 0.38).
 //! - Above (monodisperse only, up to 0.64, random close packing): a face-centred cubic
-//!   lattice with N sites drawn at random, then hard-sphere Monte Carlo sweeps that move
+//!   lattice with N sites drawn at random, then hard-sphere Monte Carlo sweeps (in the
+//!   lattice order of the sites, so that neighbours are moved one after another) that move
 //!   every particle many times its gap, which randomises the positions.
 //!
 //! Positions and velocities come from separate keyed streams (seed, step 0, `Fill`), so
@@ -109,8 +110,8 @@ pub fn fill(
                     {
                         continue;
                     }
-                    if !grid.overlaps(&placed, &p, req.contact_radius) {
-                        grid.insert(placed.len(), &p);
+                    if !grid.overlaps(&p, req.contact_radius) {
+                        grid.insert(placed.len(), &p, req.contact_radius);
                         placed.push((p, req.contact_radius));
                         ok = true;
                         break;
@@ -249,13 +250,20 @@ fn lattice_fill(
         a *= 0.98;
     };
     let mut rng = stream(seed, 0, Purpose::Fill, 1 << 40);
-    let mut sites = sites;
+    // n of the sites drawn at random (a partial Fisher-Yates shuffle of their indices),
+    // then taken in the lattice's order: the sweeps below then move neighbours one after
+    // another, and each overlap test reads cells just read (in the order of the draw, each
+    // test was cache misses in 27 random cells: 4 minutes for 1e6 particles)
+    let mut pick: Vec<u32> = (0..sites.len() as u32).collect();
     for i in 0..n {
         let j = rng.random_range(i..sites.len());
-        sites.swap(i, j);
+        pick.swap(i, j);
     }
-    for p in &sites[..n] {
-        grid.insert(placed.len(), p);
+    pick.truncate(n);
+    pick.sort_unstable();
+    for &s in &pick {
+        let p = &sites[s as usize];
+        grid.insert(placed.len(), p, r);
         placed.push((*p, r));
     }
     // Monte Carlo: 40 sweeps, moves up to a gap-sized step.
@@ -264,8 +272,8 @@ fn lattice_fill(
     let hi = lo + span;
     let mut moves = MoveStream { rng: &mut rng };
     for _ in 0..40 {
-        for i in 0..n {
-            let old = placed[i].0;
+        for (i, slot) in placed.iter_mut().enumerate() {
+            let old = slot.0;
             let mut p = old + delta * moves.offset();
             for k in 0..3 {
                 if periodic[k] {
@@ -280,12 +288,11 @@ fn lattice_fill(
                 continue;
             }
             grid.remove(i, &old);
-            placed[i].0 = p;
-            if grid.overlaps_except(placed, &p, r, i) {
-                placed[i].0 = old;
-                grid.insert(i, &old);
+            if grid.overlaps_except(&p, r, i) {
+                grid.insert(i, &old, r);
             } else {
-                grid.insert(i, &p);
+                slot.0 = p;
+                grid.insert(i, &p, r);
             }
         }
     }
@@ -302,13 +309,15 @@ impl MoveStream<'_> {
     }
 }
 
-/// A uniform grid of cells holding indices of placed particles, for overlap tests.
+/// A uniform grid of cells holding the placed particles (index, centre, radius), for
+/// overlap tests: a test reads only the cells, not the list of placed particles (whose
+/// order is random after the lattice's draw, a cache miss a neighbour at 1e6 particles).
 struct Grid {
     min: Vec3,
     size: Vec3,
     cells: [usize; 3],
     periodic: [bool; 3],
-    items: Vec<Vec<usize>>,
+    items: Vec<Vec<(usize, Vec3, f64)>>,
 }
 
 impl Grid {
@@ -340,53 +349,68 @@ impl Grid {
         (c[0] * self.cells[1] + c[1]) * self.cells[2] + c[2]
     }
 
-    fn insert(&mut self, i: usize, p: &Vec3) {
+    /// Places particle `i` of centre `p` and radius `r`.
+    fn insert(&mut self, i: usize, p: &Vec3, r: f64) {
         let k = self.index(self.coord(p));
-        self.items[k].push(i);
+        self.items[k].push((i, *p, r));
     }
 
+    /// Takes particle `i`, placed at `p`, out.
     fn remove(&mut self, i: usize, p: &Vec3) {
         let k = self.index(self.coord(p));
-        if let Some(pos) = self.items[k].iter().position(|&x| x == i) {
+        if let Some(pos) = self.items[k].iter().position(|x| x.0 == i) {
             self.items[k].swap_remove(pos);
         }
     }
 
-    fn overlaps(&self, placed: &[(Vec3, f64)], p: &Vec3, r: f64) -> bool {
-        self.overlaps_except(placed, p, r, usize::MAX)
+    fn overlaps(&self, p: &Vec3, r: f64) -> bool {
+        self.overlaps_except(p, r, usize::MAX)
     }
 
-    fn overlaps_except(&self, placed: &[(Vec3, f64)], p: &Vec3, r: f64, skip: usize) -> bool {
+    /// Whether a sphere of centre `p` and radius `r` overlaps a placed particle other than
+    /// `skip` (periodic axes by the nearest image).
+    fn overlaps_except(&self, p: &Vec3, r: f64, skip: usize) -> bool {
         let c = self.coord(p);
-        let range = |k: usize| -> Vec<usize> {
-            let n = self.cells[k] as i64;
-            let mut v: Vec<usize> = (-1i64..=1)
-                .filter_map(|d| {
-                    let x = c[k] as i64 + d;
-                    if self.periodic[k] {
-                        Some(x.rem_euclid(n) as usize)
-                    } else {
-                        (0..n).contains(&x).then_some(x as usize)
-                    }
-                })
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
+        // the cells -1, 0, +1 along an axis, each once (wrapped where periodic, cut
+        // where not)
+        let range = |k: usize| -> ([usize; 3], usize) {
+            let n = self.cells[k];
+            let mut v = [0; 3];
+            let mut m = 0;
+            for d in [-1i64, 0, 1] {
+                let x = c[k] as i64 + d;
+                let x = if self.periodic[k] {
+                    x.rem_euclid(n as i64) as usize
+                } else if (0..n as i64).contains(&x) {
+                    x as usize
+                } else {
+                    continue;
+                };
+                if !v[..m].contains(&x) {
+                    v[m] = x;
+                    m += 1;
+                }
+            }
+            (v, m)
         };
         let (rx, ry, rz) = (range(0), range(1), range(2));
-        for &x in &rx {
-            for &y in &ry {
-                for &z in &rz {
-                    for &j in &self.items[self.index([x, y, z])] {
+        for &x in &rx.0[..rx.1] {
+            for &y in &ry.0[..ry.1] {
+                for &z in &rz.0[..rz.1] {
+                    for &(j, q, rq) in &self.items[self.index([x, y, z])] {
                         if j == skip {
                             continue;
                         }
-                        let (q, rq) = placed[j];
                         let mut d = p - q;
                         for k in 0..3 {
                             if self.periodic[k] {
-                                d[k] -= self.size[k] * (d[k] / self.size[k]).round();
+                                // the nearest image (both centres lie in the box)
+                                let l = self.size[k];
+                                if d[k] > 0.5 * l {
+                                    d[k] -= l;
+                                } else if d[k] < -0.5 * l {
+                                    d[k] += l;
+                                }
                             }
                         }
                         if d.norm_squared() < (r + rq) * (r + rq) {
@@ -443,6 +467,57 @@ mod tests {
         )
         .unwrap();
         p
+    }
+
+    #[test]
+    fn the_grid_finds_an_overlap_where_all_pairs_do() {
+        // a box periodic along x and z, closed along y, with cells of several sizes (each at least the
+        // largest sum of radii, as the fill makes them); probe spheres of three radii, some grown so that they overlap, against a brute-force
+        // sweep of all placed spheres by the nearest image
+        let region = Aabb::new(Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 1.5, 3.0));
+        let periodic = [true, false, true];
+        let size = region.size();
+        let mut rng = stream(3, 0, Purpose::Fill, 0);
+        let mut inside = || Vec3::from_fn(|k, _| rng.random_range(region.min[k]..region.max[k]));
+        for cell in [0.15, 0.3, 1.1] {
+            let mut grid = Grid::new(&region, periodic, cell, 400);
+            let placed: Vec<(Vec3, f64)> = (0..200)
+                .map(|i| (inside(), if i % 2 == 0 { 0.05 } else { 0.03 }))
+                .collect();
+            for (i, (p, r)) in placed.iter().enumerate() {
+                grid.insert(i, p, *r);
+            }
+            let (mut hits, mut misses) = (0, 0);
+            for t in 0..4000 {
+                let p = inside();
+                let r = [0.01, 0.05, 0.1][t % 3];
+                let skip = t % 250;
+                let brute = placed.iter().enumerate().any(|(j, (q, rq))| {
+                    let mut d = p - q;
+                    for k in 0..3 {
+                        if periodic[k] {
+                            d[k] -= size[k] * (d[k] / size[k]).round();
+                        }
+                    }
+                    j != skip && d.norm() < r + rq
+                });
+                assert_eq!(
+                    grid.overlaps_except(&p, r, skip),
+                    brute,
+                    "cell {cell}, probe {t}"
+                );
+                if brute { hits += 1 } else { misses += 1 }
+            }
+            // both outcomes are met, across the periodic faces as well
+            assert!(hits > 100 && misses > 100, "{hits} {misses}");
+        }
+        // a removed particle is no longer met
+        let mut grid = Grid::new(&region, periodic, 0.1, 10);
+        let q = Vec3::new(-0.99, 0.5, 2.5);
+        grid.insert(0, &q, 0.02);
+        assert!(grid.overlaps(&Vec3::new(0.99, 0.5, 2.5), 0.02));
+        grid.remove(0, &q);
+        assert!(!grid.overlaps(&Vec3::new(0.99, 0.5, 2.5), 0.02));
     }
 
     #[test]
