@@ -130,6 +130,23 @@ fn round(x: f64) -> f64 {
     floor(x + 0.5)
 }
 
+/// The cell `c` (a whole number) wrapped into 0..n: by one comparison where it lies
+/// within a period of the box, as a search range's ends do (a box is under half a period
+/// wide), else by a division.
+#[inline(always)]
+fn wrap(c: f64, n: usize) -> usize {
+    let m = n as f64;
+    if (0.0..m).contains(&c) {
+        c as usize
+    } else if (-m..0.0).contains(&c) {
+        (c + m) as usize
+    } else if (m..2.0 * m).contains(&c) {
+        (c - m) as usize
+    } else {
+        (c as i64).rem_euclid(n as i64) as usize
+    }
+}
+
 /// A path's bounding box in `f32`, relative to the grid origin, rounded outwards.
 #[derive(Clone, Copy, Debug, Default)]
 struct Box32 {
@@ -263,15 +280,11 @@ impl Grid {
             if b - a + 1.0 >= n as f64 {
                 return ([(0, n - 1), (0, 0)], 1);
             }
-            let n = n as i64;
-            let (a, b) = (
-                (a as i64).rem_euclid(n) as usize,
-                (b as i64).rem_euclid(n) as usize,
-            );
+            let (a, b) = (wrap(a, n), wrap(b, n));
             if a <= b {
                 ([(a, b), (0, 0)], 1)
             } else {
-                ([(a, n as usize - 1), (0, b)], 2)
+                ([(a, n - 1), (0, b)], 2)
             }
         } else {
             let top = n as f64 - 1.0;
@@ -298,8 +311,15 @@ impl Grid {
             if b - a + 1.0 >= n as f64 {
                 out.extend(0..n);
             } else {
-                let n = n as i64;
-                out.extend((a as i64..=b as i64).map(|c| c.rem_euclid(n) as usize));
+                // b - a + 1 < n cells from the wrapped a, wrapping once at most
+                let mut c = wrap(a, n);
+                for _ in 0..=(b - a) as usize {
+                    out.push(c);
+                    c += 1;
+                    if c == n {
+                        c = 0;
+                    }
+                }
             }
         } else {
             let top = n as f64 - 1.0;
@@ -331,6 +351,17 @@ impl Grid {
 /// The margin (in cells) inside which a box must fit its home cell grown by half a cell.
 const FIT_MARGIN: f64 = 1e-9;
 
+/// What the predictions of a particle's partners read beside its path.
+#[derive(Clone, Copy, Debug, Default)]
+struct Meta {
+    /// Step time (s) at which the particle's path starts.
+    t0: f64,
+    /// Collisions and hits so far this step (an event queued with another count is stale).
+    count: u32,
+    /// Whether the particle is in the grid of big particles (its box did not fit a cell).
+    big: bool,
+}
+
 /// The engine, with its working memory (reused from step to step).
 #[derive(Debug)]
 pub struct Dem {
@@ -339,11 +370,11 @@ pub struct Dem {
     /// The collision model.
     pub model: Box<dyn CollisionModel>,
     // per particle (store order after the sort)
-    t0: Vec<f64>,
+    /// start time of the path, event counter and bigness: what a partner's prediction
+    /// reads beside its path, in one cache line
+    meta: Vec<Meta>,
     bx: Vec<Box32>,
-    count: Vec<u32>,
     home: Vec<u32>,
-    big: Vec<bool>,
     big_home: Vec<u32>,
     last: Vec<f64>,
     // grids
@@ -413,11 +444,9 @@ impl Dem {
         Self {
             params,
             model,
-            t0: Vec::new(),
+            meta: Vec::new(),
             bx: Vec::new(),
-            count: Vec::new(),
             home: Vec::new(),
-            big: Vec::new(),
             big_home: Vec::new(),
             last: Vec::new(),
             origin: Vec3::zeros(),
@@ -446,11 +475,9 @@ impl Dem {
     /// Bytes of working memory held (capacities).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.t0.capacity() * 8
+        self.meta.capacity() * size_of::<Meta>()
             + self.bx.capacity() * size_of::<Box32>()
-            + self.count.capacity() * 4
             + self.home.capacity() * 4
-            + self.big.capacity()
             + self.big_home.capacity() * 4
             + self.last.capacity() * 8
             + self.cell_start.capacity() * 4
@@ -616,15 +643,14 @@ impl Dem {
             .max(p.permute_local_bytes(window, side, chunks));
         let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
-        self.t0.clear();
-        self.t0.resize(n, 0.0);
-        self.count.clear();
-        self.count.resize(n, 0);
+        self.meta.clear();
+        self.meta.extend(self.keys.iter().map(|&k| Meta {
+            t0: 0.0,
+            count: 0,
+            big: k as usize == cells,
+        }));
         self.home.clear();
         self.home.extend_from_slice(&self.keys);
-        self.big.clear();
-        self.big
-            .extend(self.keys.iter().map(|&k| k as usize == cells));
         self.bigs = n - self.cell_start[cells] as usize;
         let w_min = self
             .grid
@@ -672,7 +698,7 @@ impl Dem {
             let i = ev.i as usize;
             // a hit on the obstacle or a face
             let bound = ev.j >= FACE;
-            if self.count[i] != ev.ci || (!bound && self.count[ev.j as usize] != ev.cj) {
+            if self.meta[i].count != ev.ci || (!bound && self.meta[ev.j as usize].count != ev.cj) {
                 continue;
             }
             events += 1;
@@ -743,25 +769,23 @@ impl Dem {
         Ok(())
     }
 
-    /// Asks the cache for what an event of particle `i` reads first: its counter, box,
-    /// path, start time, state and flags (a hint only; nothing is read).
+    /// Asks the cache for what an event of particle `i` reads first: its counter and path
+    /// start, box, path, home cell, state and species (a hint only; nothing is read; the
+    /// id is read only where a diagnostic keeps the pair event).
     #[inline(always)]
     fn prefetch_particle(&self, p: &Particles, paths: &StepPaths, i: usize) {
-        if i >= self.count.len() {
+        if i >= self.meta.len() {
             return;
         }
-        prefetch(self.count[i..].as_ptr());
+        prefetch(self.meta[i..].as_ptr());
         prefetch(self.bx[i..].as_ptr());
         let seg = paths.segments[i..].as_ptr();
         prefetch(seg);
         prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
-        prefetch(self.t0[i..].as_ptr());
         prefetch(self.home[i..].as_ptr());
-        prefetch(self.big[i..].as_ptr());
         prefetch(p.pos[i..].as_ptr());
         prefetch(p.vel[i..].as_ptr());
         prefetch(p.species[i..].as_ptr());
-        prefetch(p.id.ptr(i));
         for v in [p.omega.get(i), paths.omega0.get(i)].into_iter().flatten() {
             prefetch(v);
         }
@@ -775,7 +799,7 @@ impl Dem {
 
     /// The coarse grid of big particles (cell width at least `w`), with every big particle.
     fn build_big_grid(&mut self, size: &Vec3, periodic: [bool; 3], w: f64) {
-        let max_cells = (self.big.len() / 2).max(4 * self.bigs + 64);
+        let max_cells = (self.meta.len() / 2).max(4 * self.bigs + 64);
         self.big_grid = Grid::new(size, periodic, w, max_cells);
         let cells = self.big_grid.count();
         for c in &mut self.big_cells {
@@ -786,9 +810,9 @@ impl Dem {
         self.big_occupied.clear();
         self.big_occupied.resize(cells.div_ceil(64), 0);
         self.big_home.clear();
-        self.big_home.resize(self.big.len(), u32::MAX);
-        for i in 0..self.big.len() {
-            if self.big[i] {
+        self.big_home.resize(self.meta.len(), u32::MAX);
+        for i in 0..self.meta.len() {
+            if self.meta[i].big {
                 self.insert_big(i);
             }
         }
@@ -837,7 +861,7 @@ impl Dem {
         let mut r = std::mem::take(&mut self.ranges);
         // small partners: cells meeting the box grown by half a cell; in the half pass a
         // small particle takes the small ones after it, a big one all small ones
-        let after = half && !self.big[i];
+        let after = half && !self.meta[i].big;
         {
             for (k, rk) in r.iter_mut().enumerate().take(2) {
                 let hw = 0.5 * self.grid.width[k];
@@ -851,6 +875,20 @@ impl Dem {
             // the event phase they are cold, and read one after another each would stall)
             let mut runs = std::mem::take(&mut self.runs);
             runs.clear();
+            if !half {
+                // the cell starts of every column asked of the cache at once (in the event
+                // phase they are cold, and the loop below would wait on each in turn; in
+                // the first pass they are read in order)
+                for &x in &r[0] {
+                    for &y in &r[1] {
+                        let col = self.grid.column(x, y) * nz;
+                        for &(z0, z1) in &zr[..nr] {
+                            prefetch(self.cell_start[col + z0..].as_ptr());
+                            prefetch(self.cell_start[col + z1 + 1..].as_ptr());
+                        }
+                    }
+                }
+            }
             for &x in &r[0] {
                 for &y in &r[1] {
                     let col = self.grid.column(x, y) * nz;
@@ -900,12 +938,12 @@ impl Dem {
                     let seg = paths.segments[j..].as_ptr();
                     prefetch(seg);
                     prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
-                    prefetch(self.t0[j..].as_ptr());
+                    prefetch(self.meta[j..].as_ptr());
                 }
             }
             for &(j, image) in &cand[..found_boxes] {
                 let j = j as usize;
-                if self.big[j] {
+                if self.meta[j].big {
                     continue;
                 }
                 if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
@@ -916,7 +954,7 @@ impl Dem {
             self.cand = cand;
         }
         // big partners (in the half pass, small-big pairs are found from the big side)
-        if self.bigs > 0 && (!half || self.big[i]) {
+        if self.bigs > 0 && (!half || self.meta[i].big) {
             for (k, rk) in r.iter_mut().enumerate() {
                 let hw = 0.5 * self.big_grid.width[k];
                 self.big_grid
@@ -953,8 +991,8 @@ impl Dem {
                 t: s,
                 i: i as u32,
                 j,
-                ci: self.count[i],
-                cj: self.count[j as usize],
+                ci: self.meta[i].count,
+                cj: self.meta[j as usize].count,
             });
         }
         self.found = found;
@@ -978,7 +1016,7 @@ impl Dem {
     ) -> Option<f64> {
         let shift = Vec3::from_fn(|k, _| -(image[k] as f64) * g.period[k]);
         let (si, sj) = (&paths.segments[i], &paths.segments[j]);
-        let (ui, uj) = (t - self.t0[i], t - self.t0[j]);
+        let (ui, uj) = (t - self.meta[i].t0, t - self.meta[j].t0);
         let a0 = sj.position(uj) + shift - si.position(ui);
         let (vi, vj) = (si.velocity(ui), sj.velocity(uj));
         let a1 = vj - vi;
@@ -1011,8 +1049,8 @@ impl Dem {
     fn predict_faces(&mut self, ctx: &StepCtx<'_>, paths: &StepPaths, i: usize, t: f64) {
         let b = self.bx[i];
         let seg = &paths.segments[i];
-        let u = t - self.t0[i];
-        let end = ctx.dt - self.t0[i];
+        let u = t - self.meta[i].t0;
+        let end = ctx.dt - self.meta[i].t0;
         for k in 0..3 {
             // (box coordinates are from the domain's lower corner)
             for (upper, face, reaches) in [
@@ -1032,10 +1070,10 @@ impl Dem {
                 let (c, b1, a) = (sg * (seg.r0[k] - face), sg * seg.r1[k], sg * seg.r2[k]);
                 if let Some(s) = first_exit(a, b1, c, u, end) {
                     self.queue.push(Event {
-                        t: self.t0[i] + s,
+                        t: self.meta[i].t0 + s,
                         i: i as u32,
                         j: FACE + 2 * k as u32 + upper as u32,
-                        ci: self.count[i],
+                        ci: self.meta[i].count,
                         cj: 0,
                     });
                 }
@@ -1086,13 +1124,13 @@ impl Dem {
         if apart {
             return;
         }
-        let seg = paths.segments[i].shifted(t - self.t0[i]);
+        let seg = paths.segments[i].shifted(t - self.meta[i].t0);
         if let Some(hit) = ob.first_hit(&seg, a, ctx.dt - t) {
             self.queue.push(Event {
                 t: t + hit.s,
                 i: i as u32,
                 j: WALL,
-                ci: self.count[i],
+                ci: self.meta[i].count,
                 cj: 0,
             });
         }
@@ -1150,7 +1188,7 @@ impl Dem {
         t: f64,
     ) -> (Vec3, Vec3, Vec3, f64) {
         let seg = &paths.segments[i];
-        let u = t - self.t0[i];
+        let u = t - self.meta[i].t0;
         let w0 = paths.omega0.get(i).copied().unwrap_or_default();
         let temp0 = paths.temp0.get(i).copied().unwrap_or_default();
         if ctx.env.is_free_flight() {
@@ -1282,13 +1320,13 @@ impl Dem {
             paths.temp0[i] = temp;
         }
         paths.segments[i] = seg[0];
-        self.t0[i] = t;
-        self.count[i] += 1;
+        self.meta[i].t0 = t;
+        self.meta[i].count += 1;
         let rc = self.rc(p, i);
         let (lo, hi) = path_box(&seg[0], rest, rc);
         let b = Box32::new(&lo, &hi, &self.origin);
         self.bx[i] = b;
-        if self.big[i] {
+        if self.meta[i].big {
             // keep the big grid's invariant
             let cc = self.big_grid.decode(self.big_home[i] as usize);
             if !self.big_grid.fits(&b, cc) {
@@ -1300,7 +1338,7 @@ impl Dem {
         } else {
             let cc = self.grid.decode(self.home[i] as usize);
             if !self.grid.fits(&b, cc) {
-                self.big[i] = true;
+                self.meta[i].big = true;
                 self.bigs += 1;
                 if !self.ensure_big_width(i) {
                     self.insert_big(i);
@@ -1331,8 +1369,9 @@ impl Dem {
 
     /// The error for too many collisions in a step.
     fn collapse_error(&self, ctx: &StepCtx<'_>, p: &Particles, cap: u64) -> RunError {
-        let mut worst: Vec<(u32, u64)> =
-            (0..p.len()).map(|i| (self.count[i], p.id.get(i))).collect();
+        let mut worst: Vec<(u32, u64)> = (0..p.len())
+            .map(|i| (self.meta[i].count, p.id.get(i)))
+            .collect();
         worst.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
         let list: Vec<String> = worst
             .iter()
@@ -1440,6 +1479,46 @@ fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunE
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_range_of_cells_wraps_as_the_euclidean_remainder() {
+        // ranges within one period of the box and far outside it (the division's branch),
+        // on a periodic axis (x) and a closed one (y): the cells against each whole number
+        // of the range wrapped by rem_euclid (or clamped), and the z runs against them
+        let size = Vec3::new(1.0, 1.0, 1.0);
+        let g = Grid::new(&size, [true, false, true], 0.1, 10_000);
+        let n = g.n[0] as i64;
+        let mut out = Vec::new();
+        for a in -25i64..25 {
+            for len in 0..n + 2 {
+                let (lo, hi) = (
+                    (a as f64 + 0.5) * g.width[0],
+                    (a + len) as f64 * g.width[0] + 0.05 * g.width[0],
+                );
+                let whole: Vec<i64> = (a..=a + len).collect();
+                let want: Vec<usize> = if whole.len() as i64 >= n {
+                    (0..n as usize).collect()
+                } else {
+                    whole.iter().map(|c| c.rem_euclid(n) as usize).collect()
+                };
+                g.cells(0, lo, hi, &mut out);
+                assert_eq!(out, want, "periodic x from cell {a}, {len} more");
+                let (runs, k) = g.z_runs(lo, hi);
+                let from_runs: Vec<usize> = runs[..k].iter().flat_map(|&(p, q)| p..=q).collect();
+                assert_eq!(from_runs, want, "periodic z from cell {a}, {len} more");
+                let top = g.n[1] as i64 - 1;
+                let want: Vec<usize> =
+                    (a.clamp(0, top) as usize..=(a + len).clamp(0, top) as usize).collect();
+                g.cells(1, lo, hi, &mut out);
+                assert_eq!(out, want, "closed y from cell {a}, {len} more");
+            }
+        }
+        for c in [
+            -3.0e6, -20.0, -11.0, -10.0, -1.0, 0.0, 9.0, 10.0, 19.0, 20.0, 35.0, 4.0e6,
+        ] {
+            assert_eq!(wrap(c, 10), (c as i64).rem_euclid(10) as usize, "{c}");
+        }
+    }
 
     #[test]
     fn a_face_is_met_where_the_distance_to_it_falls_through_zero() {
