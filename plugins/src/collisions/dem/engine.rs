@@ -147,6 +147,13 @@ fn wrap(c: f64, n: usize) -> usize {
     }
 }
 
+/// The cells of a [`Grid::span`] (first, count) on an axis of `n` cells, in order, wrapping
+/// from n - 1 to 0.
+#[inline(always)]
+fn walk((first, count): (usize, usize), n: usize) -> impl Iterator<Item = usize> {
+    (first..first + count).map(move |c| if c >= n { c - n } else { c })
+}
+
 /// A path's bounding box in `f32`, relative to the grid origin, rounded outwards.
 #[derive(Clone, Copy, Debug, Default)]
 struct Box32 {
@@ -298,32 +305,26 @@ impl Grid {
         }
     }
 
-    /// Cell coordinates along `k` meeting [lo, hi] (relative), each once.
-    #[inline]
-    fn cells(&self, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
-        out.clear();
+    /// The cells along `k` meeting [lo, hi] (relative), each once: the first (wrapped on a
+    /// periodic axis, clamped on a closed one) and how many (at most all `n`); on a periodic
+    /// axis those after the first go on past n - 1 at 0 ([`walk`]).
+    #[inline(always)]
+    fn span(&self, k: usize, lo: f64, hi: f64) -> (usize, usize) {
         let n = self.n[k];
         let a = floor(lo * self.inv[k]);
         let b = floor(hi * self.inv[k]);
         if !(a.is_finite() && b.is_finite()) {
-            out.extend(0..n);
+            (0, n)
         } else if self.periodic[k] {
             if b - a + 1.0 >= n as f64 {
-                out.extend(0..n);
+                (0, n)
             } else {
-                // b - a + 1 < n cells from the wrapped a, wrapping once at most
-                let mut c = wrap(a, n);
-                for _ in 0..=(b - a) as usize {
-                    out.push(c);
-                    c += 1;
-                    if c == n {
-                        c = 0;
-                    }
-                }
+                (wrap(a, n), (b - a) as usize + 1)
             }
         } else {
             let top = n as f64 - 1.0;
-            out.extend(a.clamp(0.0, top) as usize..=b.clamp(0.0, top) as usize);
+            let (a, b) = (a.clamp(0.0, top) as usize, b.clamp(0.0, top) as usize);
+            (a, b - a + 1)
         }
     }
 
@@ -397,7 +398,6 @@ pub struct Dem {
     runs: Vec<(u32, u32)>,
     cand: Vec<(u32, [f32; 3])>,
     permute_bytes: usize,
-    ranges: [Vec<usize>; 3],
     rc_table: Vec<f64>,
     // TC model memory: id -> time of the last collision, for collisions within tc
     recent: HashMap<u64, f64>,
@@ -466,7 +466,6 @@ impl Dem {
             runs: Vec::new(),
             cand: Vec::new(),
             permute_bytes: 0,
-            ranges: Default::default(),
             rc_table: Vec::new(),
             recent: HashMap::new(),
         }
@@ -858,16 +857,16 @@ impl Dem {
         found.clear();
         let rci = self.rc(p, i);
         let bi = self.bx[i];
-        let mut r = std::mem::take(&mut self.ranges);
         // small partners: cells meeting the box grown by half a cell; in the half pass a
         // small particle takes the small ones after it, a big one all small ones
         let after = half && !self.meta[i].big;
         {
-            for (k, rk) in r.iter_mut().enumerate().take(2) {
+            let [xs, ys] = std::array::from_fn(|k| {
                 let hw = 0.5 * self.grid.width[k];
                 self.grid
-                    .cells(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, rk);
-            }
+                    .span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
+            });
+            let [nx, ny] = [self.grid.n[0], self.grid.n[1]];
             let hw = 0.5 * self.grid.width[2];
             let (zr, nr) = self.grid.z_runs(bi.lo[2] as f64 - hw, bi.hi[2] as f64 + hw);
             let nz = self.grid.n[2];
@@ -879,8 +878,8 @@ impl Dem {
                 // the cell starts of every column asked of the cache at once (in the event
                 // phase they are cold, and the loop below would wait on each in turn; in
                 // the first pass they are read in order)
-                for &x in &r[0] {
-                    for &y in &r[1] {
+                for x in walk(xs, nx) {
+                    for y in walk(ys, ny) {
                         let col = self.grid.column(x, y) * nz;
                         for &(z0, z1) in &zr[..nr] {
                             prefetch(self.cell_start[col + z0..].as_ptr());
@@ -889,19 +888,24 @@ impl Dem {
                     }
                 }
             }
-            for &x in &r[0] {
-                for &y in &r[1] {
+            for x in walk(xs, nx) {
+                for y in walk(ys, ny) {
                     let col = self.grid.column(x, y) * nz;
                     for &(z0, z1) in &zr[..nr] {
                         let a = self.cell_start[col + z0] as usize;
                         let b = self.cell_start[col + z1 + 1] as usize;
                         let a = if after { a.max(i + 1) } else { a };
                         if a < b {
-                            let (lo, hi) = (self.bx[a..b].as_ptr(), self.bx[b - 1..b].as_ptr());
-                            let mut q = lo as usize & !63;
-                            while q < hi as usize + size_of::<Box32>() {
-                                prefetch(q as *const u8);
-                                q += 64;
+                            // in the first pass the boxes are read in store order, and the
+                            // hardware's prefetcher has them
+                            if !half {
+                                let lo = self.bx[a..b].as_ptr();
+                                let hi = self.bx[b - 1..b].as_ptr();
+                                let mut q = lo as usize & !63;
+                                while q < hi as usize + size_of::<Box32>() {
+                                    prefetch(q as *const u8);
+                                    q += 64;
+                                }
                             }
                             runs.push((a as u32, b as u32));
                         }
@@ -955,14 +959,14 @@ impl Dem {
         }
         // big partners (in the half pass, small-big pairs are found from the big side)
         if self.bigs > 0 && (!half || self.meta[i].big) {
-            for (k, rk) in r.iter_mut().enumerate() {
-                let hw = 0.5 * self.big_grid.width[k];
-                self.big_grid
-                    .cells(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, rk);
-            }
-            for &x in &r[0] {
-                for &y in &r[1] {
-                    for &z in &r[2] {
+            let g3 = &self.big_grid;
+            let spans: [(usize, usize); 3] = std::array::from_fn(|k| {
+                let hw = 0.5 * g3.width[k];
+                g3.span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
+            });
+            for x in walk(spans[0], g3.n[0]) {
+                for y in walk(spans[1], g3.n[1]) {
+                    for z in walk(spans[2], g3.n[2]) {
                         let c = self.big_grid.index([x, y, z]);
                         if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
                             continue;
@@ -985,7 +989,6 @@ impl Dem {
                 }
             }
         }
-        self.ranges = r;
         for &(s, j) in &found {
             self.queue.push(Event {
                 t: s,
@@ -1480,6 +1483,12 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// The cells of a span, listed.
+    fn cells(g: &Grid, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
+        out.clear();
+        out.extend(walk(g.span(k, lo, hi), g.n[k]));
+    }
+
     #[test]
     fn a_range_of_cells_wraps_as_the_euclidean_remainder() {
         // ranges within one period of the box and far outside it (the division's branch),
@@ -1501,7 +1510,7 @@ mod tests {
                 } else {
                     whole.iter().map(|c| c.rem_euclid(n) as usize).collect()
                 };
-                g.cells(0, lo, hi, &mut out);
+                cells(&g, 0, lo, hi, &mut out);
                 assert_eq!(out, want, "periodic x from cell {a}, {len} more");
                 let (runs, k) = g.z_runs(lo, hi);
                 let from_runs: Vec<usize> = runs[..k].iter().flat_map(|&(p, q)| p..=q).collect();
@@ -1509,7 +1518,7 @@ mod tests {
                 let top = g.n[1] as i64 - 1;
                 let want: Vec<usize> =
                     (a.clamp(0, top) as usize..=(a + len).clamp(0, top) as usize).collect();
-                g.cells(1, lo, hi, &mut out);
+                cells(&g, 1, lo, hi, &mut out);
                 assert_eq!(out, want, "closed y from cell {a}, {len} more");
             }
         }
@@ -1666,7 +1675,7 @@ mod tests {
             let bi = Box32::new(&lo_i, &(lo_i + Vec3::repeat(0.01)), &Vec3::zeros());
             for k in 0..3 {
                 let hw = 0.5 * g.width[k];
-                g.cells(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, &mut out);
+                cells(&g, k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw, &mut out);
                 assert!(
                     out.contains(&home[k]),
                     "axis {k}: {bi:?} misses home {home:?} of {bj:?}"
