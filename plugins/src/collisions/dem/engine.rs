@@ -328,6 +328,34 @@ impl Grid {
         }
     }
 
+    /// The home cell of box `b`: the cell of its centre (wrapped on a periodic axis) if the
+    /// box lies in it grown by half a cell ([`Grid::fits`]), else None (a centre outside
+    /// a closed axis, or a box too wide). Tested in the unwrapped cell c, which spares the
+    /// image shift of `fits`.
+    #[inline(always)]
+    fn home(&self, b: &Box32) -> Option<[usize; 3]> {
+        let mut inside = true;
+        let cc: [usize; 3] = std::array::from_fn(|k| {
+            let c = floor(b.centre(k) * self.inv[k]);
+            let n = self.n[k];
+            let cell = if self.periodic[k] {
+                wrap(c, n)
+            } else if c < 0.0 {
+                inside = false;
+                0
+            } else if c >= n as f64 {
+                inside = false;
+                n - 1
+            } else {
+                c as usize
+            };
+            let (lo, hi) = (b.lo[k] as f64 * self.inv[k], b.hi[k] as f64 * self.inv[k]);
+            inside &= lo >= c - 0.5 + FIT_MARGIN && hi <= c + 1.5 - FIT_MARGIN;
+            cell
+        });
+        inside.then_some(cc)
+    }
+
     /// Whether `b` lies in cell `c` grown by half a cell, in the periodic image of `b`
     /// nearest to the cell, with a margin of FIT_MARGIN cells inside (so that the cell
     /// ranges of the search, rounded, cannot miss a partner that fits).
@@ -590,17 +618,9 @@ impl Dem {
         let cells = self.grid.count();
         self.keys.clear();
         for b in &self.bx {
-            let mut inside = true;
-            let cc: [usize; 3] = std::array::from_fn(|k| {
-                let (x, ok) = self.grid.coord(k, b.centre(k));
-                inside &= ok;
-                x
-            });
-            inside &= self.grid.fits(b, cc);
-            self.keys.push(if inside {
-                self.grid.index(cc) as u32
-            } else {
-                cells as u32
+            self.keys.push(match self.grid.home(b) {
+                Some(cc) => self.grid.index(cc) as u32,
+                None => cells as u32,
             });
         }
         self.cell_start.clear();
@@ -1487,6 +1507,36 @@ mod tests {
     fn cells(g: &Grid, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
         out.clear();
         out.extend(walk(g.span(k, lo, hi), g.n[k]));
+    }
+
+    #[test]
+    fn a_box_s_home_is_the_cell_of_its_centre_where_it_fits() {
+        // boxes of all widths up to two cells, centres inside and outside the domain along
+        // a periodic axis (x, z) and a closed one (y): home() against coord() and fits()
+        let size = Vec3::new(1.0, 0.7, 0.4);
+        let g = Grid::new(&size, [true, false, true], 0.1, 10_000);
+        let mut rng = dusty_core::rng::stream(11, 0, dusty_core::rng::Purpose::Fill, 0);
+        use rand::RngExt;
+        let (mut homes, mut nones) = (0, 0);
+        for _ in 0..100_000 {
+            let c = Vec3::from_fn(|k, _| rng.random_range(-0.3..size[k] + 0.3));
+            let e = Vec3::from_fn(|_, _| rng.random_range(0.0..0.2));
+            let b = Box32::new(&(c - 0.5 * e), &(c + 0.5 * e), &Vec3::zeros());
+            let mut inside = true;
+            let cc: [usize; 3] = std::array::from_fn(|k| {
+                let (x, ok) = g.coord(k, b.centre(k));
+                inside &= ok;
+                x
+            });
+            let want = (inside && g.fits(&b, cc)).then_some(cc);
+            assert_eq!(g.home(&b), want, "{b:?}");
+            if want.is_some() {
+                homes += 1
+            } else {
+                nones += 1
+            }
+        }
+        assert!(homes > 10_000 && nones > 10_000, "{homes} {nones}");
     }
 
     #[test]
