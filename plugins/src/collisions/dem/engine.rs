@@ -426,6 +426,9 @@ pub struct Dem {
     runs: Vec<(u32, u32)>,
     cand: Vec<(u32, [f32; 3])>,
     permute_bytes: usize,
+    /// Re-integrations after events this step (added to the work counters at its end,
+    /// not one atomic addition each).
+    advances: usize,
     rc_table: Vec<f64>,
     // TC model memory: id -> time of the last collision, for collisions within tc
     recent: HashMap<u64, f64>,
@@ -494,6 +497,7 @@ impl Dem {
             runs: Vec::new(),
             cand: Vec::new(),
             permute_bytes: 0,
+            advances: 0,
             rc_table: Vec::new(),
             recent: HashMap::new(),
         }
@@ -551,6 +555,7 @@ impl Dem {
             return Ok(());
         }
         let clock = std::time::Instant::now();
+        self.advances = 0;
         let dt = ctx.dt;
         let bounds = ctx.domain.bounds();
         let size = bounds.size();
@@ -733,6 +738,7 @@ impl Dem {
             if events > cap {
                 Work::add(&ctx.env.work.pair_tests, tests);
                 Work::add(&ctx.env.work.events, popped);
+                Work::add(&ctx.env.work.particle_advances, self.advances);
                 return Err(self.collapse_error(ctx, p, cap));
             }
             if bound {
@@ -757,6 +763,7 @@ impl Dem {
         }
         Work::add(&ctx.env.work.pair_tests, tests);
         Work::add(&ctx.env.work.events, popped);
+        Work::add(&ctx.env.work.particle_advances, self.advances);
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
             eprintln!(
                 "dem step {}: boxes {:.1} quantile {:.1} sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
@@ -1331,7 +1338,7 @@ impl Dem {
             ctx.integrator
                 .advance(&ctx.env, batch, rest, Some(&mut seg));
         }
-        Work::add(&ctx.env.work.particle_advances, 1);
+        self.advances += 1;
         p.pos[i] = xa[0];
         p.vel[i] = va[0];
         if !p.omega.is_empty() {
