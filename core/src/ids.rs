@@ -85,15 +85,6 @@ impl Ids {
         }
     }
 
-    /// The address of particle `i`'s id, for a cache prefetch.
-    #[inline]
-    pub fn ptr(&self, i: usize) -> *const u8 {
-        match self {
-            Ids::Narrow(v) => v[i..].as_ptr() as *const u8,
-            Ids::Wide(v) => v[i..].as_ptr() as *const u8,
-        }
-    }
-
     /// Reserves room for `n` more ids.
     pub fn reserve(&mut self, n: usize) {
         on_ids!(self, v => v.reserve(n))
