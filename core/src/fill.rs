@@ -471,9 +471,9 @@ mod tests {
 
     #[test]
     fn the_grid_finds_an_overlap_where_all_pairs_do() {
-        // a box periodic along x and z, closed along y, with cells of several sizes (each at least the
-        // largest sum of radii, as the fill makes them); probe spheres of three radii, some grown so that they overlap, against a brute-force
-        // sweep of all placed spheres by the nearest image
+        // a box periodic along x and z, closed along y, with cells of several sizes (each
+        // at least the largest sum of radii, as the fill makes them); probe spheres of three
+        // radii against a brute-force sweep of all placed spheres by the nearest image
         let region = Aabb::new(Vec3::new(-1.0, 0.0, 2.0), Vec3::new(1.0, 1.5, 3.0));
         let periodic = [true, false, true];
         let size = region.size();

@@ -241,17 +241,25 @@ impl Grid {
     /// clamped on others, with whether `x` was inside the box there.
     #[inline]
     fn coord(&self, k: usize, x: f64) -> (usize, bool) {
+        let (_, cell, inside) = self.axis_cell(k, x);
+        (cell, inside)
+    }
+
+    /// The cell along `k` of (relative) coordinate `x`: the whole number c = floor(x / w),
+    /// c wrapped into 0..n on a periodic axis or clamped on a closed one, and whether `x`
+    /// was inside the box there.
+    #[inline(always)]
+    fn axis_cell(&self, k: usize, x: f64) -> (f64, usize, bool) {
         let c = floor(x * self.inv[k]);
-        let n = self.n[k] as f64;
+        let n = self.n[k];
         if self.periodic[k] {
-            let c = c - n * floor(c * self.inv_n[k]);
-            ((c.max(0.0) as usize).min(self.n[k] - 1), true)
+            (c, wrap(c, n), true)
         } else if c < 0.0 {
-            (0, false)
-        } else if c >= n {
-            (self.n[k] - 1, false)
+            (c, 0, false)
+        } else if c >= n as f64 {
+            (c, n - 1, false)
         } else {
-            (c as usize, true)
+            (c, c as usize, true)
         }
     }
 
@@ -336,19 +344,8 @@ impl Grid {
     fn home(&self, b: &Box32) -> Option<[usize; 3]> {
         let mut inside = true;
         let cc: [usize; 3] = std::array::from_fn(|k| {
-            let c = floor(b.centre(k) * self.inv[k]);
-            let n = self.n[k];
-            let cell = if self.periodic[k] {
-                wrap(c, n)
-            } else if c < 0.0 {
-                inside = false;
-                0
-            } else if c >= n as f64 {
-                inside = false;
-                n - 1
-            } else {
-                c as usize
-            };
+            let (c, cell, ok) = self.axis_cell(k, b.centre(k));
+            inside &= ok;
             let (lo, hi) = (b.lo[k] as f64 * self.inv[k], b.hi[k] as f64 * self.inv[k]);
             inside &= lo >= c - 0.5 + FIT_MARGIN && hi <= c + 1.5 - FIT_MARGIN;
             cell
@@ -380,7 +377,8 @@ impl Grid {
 /// The margin (in cells) inside which a box must fit its home cell grown by half a cell.
 const FIT_MARGIN: f64 = 1e-9;
 
-/// What the predictions of a particle's partners read beside its path.
+/// What the predictions of a particle's partners read beside its path, in one 16-byte
+/// record (one cache line a partner, where three arrays were three).
 #[derive(Clone, Copy, Debug, Default)]
 struct Meta {
     /// Step time (s) at which the particle's path starts.
@@ -399,8 +397,6 @@ pub struct Dem {
     /// The collision model.
     pub model: Box<dyn CollisionModel>,
     // per particle (store order after the sort)
-    /// start time of the path, event counter and bigness: what a partner's prediction
-    /// reads beside its path, in one cache line
     meta: Vec<Meta>,
     bx: Vec<Box32>,
     home: Vec<u32>,
@@ -736,9 +732,7 @@ impl Dem {
                 }
             }
             if events > cap {
-                Work::add(&ctx.env.work.pair_tests, tests);
-                Work::add(&ctx.env.work.events, popped);
-                Work::add(&ctx.env.work.particle_advances, self.advances);
+                self.add_work(ctx, tests, popped);
                 return Err(self.collapse_error(ctx, p, cap));
             }
             if bound {
@@ -761,9 +755,7 @@ impl Dem {
                 self.predict_bounds(ctx, p, paths, j, ev.t);
             }
         }
-        Work::add(&ctx.env.work.pair_tests, tests);
-        Work::add(&ctx.env.work.events, popped);
-        Work::add(&ctx.env.work.particle_advances, self.advances);
+        self.add_work(ctx, tests, popped);
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
             eprintln!(
                 "dem step {}: boxes {:.1} quantile {:.1} sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
@@ -793,6 +785,14 @@ impl Dem {
             }
         }
         Ok(())
+    }
+
+    /// Adds a step's pair tests, popped events and re-integrations to the work counters.
+    fn add_work(&self, ctx: &StepCtx<'_>, tests: usize, popped: usize) {
+        let w = &ctx.env.work;
+        Work::add(&w.pair_tests, tests);
+        Work::add(&w.events, popped);
+        Work::add(&w.particle_advances, self.advances);
     }
 
     /// Asks the cache for what an event of particle `i` reads first: its counter and path
@@ -994,7 +994,7 @@ impl Dem {
             for x in walk(spans[0], g3.n[0]) {
                 for y in walk(spans[1], g3.n[1]) {
                     for z in walk(spans[2], g3.n[2]) {
-                        let c = self.big_grid.index([x, y, z]);
+                        let c = g3.index([x, y, z]);
                         if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
                             continue;
                         }
