@@ -31,7 +31,10 @@
 //! In the event phase the partners' data are cold, so a prediction first lists the
 //! runs of the store it will read and asks the cache for their boxes all at once, tests
 //! the boxes (most candidates end there, before their paths or flags are loaded), asks
-//! for the paths of those left, and only then solves their contact times. The f32 boxes
+//! for the paths of those left, and only then solves their contact times. A box test
+//! takes the three axes at once in SSE2 lanes ([`Probe`]; about 45 instructions with its
+//! bookkeeping, against 75 axis by axis: 1e4 particles 3.1 -> 3.5e5 collisions a second,
+//! the same events). The f32 boxes
 //! are rounded outwards without branches, and the cell tests multiply by inverses: the
 //! per-step set-up went from 164 to 109 ns a particle. The queue is a two-level calendar
 //! queue over the step ([`super::queue::TimeQueue`]: the heap being sifted holds only the
@@ -154,8 +157,10 @@ fn walk((first, count): (usize, usize), n: usize) -> impl Iterator<Item = usize>
     (first..first + count).map(move |c| if c >= n { c - n } else { c })
 }
 
-/// A path's bounding box in `f32`, relative to the grid origin, rounded outwards.
+/// A path's bounding box in `f32`, relative to the grid origin, rounded outwards (laid
+/// out as written: [`Probe`] loads it in two 16-byte reads).
 #[derive(Clone, Copy, Debug, Default)]
+#[repr(C)]
 struct Box32 {
     lo: [f32; 3],
     hi: [f32; 3],
@@ -420,7 +425,7 @@ pub struct Dem {
     queue: TimeQueue<Event>,
     found: Vec<(f64, u32)>,
     runs: Vec<(u32, u32)>,
-    cand: Vec<(u32, [f32; 3])>,
+    cand: Vec<Cand>,
     permute_bytes: usize,
     /// Re-integrations after events this step (added to the work counters at its end,
     /// not one atomic addition each).
@@ -884,6 +889,7 @@ impl Dem {
         found.clear();
         let rci = self.rc(p, i);
         let bi = self.bx[i];
+        let probe = Probe::new(g, &bi);
         // small partners: cells meeting the box grown by half a cell; in the half pass a
         // small particle takes the small ones after it, a big one all small ones
         let after = half && !self.meta[i].big;
@@ -950,30 +956,30 @@ impl Dem {
             // is not refilled each prediction)
             let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
             if cand.len() < total {
-                cand.resize(total, (0, [0.0; 3]));
+                cand.resize(total, Cand::default());
             }
             let mut found_boxes = 0usize;
             for &(a, b) in &runs {
                 let run_start = found_boxes;
-                for j in a as usize..b as usize {
+                let (a, b) = (a as usize, b as usize);
+                for (j, bj) in (a..b).zip(&self.bx[a..b]) {
                     let other = j != skip && j != i;
                     tests += other as usize;
-                    let (hit, image) = overlap(g, &bi, &self.bx[j]);
-                    cand[found_boxes] = (j as u32, image);
+                    let hit = probe.test(bj, j as u32, &mut cand[found_boxes]);
                     found_boxes += (hit && other) as usize;
                 }
                 // the paths of the run's candidates asked of the cache while the other
                 // runs are tested
-                for &(j, _) in &cand[run_start..found_boxes] {
-                    let j = j as usize;
+                for c in &cand[run_start..found_boxes] {
+                    let j = c.j as usize;
                     let seg = paths.segments[j..].as_ptr();
                     prefetch(seg);
                     prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
                     prefetch(self.meta[j..].as_ptr());
                 }
             }
-            for &(j, image) in &cand[..found_boxes] {
-                let j = j as usize;
+            for c in &cand[..found_boxes] {
+                let (j, image) = (c.j as usize, c.image);
                 if self.meta[j].big {
                     continue;
                 }
@@ -1004,11 +1010,11 @@ impl Dem {
                                 continue;
                             }
                             tests += 1;
-                            let (hit, image) = overlap(g, &bi, &self.bx[j]);
-                            if !hit {
+                            let mut c = Cand::default();
+                            if !probe.test(&self.bx[j], j as u32, &mut c) {
                                 continue;
                             }
-                            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
+                            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, c.image) {
                                 found.push((s, j as u32));
                             }
                         }
@@ -1448,7 +1454,9 @@ fn first_exit(a: f64, b: f64, c: f64, u: f64, end: f64) -> Option<f64> {
 /// Whether boxes `bi` and `bj` overlap, in the periodic image of `bj` nearest to `bi`,
 /// and that image (in periods per axis), without a branch on the outcome. Box centres
 /// lie within a period of each other (particles lie in the domain and boxes are shorter
-/// than half a period), so one image step suffices.
+/// than half a period), so one image step suffices. The definition of the test, which
+/// [`Probe`] computes for many boxes at once (on x86-64 in SSE2 lanes, the same bits).
+#[cfg(any(test, not(target_arch = "x86_64")))]
 #[inline(always)]
 fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
     let mut image = [0.0f32; 3];
@@ -1464,6 +1472,124 @@ fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
         hit &= d.abs() <= (bi.hi[k] - bi.lo[k]) + (bj.hi[k] - bj.lo[k]);
     }
     (hit, image)
+}
+
+/// A candidate partner of a prediction: its index and the periodic image of its box
+/// that overlaps the predicted particle's ([`overlap`]); laid out as written, so that
+/// [`Probe::test`] stores the image in one 16-byte write (then the index over its fourth
+/// lane).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C)]
+struct Cand {
+    image: [f32; 3],
+    j: u32,
+}
+
+/// The terms of [`overlap`] for one box `bi`, to test many boxes against it: on x86-64,
+/// the three axes at once in the lanes of SSE2 registers (part of the x86-64 baseline),
+/// the same `f32` operations in the same order as [`overlap`], so the same outcomes and
+/// images to the bit. A non-periodic axis has half-period +inf and period 0: its image
+/// is 0 and its distance unchanged, without a branch.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Probe {
+    /// lo + hi of `bi` per axis (twice its centre).
+    s: std::arch::x86_64::__m128,
+    /// hi - lo of `bi` per axis.
+    w: std::arch::x86_64::__m128,
+    /// The period per axis, doubled (0 on a non-periodic axis), and its half and minus
+    /// its half (+inf and -inf there).
+    l2: std::arch::x86_64::__m128,
+    half: std::arch::x86_64::__m128,
+    nhalf: std::arch::x86_64::__m128,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Probe {
+    #[inline(always)]
+    fn new(g: &StepGeom, bi: &Box32) -> Self {
+        use std::arch::x86_64::_mm_setr_ps;
+        let l2: [f32; 3] = std::array::from_fn(|k| {
+            if g.periodic[k] {
+                2.0 * g.period[k] as f32
+            } else {
+                0.0
+            }
+        });
+        let half: [f32; 3] = std::array::from_fn(|k| {
+            if g.periodic[k] {
+                0.5 * l2[k]
+            } else {
+                f32::INFINITY
+            }
+        });
+        let s: [f32; 3] = std::array::from_fn(|k| bi.lo[k] + bi.hi[k]);
+        let w: [f32; 3] = std::array::from_fn(|k| bi.hi[k] - bi.lo[k]);
+        // SAFETY: SSE2 is part of the x86-64 baseline; these only set registers.
+        unsafe {
+            Self {
+                s: _mm_setr_ps(s[0], s[1], s[2], 0.0),
+                w: _mm_setr_ps(w[0], w[1], w[2], 0.0),
+                l2: _mm_setr_ps(l2[0], l2[1], l2[2], 0.0),
+                half: _mm_setr_ps(half[0], half[1], half[2], 0.0),
+                nhalf: _mm_setr_ps(-half[0], -half[1], -half[2], 0.0),
+            }
+        }
+    }
+
+    /// Whether `bj` overlaps the probe's box in its periodic image nearest to it, that
+    /// image and `j` written to `out` whatever the outcome ([`overlap`]).
+    #[inline(always)]
+    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> bool {
+        use std::arch::x86_64::*;
+        let p = bj as *const Box32 as *const f32;
+        // SAFETY: SSE2 is part of the x86-64 baseline. Box32 is repr(C), six f32: the
+        // reads are its bytes 0..16 (lo, hi[0]) and 8..24 (lo[2], hi), and Cand is
+        // repr(C), four 4-byte fields: the write is its 16 bytes.
+        unsafe {
+            let lo = _mm_loadu_ps(p);
+            let hi = _mm_loadu_ps(p.add(2));
+            let hi = _mm_shuffle_ps::<0b00_11_10_01>(hi, hi);
+            let one = _mm_set1_ps(1.0);
+            // twice the distance of the centres, and the image by two comparisons
+            let d = _mm_sub_ps(_mm_add_ps(lo, hi), self.s);
+            let m = _mm_sub_ps(
+                _mm_and_ps(_mm_cmpgt_ps(d, self.half), one),
+                _mm_and_ps(_mm_cmplt_ps(d, self.nhalf), one),
+            );
+            let d = _mm_sub_ps(d, _mm_mul_ps(m, self.l2));
+            let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), d);
+            let hit = _mm_cmple_ps(abs, _mm_add_ps(self.w, _mm_sub_ps(hi, lo)));
+            _mm_storeu_ps(out as *mut Cand as *mut f32, m);
+            out.j = j;
+            _mm_movemask_ps(hit) & 7 == 7
+        }
+    }
+}
+
+/// The terms of [`overlap`] for one box (elsewhere than x86-64: [`overlap`] itself).
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+struct Probe {
+    g: StepGeom,
+    bi: Box32,
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Probe {
+    #[inline(always)]
+    fn new(g: &StepGeom, bi: &Box32) -> Self {
+        Self { g: *g, bi: *bi }
+    }
+
+    /// Whether `bj` overlaps the probe's box in its periodic image nearest to it, that
+    /// image and `j` written to `out` whatever the outcome ([`overlap`]).
+    #[inline(always)]
+    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> bool {
+        let (hit, image) = overlap(&self.g, &self.bi, bj);
+        *out = Cand { image, j };
+        hit
+    }
 }
 
 /// The bounding box of `seg` over s in [0, span], grown by `r` (m).
@@ -1613,7 +1739,8 @@ mod tests {
     /// The branch-free box test against the images written out: two boxes (shorter than
     /// half a period, centres in the domain) overlap where, on every axis, the interval
     /// of `bj` shifted by one of -1, 0, +1 periods (on a periodic axis; 0 on another)
-    /// meets that of `bi`, and the image returned is that shift.
+    /// meets that of `bi`, and the image returned is that shift. The pair search's
+    /// [`Probe`] gives the same outcome and image to the bit.
     #[test]
     fn boxes_overlap_where_an_image_of_one_meets_the_other() {
         let g = StepGeom {
@@ -1655,15 +1782,22 @@ mod tests {
                     _ => expected = None,
                 }
             }
-            if near_touch {
-                continue;
-            }
             let (bi, bj) = (
                 Box32::new(&lo_i, &hi_i, &Vec3::zeros()),
                 Box32::new(&lo_j, &hi_j, &Vec3::zeros()),
             );
             let (hit, image) = overlap(&g, &bi, &bj);
+            // the probe of the pair search: the same outcome and image to the bit, near
+            // touching pairs included
+            let mut c = Cand::default();
+            let probe_hit = Probe::new(&g, &bi).test(&bj, 7, &mut c);
+            assert_eq!((probe_hit, c.j), (hit, 7), "{bi:?} {bj:?}");
+            assert_eq!(c.image.map(f32::to_bits), image.map(f32::to_bits));
+            if near_touch {
+                continue;
+            }
             assert_eq!(hit, expected.is_some(), "{bi:?} {bj:?}");
+
             if let Some(im) = expected {
                 assert_eq!(image, im, "{bi:?} {bj:?}");
                 hits += 1;
@@ -1674,6 +1808,48 @@ mod tests {
             hits > 1000 && wrapped > 100,
             "{hits} hits, {wrapped} across a face"
         );
+        // boxes touching exactly (a face shared, in place and across the periodic face
+        // of x) overlap; centres exactly half a period apart take the image 0
+        let b = |lo: [f32; 3], hi: [f32; 3]| Box32 { lo, hi };
+        // (dyadic coordinates: every sum and difference exact in f32)
+        let cases = [
+            (
+                b([0.125; 3], [0.25; 3]),
+                b([0.25, 0.125, 0.125], [0.375, 0.25, 0.25]),
+                true,
+                [0.0; 3],
+            ),
+            (
+                b([0.0, 0.125, 0.125], [0.125, 0.25, 0.25]),
+                b([0.875, 0.125, 0.125], [1.0, 0.25, 0.25]),
+                true,
+                [1.0, 0.0, 0.0],
+            ),
+            (
+                b([0.125; 3], [0.25; 3]),
+                b([0.625, 0.125, 0.125], [0.75, 0.25, 0.25]),
+                false,
+                [0.0; 3],
+            ),
+            (
+                b([0.125; 3], [0.25; 3]),
+                b([0.125, 0.25, 0.125], [0.25, 0.375, 0.25]),
+                true,
+                [0.0; 3],
+            ),
+            (
+                b([0.125, 0.0, 0.125], [0.25, 0.125, 0.25]),
+                b([0.125, 0.875, 0.125], [0.25, 1.0, 0.25]),
+                false,
+                [0.0; 3],
+            ),
+        ];
+        for (bi, bj, touch, im) in cases {
+            let mut c = Cand::default();
+            let hit = Probe::new(&g, &bi).test(&bj, 0, &mut c);
+            assert_eq!(overlap(&g, &bi, &bj), (touch, c.image), "{bi:?} {bj:?}");
+            assert_eq!((hit, c.image), (touch, im), "{bi:?} {bj:?}");
+        }
     }
 
     proptest! {
