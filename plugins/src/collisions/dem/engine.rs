@@ -963,10 +963,21 @@ impl Dem {
                 let run_start = found_boxes;
                 let (a, b) = (a as usize, b as usize);
                 for (j, bj) in (a..b).zip(&self.bx[a..b]) {
-                    let other = j != skip && j != i;
-                    tests += other as usize;
-                    let hit = probe.test(bj, j as u32, &mut cand[found_boxes]);
-                    found_boxes += (hit && other) as usize;
+                    found_boxes += probe.test(bj, j as u32, &mut cand[found_boxes]);
+                }
+                // `i` itself and `skip` are tested with the rest (a comparison a box
+                // less) and taken out of the run's few candidates after
+                let own = (a..b).contains(&i);
+                let skipped = skip != i && (a..b).contains(&skip);
+                tests += b - a - own as usize - skipped as usize;
+                if own || skipped {
+                    let mut kept = run_start;
+                    for r in run_start..found_boxes {
+                        let j = cand[r].j as usize;
+                        cand[kept] = cand[r];
+                        kept += (j != i && j != skip) as usize;
+                    }
+                    found_boxes = kept;
                 }
                 // the paths of the run's candidates asked of the cache while the other
                 // runs are tested
@@ -1011,7 +1022,7 @@ impl Dem {
                             }
                             tests += 1;
                             let mut c = Cand::default();
-                            if !probe.test(&self.bx[j], j as u32, &mut c) {
+                            if probe.test(&self.bx[j], j as u32, &mut c) == 0 {
                                 continue;
                             }
                             if let Some(s) = self.contact(p, paths, g, i, j, rci, t, c.image) {
@@ -1537,10 +1548,10 @@ impl Probe {
         }
     }
 
-    /// Whether `bj` overlaps the probe's box in its periodic image nearest to it, that
-    /// image and `j` written to `out` whatever the outcome ([`overlap`]).
+    /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
+    /// ([`overlap`]); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
-    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> bool {
+    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
         use std::arch::x86_64::*;
         let p = bj as *const Box32 as *const f32;
         // SAFETY: SSE2 is part of the x86-64 baseline. Box32 is repr(C), six f32: the
@@ -1562,7 +1573,9 @@ impl Probe {
             let hit = _mm_cmple_ps(abs, _mm_add_ps(self.w, _mm_sub_ps(hi, lo)));
             _mm_storeu_ps(out as *mut Cand as *mut f32, m);
             out.j = j;
-            _mm_movemask_ps(hit) & 7 == 7
+            // 1 where lanes 0 to 2 are all set, without a branch or a flag: (mask | 8) + 1
+            // is 16 then, under 16 otherwise
+            (((_mm_movemask_ps(hit) | 8) + 1) >> 4) as usize
         }
     }
 }
@@ -1582,13 +1595,13 @@ impl Probe {
         Self { g: *g, bi: *bi }
     }
 
-    /// Whether `bj` overlaps the probe's box in its periodic image nearest to it, that
-    /// image and `j` written to `out` whatever the outcome ([`overlap`]).
+    /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
+    /// ([`overlap`]); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
-    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> bool {
+    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
         let (hit, image) = overlap(&self.g, &self.bi, bj);
         *out = Cand { image, j };
-        hit
+        hit as usize
     }
 }
 
@@ -1790,7 +1803,7 @@ mod tests {
             // the probe of the pair search: the same outcome and image to the bit, near
             // touching pairs included
             let mut c = Cand::default();
-            let probe_hit = Probe::new(&g, &bi).test(&bj, 7, &mut c);
+            let probe_hit = Probe::new(&g, &bi).test(&bj, 7, &mut c) == 1;
             assert_eq!((probe_hit, c.j), (hit, 7), "{bi:?} {bj:?}");
             assert_eq!(c.image.map(f32::to_bits), image.map(f32::to_bits));
             if near_touch {
@@ -1846,7 +1859,7 @@ mod tests {
         ];
         for (bi, bj, touch, im) in cases {
             let mut c = Cand::default();
-            let hit = Probe::new(&g, &bi).test(&bj, 0, &mut c);
+            let hit = Probe::new(&g, &bi).test(&bj, 0, &mut c) == 1;
             assert_eq!(overlap(&g, &bi, &bj), (touch, c.image), "{bi:?} {bj:?}");
             assert_eq!((hit, c.image), (touch, im), "{bi:?} {bj:?}");
         }
