@@ -82,6 +82,9 @@ pub struct DemParams {
     pub max_events: f64,
 }
 
+/// The end of a list of big particles.
+const NONE: u32 = u32::MAX;
+
 /// The partner index of a wall event.
 const WALL: u32 = u32::MAX;
 
@@ -406,6 +409,8 @@ pub struct Dem {
     bx: Vec<Box32>,
     home: Vec<u32>,
     big_home: Vec<u32>,
+    /// The next big particle in the same big cell ([`NONE`] at a list's end).
+    big_next: Vec<u32>,
     last: Vec<f64>,
     // grids
     origin: Vec3,
@@ -415,7 +420,11 @@ pub struct Dem {
     grid: Grid,
     cell_start: Vec<u32>,
     big_grid: Grid,
-    big_cells: Vec<Vec<u32>>,
+    /// The first big particle of each big cell ([`NONE`] where empty), the head of a
+    /// list through `big_next`: a partner search reads it (near: 4 bytes a cell) and then
+    /// the big particle's box and link side by side, where a vector per cell put its
+    /// header and its elements, two dependent misses at 1e6 particles, before the box.
+    big_head: Vec<u32>,
     big_occupied: Vec<u64>,
     bigs: usize,
     // scratch
@@ -480,6 +489,7 @@ impl Dem {
             bx: Vec::new(),
             home: Vec::new(),
             big_home: Vec::new(),
+            big_next: Vec::new(),
             last: Vec::new(),
             origin: Vec3::zeros(),
             reflect: [[false; 2]; 3],
@@ -487,7 +497,7 @@ impl Dem {
             grid: Grid::default(),
             cell_start: Vec::new(),
             big_grid: Grid::default(),
-            big_cells: Vec::new(),
+            big_head: Vec::new(),
             big_occupied: Vec::new(),
             bigs: 0,
             keys: Vec::new(),
@@ -513,12 +523,8 @@ impl Dem {
             + self.big_home.capacity() * 4
             + self.last.capacity() * 8
             + self.cell_start.capacity() * 4
-            + self.big_cells.capacity() * size_of::<Vec<u32>>()
-            + self
-                .big_cells
-                .iter()
-                .map(|c| c.capacity() * 4)
-                .sum::<usize>()
+            + self.big_next.capacity() * 4
+            + self.big_head.capacity() * 4
             + self.keys.capacity() * 4
             + self.order.capacity() * 4
             + self.extents.capacity() * 8
@@ -833,11 +839,10 @@ impl Dem {
         let max_cells = (self.meta.len() / 2).max(4 * self.bigs + 64);
         self.big_grid = Grid::new(size, periodic, w, max_cells);
         let cells = self.big_grid.count();
-        for c in &mut self.big_cells {
-            c.clear();
-        }
-        self.big_cells.resize(cells, Vec::new());
-        self.big_cells.truncate(cells);
+        self.big_head.clear();
+        self.big_head.resize(cells, NONE);
+        self.big_next.clear();
+        self.big_next.resize(self.meta.len(), NONE);
         self.big_occupied.clear();
         self.big_occupied.resize(cells.div_ceil(64), 0);
         self.big_home.clear();
@@ -853,17 +858,31 @@ impl Dem {
         let b = &self.bx[i];
         let cc: [usize; 3] = std::array::from_fn(|k| self.big_grid.coord(k, b.centre(k)).0);
         let idx = self.big_grid.index(cc);
-        self.big_cells[idx].push(i as u32);
+        self.big_next[i] = self.big_head[idx];
+        self.big_head[idx] = i as u32;
         self.big_occupied[idx / 64] |= 1 << (idx % 64);
         self.big_home[i] = idx as u32;
     }
 
     fn remove_big(&mut self, i: usize) {
         let idx = self.big_home[i] as usize;
-        if let Some(pos) = self.big_cells[idx].iter().position(|&x| x as usize == i) {
-            self.big_cells[idx].swap_remove(pos);
+        // unlinked from its cell's list (a few particles long)
+        let next = self.big_next[i];
+        if self.big_head[idx] as usize == i {
+            self.big_head[idx] = next;
+        } else {
+            let mut k = self.big_head[idx];
+            while k != NONE {
+                let after = self.big_next[k as usize];
+                if after as usize == i {
+                    self.big_next[k as usize] = next;
+                    break;
+                }
+                k = after;
+            }
         }
-        if self.big_cells[idx].is_empty() {
+        self.big_next[i] = NONE;
+        if self.big_head[idx] == NONE {
             self.big_occupied[idx / 64] &= !(1 << (idx % 64));
         }
         self.big_home[i] = u32::MAX;
@@ -1015,8 +1034,10 @@ impl Dem {
                         if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
                             continue;
                         }
-                        for &j in &self.big_cells[c] {
-                            let j = j as usize;
+                        let mut next = self.big_head[c];
+                        while next != NONE {
+                            let j = next as usize;
+                            next = self.big_next[j];
                             if j == i || j == skip || (half && j < i) {
                                 continue;
                             }
