@@ -39,7 +39,7 @@ enum Command {
         /// Write checkpoint.json every N steps (Ctrl-C writes one too).
         #[arg(long, value_name = "N")]
         checkpoint_every: Option<u64>,
-        /// Output folder (instead of [output] dir).
+        /// Output folder (instead of `dir` in `[output]`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores); results do not depend on it.
@@ -58,7 +58,7 @@ enum Command {
     Sweep {
         /// The sweep file (TOML; see the README).
         sweep: PathBuf,
-        /// Output folder (default out/sweep_<name>).
+        /// Output folder (default `out/sweep_<name>`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores).

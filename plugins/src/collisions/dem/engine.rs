@@ -1068,7 +1068,7 @@ impl Dem {
     }
 
     /// The contact time of `i` and `j` after step time `t`, given the periodic `image`
-    /// of `j` whose box overlaps that of `i` ([`overlap`]).
+    /// of `j` whose box overlaps that of `i` (`overlap`).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn contact(
@@ -1507,7 +1507,7 @@ fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
 }
 
 /// A candidate partner of a prediction: its index and the periodic image of its box
-/// that overlaps the predicted particle's ([`overlap`]); laid out as written, so that
+/// that overlaps the predicted particle's (`overlap`); laid out as written, so that
 /// [`Probe::test`] stores the image in one 16-byte write (then the index over its fourth
 /// lane).
 #[derive(Clone, Copy, Debug, Default)]
@@ -1517,9 +1517,9 @@ struct Cand {
     j: u32,
 }
 
-/// The terms of [`overlap`] for one box `bi`, to test many boxes against it: on x86-64,
+/// The terms of `overlap` for one box `bi`, to test many boxes against it: on x86-64,
 /// the three axes at once in the lanes of SSE2 registers (part of the x86-64 baseline),
-/// the same `f32` operations in the same order as [`overlap`], so the same outcomes and
+/// the same `f32` operations in the same order as `overlap`, so the same outcomes and
 /// images to the bit. A non-periodic axis has half-period +inf and period 0: its image
 /// is 0 and its distance unchanged, without a branch.
 #[cfg(target_arch = "x86_64")]
@@ -1570,7 +1570,7 @@ impl Probe {
     }
 
     /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
-    /// ([`overlap`]); that image and `j` written to `out` whatever the outcome.
+    /// (`overlap`); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
     fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
         use std::arch::x86_64::*;
@@ -1601,7 +1601,7 @@ impl Probe {
     }
 }
 
-/// The terms of [`overlap`] for one box (elsewhere than x86-64: [`overlap`] itself).
+/// The terms of `overlap` for one box (elsewhere than x86-64: `overlap` itself).
 #[cfg(not(target_arch = "x86_64"))]
 #[derive(Clone, Copy)]
 struct Probe {
@@ -1617,7 +1617,7 @@ impl Probe {
     }
 
     /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
-    /// ([`overlap`]); that image and `j` written to `out` whatever the outcome.
+    /// (`overlap`); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
     fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
         let (hit, image) = overlap(&self.g, &self.bi, bj);
