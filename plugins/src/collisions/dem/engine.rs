@@ -1843,7 +1843,8 @@ mod tests {
             "{hits} hits, {wrapped} across a face"
         );
         // boxes touching exactly (a face shared, in place and across the periodic face
-        // of x) overlap; centres exactly half a period apart take the image 0
+        // of x) overlap; centres exactly half a period apart take the image 0; boxes at
+        // the two ends of the closed axis y do not meet
         let b = |lo: [f32; 3], hi: [f32; 3]| Box32 { lo, hi };
         // (dyadic coordinates: every sum and difference exact in f32)
         let cases = [
