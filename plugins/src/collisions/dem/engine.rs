@@ -1042,11 +1042,11 @@ impl Dem {
                                 continue;
                             }
                             tests += 1;
-                            let mut c = Cand::default();
-                            if probe.test(&self.bx[j], j as u32, &mut c) == 0 {
+                            let mut big = Cand::default();
+                            if probe.test(&self.bx[j], j as u32, &mut big) == 0 {
                                 continue;
                             }
-                            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, c.image) {
+                            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
                                 found.push((s, j as u32));
                             }
                         }
