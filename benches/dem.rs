@@ -2,7 +2,9 @@
 //! fractions 0.05 and 0.26, with 1e4, 1e5 and 1e6 particles, on one thread.
 //!
 //! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles; `-- --sizes 1e5 --phi
-//! 0.05 --travel 0.5` for chosen rows). For each case: the
+//! 0.05 --travel 0.5` for chosen rows; `-- --threads 2` on two threads, where the first
+//! pass of each step runs on both and collisions a second are no longer per core). For
+//! each case: the
 //! step dt (as the mean travel per step over the diameter), collisions per second, ns per
 //! collision, bytes per particle at the step's peak (store, paths, DEM working memory and the
 //! reordering's ring and side table), and the cost
@@ -58,11 +60,16 @@ fn main() {
     dusty::init();
     let quick = std::env::args().any(|a| a == "--quick");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // one thread unless asked: the figures are per core (with more, the first
+    // pass of each step runs on all of them; the events on one)
+    let threads = list_arg("--threads").map_or(1, |t| (t[0] as usize).max(1));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(threads)
         .build()
         .unwrap();
-    println!("dem: elastic periodic box, 1 thread ({cores} cores on the machine); medians of 5");
+    println!(
+        "dem: elastic periodic box, {threads} thread(s) ({cores} cores on the machine); medians of 5"
+    );
     println!(
         "{:>6} {:>9} {:>7} {:>12} {:>10} {:>10} {:>8} {:>7}",
         "phi", "particles", "travel", "coll/step", "coll/s", "ns/coll", "B/part", "growth"

@@ -378,3 +378,57 @@ fn an_elastic_gas_in_a_reflecting_box_keeps_its_energy_and_stays_inside() {
         }
     }
 }
+
+/// The first pass of a step runs on several threads where the store holds at least 4096
+/// particles, and its contacts and hits are queued in the order one thread finds them:
+/// a run is the same bits on one thread and on two. A gas of 11423 particles in a closed
+/// box of 0.4 mm with a sphere of 0.1 mm radius at its centre (pair contacts, face
+/// crossings and hits on the sphere all found in the parallel pass), 15 steps of a
+/// diameter of travel (81789 pair collisions, 1788 wall hits): every pair event of every
+/// step and every particle's end state compared bit for bit. (It caught a parallel pass
+/// that left out the first chunk's wall hits: the same pairs, other wall counts.)
+#[test]
+fn a_dem_run_is_the_same_bits_on_one_and_two_threads() {
+    let extra = "[obstacle]\ntype = \"sphere\"\nradius = 1e-4\ncenter = [2e-4, 2e-4, 2e-4]\n\
+                 wall = { type = \"restitution\", normal = 0.5, tangential = 1.0 }\n\n\
+                 [[diagnostics]]\ntype = \"collision_angles\"\n";
+    let text = reflecting_box(4e-4, 0.1, 10.0, 1e-6, 15, extra);
+    let dir = scratch("dem_threads");
+    let path = write_case(&dir, "case.toml", &text);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = simulation(&path, &dir.join(format!("out{threads}")));
+            let n = sim.particles.len();
+            let mut trace = Vec::new();
+            while !sim.done() {
+                sim.step().unwrap();
+                // Debug prints an f64 as the shortest text that reads back to its bits
+                trace.extend(sim.log().pairs.iter().map(|e| format!("{e:?}")));
+            }
+            let p = &sim.particles;
+            for i in 0..p.len() {
+                trace.push(format!("{} {:?} {:?}", p.id.get(i), p.pos[i], p.vel[i]));
+            }
+            (
+                n,
+                sim.counts.pair_collisions,
+                sim.counts.wall_collisions,
+                trace,
+            )
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    let (n, pairs, walls, _) = &one;
+    assert!(*n >= 4096, "{n} particles: the parallel pass would not run");
+    assert!(
+        *pairs > 40000 && *walls > 900,
+        "{pairs} pair and {walls} wall collisions"
+    );
+    assert_eq!(one.1, two.1);
+    assert_eq!(one.2, two.2);
+    assert!(one.3 == two.3, "the runs differ");
+}

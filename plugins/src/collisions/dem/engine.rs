@@ -10,7 +10,12 @@
 //!    so that neighbouring cells are near in memory).
 //! 2. Every pair whose boxes overlap is solved for its first contact in the step
 //!    ([`super::contact_time`]) and every contact goes into one chronological queue, with
-//!    the event counters of both particles.
+//!    the event counters of both particles. This pass only reads the particles: from 4096
+//!    particles on it runs on every thread of the pool, a chunk of particles a task, each
+//!    chunk's contacts (then its hits on the obstacle and faces) queued in chunk order,
+//!    the same pushes in the same order as on one thread, so the run is the same bits
+//!    whatever the thread count (so are the paths' boxes and home cells of step 1). The
+//!    events of step 3 follow one another and run on one thread.
 //! 3. The earliest event is taken; it is stale if either particle has had an event since
 //!    it was predicted (lazy invalidation). Otherwise the pair is moved to the contact time
 //!    along its paths, the collision model is applied, each particle is re-integrated from
@@ -81,6 +86,9 @@ pub struct DemParams {
     /// The most collisions per particle in one step before the run stops.
     pub max_events: f64,
 }
+
+/// The fewest particles for which the first pass runs on several threads.
+const PARALLEL_MIN: usize = 4096;
 
 /// The end of a list of big particles.
 const NONE: u32 = u32::MAX;
@@ -432,10 +440,10 @@ pub struct Dem {
     order: Vec<u32>,
     extents: Vec<f64>,
     queue: TimeQueue<Event>,
-    found: Vec<(f64, u32)>,
-    runs: Vec<(u32, u32)>,
-    cand: Vec<Cand>,
+    scratch: Scratch,
     permute_bytes: usize,
+    /// The lists of the last parallel first pass (bytes).
+    first_pass_bytes: usize,
     /// Re-integrations after events this step (added to the work counters at its end,
     /// not one atomic addition each).
     advances: usize,
@@ -479,6 +487,18 @@ enum Partners {
     AllBut(usize),
 }
 
+/// The working lists of a prediction (one set a thread in the parallel first pass).
+#[derive(Debug, Default)]
+struct Scratch {
+    /// The events found, to be queued.
+    found: Vec<Event>,
+    /// The runs of the store to read: (first, end) indices.
+    runs: Vec<(u32, u32)>,
+    /// The candidates whose boxes meet the particle's (the list keeps its longest
+    /// length, so that it is not refilled each prediction).
+    cand: Vec<Cand>,
+}
+
 impl Dem {
     /// An engine with the given parameters and model.
     pub fn new(params: DemParams, model: Box<dyn CollisionModel>) -> Self {
@@ -504,10 +524,9 @@ impl Dem {
             order: Vec::new(),
             extents: Vec::new(),
             queue: TimeQueue::new(|e: &Event| e.t),
-            found: Vec::new(),
-            runs: Vec::new(),
-            cand: Vec::new(),
+            scratch: Scratch::default(),
             permute_bytes: 0,
+            first_pass_bytes: 0,
             advances: 0,
             rc_table: Vec::new(),
             recent: HashMap::new(),
@@ -529,14 +548,17 @@ impl Dem {
             + self.order.capacity() * 4
             + self.extents.capacity() * 8
             + self.queue.memory_bytes()
-            + self.found.capacity() * 16
+            + self.scratch.found.capacity() * size_of::<Event>()
+            + self.scratch.runs.capacity() * 8
+            + self.scratch.cand.capacity() * size_of::<Cand>()
             + self.recent.capacity() * 24
     }
 
-    /// The most bytes of the last reordering's transient buffers (the rings, one a thread,
-    /// and gathered reads of the widest field).
+    /// The most bytes of the last step's transient buffers: the reordering's (the rings,
+    /// one a thread, and gathered reads of the widest field) or the lists of a parallel
+    /// first pass, whichever is larger (they are not held at once).
     pub fn transient_bytes(&self) -> usize {
-        self.permute_bytes
+        self.permute_bytes.max(self.first_pass_bytes)
     }
 
     /// Contact radius of particle `i`: its radius times sqrt(F).
@@ -582,11 +604,25 @@ impl Dem {
         let scale = self.params.factor.sqrt();
         self.rc_table = ctx.env.species.iter().map(|s| s.radius * scale).collect();
         self.bx.resize(n, Box32::default());
-        self.extents.clear();
-        for i in 0..n {
-            let (lo, hi) = path_box(&paths.segments[i], dt, self.rc(p, i));
-            self.bx[i] = Box32::new(&lo, &hi, &self.origin);
-            self.extents.push((hi - lo).max());
+        self.extents.resize(n, 0.0);
+        {
+            use rayon::prelude::*;
+            let (rc_table, origin) = (&self.rc_table, &self.origin);
+            self.bx
+                .par_iter_mut()
+                .zip(self.extents.par_iter_mut())
+                .enumerate()
+                .with_min_len(PARALLEL_MIN)
+                .for_each(|(i, (b, e))| {
+                    let rc = rc_table[if rc_table.len() == 1 {
+                        0
+                    } else {
+                        p.species[i] as usize
+                    }];
+                    let (lo, hi) = path_box(&paths.segments[i], dt, rc);
+                    *b = Box32::new(&lo, &hi, origin);
+                    *e = (hi - lo).max();
+                });
         }
         let t_box = clock.elapsed().as_secs_f64();
         let max_extent = self.extents.iter().copied().fold(0.0, f64::max);
@@ -629,11 +665,16 @@ impl Dem {
         // home cells (big particles after every cell), counting sort
         let cells = self.grid.count();
         self.keys.clear();
-        for b in &self.bx {
-            self.keys.push(match self.grid.home(b) {
-                Some(cc) => self.grid.index(cc) as u32,
-                None => cells as u32,
-            });
+        {
+            use rayon::prelude::*;
+            let grid = &self.grid;
+            self.keys
+                .par_extend(self.bx.par_iter().with_min_len(PARALLEL_MIN).map(
+                    |b| match grid.home(b) {
+                        Some(cc) => grid.index(cc) as u32,
+                        None => cells as u32,
+                    },
+                ));
         }
         self.cell_start.clear();
         self.cell_start.resize(cells + 2, 0);
@@ -705,16 +746,22 @@ impl Dem {
         // 2. initial predictions: every pair once
         // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
         self.queue.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
-        let mut tests = 0usize;
-        for i in 0..n {
-            tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
-        }
         // particles can hit something other than each other: the obstacle or a reflecting
         // face of the domain
         let bounded = ctx.obstacle.is_some() || self.reflect.iter().flatten().any(|&r| r);
-        if bounded {
+        let threads = rayon::current_num_threads();
+        let mut tests = 0usize;
+        if threads > 1 && n >= PARALLEL_MIN {
+            tests = self.first_pass_parallel(ctx, p, paths, &geom, bounded, threads);
+        } else {
+            self.first_pass_bytes = 0;
             for i in 0..n {
-                self.predict_bounds(ctx, p, paths, i, 0.0);
+                tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
+            }
+            if bounded {
+                for i in 0..n {
+                    self.predict_bounds(ctx, p, paths, i, 0.0);
+                }
             }
         }
 
@@ -796,6 +843,62 @@ impl Dem {
             }
         }
         Ok(())
+    }
+
+    /// The first pass on several threads: the particles in chunks, each chunk's contacts
+    /// (then its hits on the obstacle and faces) found into lists of its own, which are
+    /// queued in chunk order, pairs first: the same pushes, in the same order, as the
+    /// pass on one thread. Returns the pairs tested.
+    fn first_pass_parallel(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        g: &StepGeom,
+        bounded: bool,
+        threads: usize,
+    ) -> usize {
+        use rayon::prelude::*;
+        let n = p.len();
+        let chunk = n.div_ceil(8 * threads).max(PARALLEL_MIN / 4);
+        let this = &*self;
+        let parts: Vec<(usize, usize, Vec<Event>, Vec<Event>)> = (0..n.div_ceil(chunk))
+            .into_par_iter()
+            .map_init(Scratch::default, |sc, c| {
+                let range = c * chunk..((c + 1) * chunk).min(n);
+                sc.found.clear();
+                let mut tests = 0;
+                for i in range.clone() {
+                    tests += this.find(sc, p, paths, g, i, 0.0, Partners::Half);
+                }
+                let pairs = sc.found.clone();
+                let (mut hits, mut queries) = (Vec::new(), 0);
+                if bounded {
+                    for i in range {
+                        queries += this.find_bounds(ctx, p, paths, i, 0.0, &mut hits);
+                    }
+                }
+                (tests, queries, pairs, hits)
+            })
+            .collect();
+        self.first_pass_bytes = parts
+            .iter()
+            .map(|(_, _, a, b)| (a.capacity() + b.capacity()) * size_of::<Event>())
+            .sum();
+        let mut tests = 0;
+        for (t, _, pairs, _) in &parts {
+            tests += t;
+            for &e in pairs {
+                self.queue.push(e);
+            }
+        }
+        for (_, queries, _, hits) in &parts {
+            Work::add(&ctx.env.work.wall_queries, *queries);
+            for &e in hits {
+                self.queue.push(e);
+            }
+        }
+        tests
     }
 
     /// Adds a step's pair tests, popped events and re-integrations to the work counters.
@@ -899,13 +1002,44 @@ impl Dem {
         t: f64,
         who: Partners,
     ) -> usize {
+        let mut sc = std::mem::take(&mut self.scratch);
+        sc.found.clear();
+        let tests = self.find(&mut sc, p, paths, g, i, t, who);
+        for &e in &sc.found {
+            self.queue.push(e);
+        }
+        self.scratch = sc;
+        tests
+    }
+
+    /// The contacts of `i` from step time `t`, added to `sc.found` (nothing else is
+    /// written: the first pass finds them on several threads); returns the number of
+    /// pairs tested.
+    #[allow(clippy::too_many_arguments)]
+    fn find(
+        &self,
+        sc: &mut Scratch,
+        p: &Particles,
+        paths: &StepPaths,
+        g: &StepGeom,
+        i: usize,
+        t: f64,
+        who: Partners,
+    ) -> usize {
         let (half, skip) = match who {
             Partners::Half => (true, usize::MAX),
             Partners::AllBut(s) => (false, s),
         };
         let mut tests = 0;
-        let mut found = std::mem::take(&mut self.found);
-        found.clear();
+        let ci = self.meta[i].count;
+        let event = |s: f64, j: u32| Event {
+            t: s,
+            i: i as u32,
+            j,
+            ci,
+            cj: self.meta[j as usize].count,
+        };
+        let found = &mut sc.found;
         let rci = self.rc(p, i);
         let bi = self.bx[i];
         let probe = Probe::new(g, &bi);
@@ -924,7 +1058,7 @@ impl Dem {
             let nz = self.grid.n[2];
             // the runs of the store to read, their boxes asked of the cache at once (in
             // the event phase they are cold, and read one after another each would stall)
-            let mut runs = std::mem::take(&mut self.runs);
+            let runs = &mut sc.runs;
             runs.clear();
             if !half {
                 // the cell starts of every column asked of the cache at once (in the event
@@ -967,7 +1101,7 @@ impl Dem {
             // the boxes first: most candidates end there, without the loads of their
             // paths or flags; the paths of those left are asked of the cache while the
             // other boxes are tested, and solved after
-            let mut cand = std::mem::take(&mut self.cand);
+            let cand = &mut sc.cand;
             // every box of the runs tested without a branch on the outcome (which axis
             // parts a pair is random, and a branch on it was mispredicted about once a
             // test): the candidate is written after the ones found, whose count grows by
@@ -978,7 +1112,7 @@ impl Dem {
                 cand.resize(total, Cand::default());
             }
             let mut found_boxes = 0usize;
-            for &(a, b) in &runs {
+            for &(a, b) in runs.iter() {
                 let run_start = found_boxes;
                 let (a, b) = (a as usize, b as usize);
                 for (j, bj) in (a..b).zip(&self.bx[a..b]) {
@@ -1014,11 +1148,9 @@ impl Dem {
                     continue;
                 }
                 if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
-                    found.push((s, j as u32));
+                    found.push(event(s, j as u32));
                 }
             }
-            self.runs = runs;
-            self.cand = cand;
         }
         // big partners (in the half pass, small-big pairs are found from the big side)
         if self.bigs > 0 && (!half || self.meta[i].big) {
@@ -1047,23 +1179,13 @@ impl Dem {
                                 continue;
                             }
                             if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
-                                found.push((s, j as u32));
+                                found.push(event(s, j as u32));
                             }
                         }
                     }
                 }
             }
         }
-        for &(s, j) in &found {
-            self.queue.push(Event {
-                t: s,
-                i: i as u32,
-                j,
-                ci: self.meta[i].count,
-                cj: self.meta[j as usize].count,
-            });
-        }
-        self.found = found;
         tests
     }
 
@@ -1105,16 +1227,47 @@ impl Dem {
         i: usize,
         t: f64,
     ) {
-        self.predict_wall(ctx, p, paths, i, t);
-        self.predict_faces(ctx, paths, i, t);
+        let mut found = std::mem::take(&mut self.scratch.found);
+        found.clear();
+        let queries = self.find_bounds(ctx, p, paths, i, t, &mut found);
+        Work::add(&ctx.env.work.wall_queries, queries);
+        for &e in &found {
+            self.queue.push(e);
+        }
+        self.scratch.found = found;
     }
 
-    /// Queues the first crossing, after step time `t`, of a reflecting face by the centre
-    /// of particle `i` moving outwards (where the domain reflects a particle: its centre
-    /// mirrored in the face at the step end, its normal velocity reversed). Solved on the
-    /// path's component normal to the face, x(s) = r0 + r1 s + r2 s^2, by the stable
-    /// quadratic roots; a centre on or past the face moving outwards hits it at once.
-    fn predict_faces(&mut self, ctx: &StepCtx<'_>, paths: &StepPaths, i: usize, t: f64) {
+    /// The first hits of particle `i` after step time `t` on the obstacle and on the
+    /// reflecting faces of the domain, added to `found`; returns the number of wall
+    /// queries made (nothing else is written: the first pass finds them on several
+    /// threads).
+    fn find_bounds(
+        &self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+        found: &mut Vec<Event>,
+    ) -> usize {
+        self.find_wall(ctx, p, paths, i, t, found) + self.find_faces(ctx, paths, i, t, found)
+    }
+
+    /// The first crossing, after step time `t`, of a reflecting face by the centre of
+    /// particle `i` moving outwards (where the domain reflects a particle: its centre
+    /// mirrored in the face at the step end, its normal velocity reversed), added to
+    /// `found`; returns the number of faces queried. Solved on the path's component
+    /// normal to the face, x(s) = r0 + r1 s + r2 s^2, by the stable quadratic roots; a
+    /// centre on or past the face moving outwards hits it at once.
+    fn find_faces(
+        &self,
+        ctx: &StepCtx<'_>,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+        found: &mut Vec<Event>,
+    ) -> usize {
+        let mut queries = 0;
         let b = self.bx[i];
         let seg = &paths.segments[i];
         let u = t - self.meta[i].t0;
@@ -1132,12 +1285,12 @@ impl Dem {
                 if !self.reflect[k][upper as usize] || !reaches {
                     continue;
                 }
-                Work::add(&ctx.env.work.wall_queries, 1);
+                queries += 1;
                 // g(s) > 0 inside: the distance of the centre from the face
                 let sg = if upper { -1.0 } else { 1.0 };
                 let (c, b1, a) = (sg * (seg.r0[k] - face), sg * seg.r1[k], sg * seg.r2[k]);
                 if let Some(s) = first_exit(a, b1, c, u, end) {
-                    self.queue.push(Event {
+                    found.push(Event {
                         t: self.meta[i].t0 + s,
                         i: i as u32,
                         j: FACE + 2 * k as u32 + upper as u32,
@@ -1147,6 +1300,7 @@ impl Dem {
                 }
             }
         }
+        queries
     }
 
     /// Reflects particle `i` at a face of axis `k` at step time `t`: its centre on the
@@ -1169,18 +1323,19 @@ impl Dem {
         self.restart(ctx, p, paths, i, t, x, v, w, temp);
     }
 
-    /// Queues the first hit of particle `i` on the obstacle after step time `t` (with its
-    /// real radius: probe particles hit the body as real ones do).
-    fn predict_wall(
-        &mut self,
+    /// The first hit of particle `i` on the obstacle after step time `t` (with its real
+    /// radius: probe particles hit the body as real ones do), added to `found`; returns
+    /// the number of wall queries made (1 where there is an obstacle).
+    fn find_wall(
+        &self,
         ctx: &StepCtx<'_>,
         p: &Particles,
         paths: &StepPaths,
         i: usize,
         t: f64,
-    ) {
-        let Some(ob) = ctx.obstacle else { return };
-        Work::add(&ctx.env.work.wall_queries, 1);
+        found: &mut Vec<Event>,
+    ) -> usize {
+        let Some(ob) = ctx.obstacle else { return 0 };
         let a = ctx.env.species.get(p.species[i]).radius;
         // quick rejection: the path's box against the body's
         let b = &self.bx[i];
@@ -1189,19 +1344,19 @@ impl Dem {
             b.lo[k] as f64 + self.origin[k] > ab.max[k] + a
                 || b.hi[k] as f64 + self.origin[k] < ab.min[k] - a
         });
-        if apart {
-            return;
+        if !apart {
+            let seg = paths.segments[i].shifted(t - self.meta[i].t0);
+            if let Some(hit) = ob.first_hit(&seg, a, ctx.dt - t) {
+                found.push(Event {
+                    t: t + hit.s,
+                    i: i as u32,
+                    j: WALL,
+                    ci: self.meta[i].count,
+                    cj: 0,
+                });
+            }
         }
-        let seg = paths.segments[i].shifted(t - self.meta[i].t0);
-        if let Some(hit) = ob.first_hit(&seg, a, ctx.dt - t) {
-            self.queue.push(Event {
-                t: t + hit.s,
-                i: i as u32,
-                j: WALL,
-                ci: self.meta[i].count,
-                cj: 0,
-            });
-        }
+        1
     }
 
     /// Bounces particle `i` on the obstacle at step time `t` and gives it its new path.
