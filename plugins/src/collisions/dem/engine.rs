@@ -168,6 +168,17 @@ fn walk((first, count): (usize, usize), n: usize) -> impl Iterator<Item = usize>
     (first..first + count).map(move |c| if c >= n { c - n } else { c })
 }
 
+/// The contact radius of particle `i` (m) from the table of the species' radii times
+/// sqrt(F): with one species, without a load of the particle's species index.
+#[inline(always)]
+fn contact_radius(table: &[f64], p: &Particles, i: usize) -> f64 {
+    if table.len() == 1 {
+        table[0]
+    } else {
+        table[p.species[i] as usize]
+    }
+}
+
 /// A path's bounding box in `f32`, relative to the grid origin, rounded outwards (laid
 /// out as written: [`Probe`] loads it in two 16-byte reads).
 #[derive(Clone, Copy, Debug, Default)]
@@ -564,12 +575,7 @@ impl Dem {
     /// Contact radius of particle `i`: its radius times sqrt(F).
     #[inline(always)]
     fn rc(&self, p: &Particles, i: usize) -> f64 {
-        // one species: no load of the particle's species index
-        if self.rc_table.len() == 1 {
-            self.rc_table[0]
-        } else {
-            self.rc_table[p.species[i] as usize]
-        }
+        contact_radius(&self.rc_table, p, i)
     }
 
     /// One step of the DEM.
@@ -614,11 +620,7 @@ impl Dem {
                 .enumerate()
                 .with_min_len(PARALLEL_MIN)
                 .for_each(|(i, (b, e))| {
-                    let rc = rc_table[if rc_table.len() == 1 {
-                        0
-                    } else {
-                        p.species[i] as usize
-                    }];
+                    let rc = contact_radius(rc_table, p, i);
                     let (lo, hi) = path_box(&paths.segments[i], dt, rc);
                     *b = Box32::new(&lo, &hi, origin);
                     *e = (hi - lo).max();
