@@ -890,15 +890,11 @@ impl Dem {
         let mut tests = 0;
         for (t, _, pairs, _) in &parts {
             tests += t;
-            for &e in pairs {
-                self.queue.push(e);
-            }
+            self.queue.extend_from(pairs);
         }
         for (_, queries, _, hits) in &parts {
             Work::add(&ctx.env.work.wall_queries, *queries);
-            for &e in hits {
-                self.queue.push(e);
-            }
+            self.queue.extend_from(hits);
         }
         tests
     }
@@ -1007,9 +1003,7 @@ impl Dem {
         let mut sc = std::mem::take(&mut self.scratch);
         sc.found.clear();
         let tests = self.find(&mut sc, p, paths, g, i, t, who);
-        for &e in &sc.found {
-            self.queue.push(e);
-        }
+        self.queue.extend_from(&sc.found);
         self.scratch = sc;
         tests
     }
@@ -1233,9 +1227,7 @@ impl Dem {
         found.clear();
         let queries = self.find_bounds(ctx, p, paths, i, t, &mut found);
         Work::add(&ctx.env.work.wall_queries, queries);
-        for &e in &found {
-            self.queue.push(e);
-        }
+        self.queue.extend_from(&found);
         self.scratch.found = found;
     }
 

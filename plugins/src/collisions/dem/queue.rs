@@ -122,6 +122,14 @@ impl<T: Ord + Copy> TimeQueue<T> {
         }
     }
 
+    /// Pushes every item of `items`, in order ([`TimeQueue::push`]).
+    #[inline]
+    pub fn extend_from(&mut self, items: &[T]) {
+        for &item in items {
+            self.push(item);
+        }
+    }
+
     /// Removes and returns the earliest event.
     #[inline]
     pub fn pop(&mut self) -> Option<T> {
