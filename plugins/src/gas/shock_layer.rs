@@ -157,10 +157,13 @@ pub struct ShockLayer {
     pr: f64,
     cp: f64,
     t0: f64,
-    /// Billig's standoff Delta (m), shock radius R_c (m), and beta.
+    /// Billig's standoff Delta (m) and shock radius R_c (m).
     standoff: f64,
     rc: f64,
-    beta: f64,
+    /// tan^2(beta) and cot^2(beta) of the shock's asymptotic angle beta = asin(1/M), for
+    /// [`ShockLayer::shock_x`] (two `tan` calls a gas sample otherwise).
+    tan2: f64,
+    cot2: f64,
     table: Vec<RayState>,
 }
 
@@ -199,7 +202,8 @@ impl ShockLayer {
             t0,
             standoff,
             rc,
-            beta,
+            tan2: beta.tan().powi(2),
+            cot2: 1.0 / beta.tan().powi(2),
             table: Vec::new(),
         };
         s.table = (0..TABLE)
@@ -211,8 +215,7 @@ impl ShockLayer {
     /// The shock's distance upstream of the centre at distance `y` from the axis (m), and
     /// its slope d/dy.
     fn shock_x(&self, y: f64) -> (f64, f64) {
-        let cot2 = 1.0 / self.beta.tan().powi(2);
-        let tan2 = self.beta.tan().powi(2);
+        let (cot2, tan2) = (self.cot2, self.tan2);
         let q = (1.0 + y * y * tan2 / (self.rc * self.rc)).sqrt();
         let x = self.radius + self.standoff - self.rc * cot2 * (q - 1.0);
         let dx = -self.rc * cot2 * (y * tan2 / (self.rc * self.rc)) / q;

@@ -137,6 +137,20 @@ pub fn phi2(z: f64) -> f64 {
     }
 }
 
+/// (phi1(z), phi2(z)) from one e^{-z} - 1, for z >= 0: the same values, bit for bit, as
+/// [`phi1`] and [`phi2`] each (one `exp_m1` a pair where there were two).
+#[inline]
+fn phi12(z: f64) -> (f64, f64) {
+    let em1 = if z == 0.0 { 0.0 } else { (-z).exp_m1() };
+    let p1 = if z == 0.0 { 1.0 } else { -em1 / z };
+    let p2 = if z < 0.05 {
+        phi2(z)
+    } else {
+        (z + em1) / (z * z)
+    };
+    (p1, p2)
+}
+
 /// The exponential integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Exponential {
@@ -155,11 +169,15 @@ impl Default for Exponential {
     }
 }
 
+/// Particles whose predicted ends are sampled in one call (the buffers of a block: about
+/// 50 KB).
+const BLOCK: usize = 256;
+
 /// The exact step for constant (u, k, g).
 #[inline]
 fn exp_step(x0: Vec3, v0: Vec3, u: Vec3, k: f64, g: Vec3, dt: f64) -> (Vec3, Vec3) {
     let z = k * dt;
-    let (p1, p2) = (phi1(z), phi2(z));
+    let (p1, p2) = phi12(z);
     let w0 = v0 - u;
     (
         x0 + dt * (u + p1 * w0 + dt * p2 * g),
@@ -223,8 +241,34 @@ impl Exponential {
         g: Vec3,
     ) -> (Vec3, Vec3) {
         let (s0, k0) = start;
-        let (x1p, v1p) = exp_step(x0, v0, s0.velocity, k0, g, dt);
-        let (s1, k1) = self.forcing(env, sp, &x1p, &v1p, tp, stokes);
+        let predicted = exp_step(x0, v0, s0.velocity, k0, g, dt);
+        let end = self.forcing(env, sp, &predicted.0, &predicted.1, tp, stokes);
+        self.correct(
+            env, sp, x0, v0, tp, start, predicted, end, dt, depth, stokes, g,
+        )
+    }
+
+    /// The corrector of [`Exponential::substep`], given the predicted end (x1p, v1p) and
+    /// the forcing there (u1, k1): the step with the mean forcing, accepted where it is
+    /// within `tolerance` of the slip speed of the predictor, else the two halves.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn correct(
+        &self,
+        env: &ForceEnv<'_>,
+        sp: &Species,
+        x0: Vec3,
+        v0: Vec3,
+        tp: Option<f64>,
+        start: (GasState, f64),
+        (_, v1p): (Vec3, Vec3),
+        (s1, k1): (GasState, f64),
+        dt: f64,
+        depth: u32,
+        stokes: bool,
+        g: Vec3,
+    ) -> (Vec3, Vec3) {
+        let (s0, k0) = start;
         let (x1, v1) = exp_step(
             x0,
             v0,
@@ -340,47 +384,98 @@ impl ParticleIntegrator for Exponential {
         }
         let exact = uniform.is_some() && stokes;
         let lift = env.lift && !batch.omega.is_empty();
-        for i in 0..n {
-            let s = state(i);
-            let sp = env.species.get(batch.species[i]);
-            let k = rate(&s, sp, f[i]);
-            let (x0, v0) = (batch.pos[i], batch.vel[i]);
-            let g = if lift {
-                let rel = half_vorticity[i] - batch.omega[i];
-                g + 0.75 * s.density / sp.material.density * rel.cross(&(s.velocity - v0))
-            } else {
-                g
-            };
-            let (x1, v1) = if exact {
-                exp_step(x0, v0, s.velocity, k, g, dt)
-            } else {
-                self.substep(env, sp, x0, v0, tp(i), (s, k), dt, 0, stokes, g)
-            };
-            batch.pos[i] = x1;
-            batch.vel[i] = v1;
-            if let Some(seg) = segments.as_deref_mut() {
-                seg[i] = Segment {
-                    r0: x0,
-                    r1: v0,
-                    r2: (x1 - x0 - dt * v0) / (dt * dt),
-                };
-            }
-            if heat {
-                let t0 = batch.temp[i];
-                let mcp = sp.mass * sp.material.heat_capacity;
-                let kt = std::f64::consts::PI * sp.diameter * s.conductivity * nu[i] / mcp;
-                let z = kt * dt;
-                let mut t1 = s.temperature + (-z).exp() * (t0 - s.temperature);
-                if let Some(r) = env.radiation {
-                    let qr = sp.material.emissivity
-                        * SIGMA_SB
-                        * std::f64::consts::PI
-                        * sp.diameter
-                        * sp.diameter
-                        * (r.environment_temperature.powi(4) - t0.powi(4));
-                    t1 += qr / mcp * dt * phi1(z);
+        // the body acceleration of each particle (with the lift at the start, if any)
+        let accel =
+            |s: &GasState, sp: &Species, v0: Vec3, omega: Option<(&Vec3, &Vec3)>| match omega {
+                Some((half_vorticity, omega)) if lift => {
+                    let rel = half_vorticity - omega;
+                    g + 0.75 * s.density / sp.material.density * rel.cross(&(s.velocity - v0))
                 }
-                batch.temp[i] = t1.max(0.0);
+                _ => g,
+            };
+        // the predictors of a block of particles, and the gas and drag at their ends in
+        // one call each (a call a particle would cost a virtual call and a shared
+        // counter's update each); only the steps that must be halved sample particle by
+        // particle. The block's buffers stay small (buffers for a whole batch of 2048 were
+        // fresh pages from the system at each call).
+        let len = if exact { 0 } else { n.min(BLOCK) };
+        let mut predicted = vec![(Vec3::zeros(), Vec3::zeros()); len];
+        let mut at = vec![Vec3::zeros(); len];
+        let mut ends = vec![GasState::default(); len];
+        let mut f1 = vec![1.0; len];
+        let mut inputs = vec![DragInput::default(); if stokes { 0 } else { len }];
+        for first in (0..n).step_by(BLOCK) {
+            let m = BLOCK.min(n - first);
+            if !exact {
+                for (b, i) in (first..first + m).enumerate() {
+                    let s = state(i);
+                    let sp = env.species.get(batch.species[i]);
+                    let k = rate(&s, sp, f[i]);
+                    let v0 = batch.vel[i];
+                    let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
+                    predicted[b] = exp_step(batch.pos[i], v0, s.velocity, k, g, dt);
+                    at[b] = predicted[b].0;
+                }
+                env.sample_gas(&at[..m], &mut ends[..m]);
+                if !stokes {
+                    for (b, i) in (first..first + m).enumerate() {
+                        let sp = env.species.get(batch.species[i]);
+                        inputs[b] = drag_input(&ends[b], sp, &predicted[b].1, tp(i));
+                    }
+                    env.drag_correction(&inputs[..m], &mut f1[..m]);
+                }
+            }
+            for (b, i) in (first..first + m).enumerate() {
+                let s = state(i);
+                let sp = env.species.get(batch.species[i]);
+                let k = rate(&s, sp, f[i]);
+                let (x0, v0) = (batch.pos[i], batch.vel[i]);
+                let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
+                let (x1, v1) = if exact {
+                    exp_step(x0, v0, s.velocity, k, g, dt)
+                } else {
+                    let end = (ends[b], rate(&ends[b], sp, f1[b]));
+                    self.correct(
+                        env,
+                        sp,
+                        x0,
+                        v0,
+                        tp(i),
+                        (s, k),
+                        predicted[b],
+                        end,
+                        dt,
+                        0,
+                        stokes,
+                        g,
+                    )
+                };
+                batch.pos[i] = x1;
+                batch.vel[i] = v1;
+                if let Some(seg) = segments.as_deref_mut() {
+                    seg[i] = Segment {
+                        r0: x0,
+                        r1: v0,
+                        r2: (x1 - x0 - dt * v0) / (dt * dt),
+                    };
+                }
+                if heat {
+                    let t0 = batch.temp[i];
+                    let mcp = sp.mass * sp.material.heat_capacity;
+                    let kt = std::f64::consts::PI * sp.diameter * s.conductivity * nu[i] / mcp;
+                    let z = kt * dt;
+                    let mut t1 = s.temperature + (-z).exp() * (t0 - s.temperature);
+                    if let Some(r) = env.radiation {
+                        let qr = sp.material.emissivity
+                            * SIGMA_SB
+                            * std::f64::consts::PI
+                            * sp.diameter
+                            * sp.diameter
+                            * (r.environment_temperature.powi(4) - t0.powi(4));
+                        t1 += qr / mcp * dt * phi1(z);
+                    }
+                    batch.temp[i] = t1.max(0.0);
+                }
             }
         }
         for (i, target) in half_vorticity.iter().enumerate() {
@@ -389,5 +484,100 @@ impl ParticleIntegrator for Exponential {
             let kw = 60.0 * s.viscosity / (sp.material.density * sp.diameter * sp.diameter);
             batch.omega[i] = target + (-kw * dt).exp() * (batch.omega[i] - target);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drag::Henderson;
+    use crate::gas::ShockLayer;
+    use dusty_core::particles::{ParticleState, Particles};
+    use dusty_core::species::{Material, SpeciesTable};
+    use dusty_core::work::Work;
+
+    /// The pair from one `exp_m1` is the two functions' values, bit for bit, from z = 0
+    /// through the series' edge at 0.05 to the stiff range.
+    #[test]
+    fn phi12_is_phi1_and_phi2_bit_for_bit() {
+        let mut zs = vec![0.0, f64::MIN_POSITIVE, 0.05, 1e300];
+        zs.extend([0.05f64.next_down(), 0.05f64.next_up()]);
+        let mut z = 1e-300;
+        while z < 1e6 {
+            zs.push(z);
+            z *= 1.37;
+        }
+        for z in zs {
+            let (a, b) = phi12(z);
+            assert_eq!(a.to_bits(), phi1(z).to_bits(), "phi1({z:e})");
+            assert_eq!(b.to_bits(), phi2(z).to_bits(), "phi2({z:e})");
+        }
+    }
+
+    /// A particle's step does not depend on the batch it is advanced in: 700 particles
+    /// (two whole blocks of predicted ends and a part) on a line through the bow shock of
+    /// the Mach 6 layer, with Henderson drag, some halving their steps, advanced all at
+    /// once and one at a time, end with the same bits; the gas is sampled twice a
+    /// particle or more (the start and the predicted end).
+    #[test]
+    fn a_step_is_the_same_bits_in_a_batch_and_alone() {
+        let gas = ShockLayer::new(223.15, 26436.0, 6.0, 1.4, 287.05, 0.72, 0.03, Vec3::zeros());
+        let material = Material {
+            density: 3987.0,
+            heat_capacity: 753.0,
+            emissivity: 0.0,
+            melting_point: None,
+        };
+        let species = SpeciesTable::new(vec![Species::new("alumina", material, 1e-5)]);
+        let work = Work::default();
+        let env = ForceEnv {
+            gas: Some(&gas),
+            drag: Some(&Henderson),
+            heat: None,
+            radiation: None,
+            acceleration: Vec3::zeros(),
+            lift: false,
+            species: &species,
+            work: &work,
+        };
+        let n = 2 * BLOCK + 188;
+        let mut all = Particles::new(1.0, false, false);
+        for k in 0..n {
+            // x from -4 cm (free stream) to -3.1 cm (behind the shock, 3.47 cm upstream
+            // of the centre), some off the axis
+            let f = k as f64 / n as f64;
+            all.push(ParticleState {
+                pos: Vec3::new(-0.04 + 0.009 * f, 0.002 * (k % 7) as f64, 0.0),
+                vel: Vec3::new(1796.8, 0.0, 0.0),
+                omega: Vec3::zeros(),
+                temp: 0.0,
+                species: 0,
+            });
+        }
+        let (dt, it) = (1e-6, Exponential::default());
+        let mut alone = all.clone();
+        let mut segs = vec![Segment::default(); n];
+        it.advance(&env, all.batch_mut(), dt, Some(&mut segs));
+        let samples = work.counts().gas_samples;
+        assert!(
+            samples > 2 * n as u64,
+            "{samples} samples for {n} particles: no halving"
+        );
+        for (i, b) in alone.chunks_mut(1).into_iter().enumerate() {
+            let mut seg = [Segment::default()];
+            it.advance(&env, b, dt, Some(&mut seg));
+            assert_eq!(
+                seg[0].r2.map(f64::to_bits),
+                segs[i].r2.map(f64::to_bits),
+                "{i}"
+            );
+        }
+        for i in 0..n {
+            assert_eq!(all.pos[i].map(f64::to_bits), alone.pos[i].map(f64::to_bits));
+            assert_eq!(all.vel[i].map(f64::to_bits), alone.vel[i].map(f64::to_bits));
+        }
+        // the particles that crossed the shock slowed down, the others kept their speed
+        let slowed = (0..n).filter(|&i| all.vel[i].x < 1796.8 - 1.0).count();
+        assert!(slowed > n / 10 && slowed < n, "{slowed} of {n} slowed");
     }
 }
