@@ -555,6 +555,7 @@ impl Dem {
             + self.cell_start.capacity() * 4
             + self.big_next.capacity() * 4
             + self.big_head.capacity() * 4
+            + self.big_occupied.capacity() * 8
             + self.keys.capacity() * 4
             + self.order.capacity() * 4
             + self.extents.capacity() * 8
