@@ -203,49 +203,45 @@ fn rate(s: &GasState, sp: &Species, f: f64) -> f64 {
     18.0 * s.viscosity * f / (sp.material.density * sp.diameter * sp.diameter)
 }
 
+/// What stays fixed over one particle's step: its species, its temperature (for the drag
+/// law's temperature ratio; None where temperatures are not tracked), whether the drag
+/// is Stokes' (f = 1), and its body acceleration (m/s^2, lift included).
+#[derive(Clone, Copy)]
+struct Fixed<'a> {
+    sp: &'a Species,
+    tp: Option<f64>,
+    stokes: bool,
+    g: Vec3,
+}
+
 impl Exponential {
     /// (u, k) at a point and velocity, for one particle.
-    fn forcing(
-        &self,
-        env: &ForceEnv<'_>,
-        sp: &Species,
-        x: &Vec3,
-        v: &Vec3,
-        tp: Option<f64>,
-        stokes: bool,
-    ) -> (GasState, f64) {
+    fn forcing(&self, env: &ForceEnv<'_>, fx: &Fixed<'_>, x: &Vec3, v: &Vec3) -> (GasState, f64) {
         let mut s = [GasState::default()];
         env.sample_gas(std::slice::from_ref(x), &mut s);
         let mut f = [1.0];
-        if !stokes {
-            env.drag_correction(&[drag_input(&s[0], sp, v, tp)], &mut f);
+        if !fx.stokes {
+            env.drag_correction(&[drag_input(&s[0], fx.sp, v, fx.tp)], &mut f);
         }
-        let k = rate(&s[0], sp, f[0]);
+        let k = rate(&s[0], fx.sp, f[0]);
         (s[0], k)
     }
 
     /// Predictor-corrector over `dt` from (x0, v0) with the start forcing (u0, k0), halving
     /// where the error estimate is too large.
-    #[allow(clippy::too_many_arguments)]
     fn substep(
         &self,
         env: &ForceEnv<'_>,
-        sp: &Species,
-        x0: Vec3,
-        v0: Vec3,
-        tp: Option<f64>,
+        fx: &Fixed<'_>,
+        (x0, v0): (Vec3, Vec3),
         start: (GasState, f64),
         dt: f64,
         depth: u32,
-        stokes: bool,
-        g: Vec3,
     ) -> (Vec3, Vec3) {
         let (s0, k0) = start;
-        let predicted = exp_step(x0, v0, s0.velocity, k0, g, dt);
-        let end = self.forcing(env, sp, &predicted.0, &predicted.1, tp, stokes);
-        self.correct(
-            env, sp, x0, v0, tp, start, predicted, end, dt, depth, stokes, g,
-        )
+        let predicted = exp_step(x0, v0, s0.velocity, k0, fx.g, dt);
+        let end = self.forcing(env, fx, &predicted.0, &predicted.1);
+        self.correct(env, fx, (x0, v0), start, predicted, end, dt, depth)
     }
 
     /// The corrector of [`Exponential::substep`], given the predicted end (x1p, v1p) and
@@ -256,17 +252,13 @@ impl Exponential {
     fn correct(
         &self,
         env: &ForceEnv<'_>,
-        sp: &Species,
-        x0: Vec3,
-        v0: Vec3,
-        tp: Option<f64>,
+        fx: &Fixed<'_>,
+        (x0, v0): (Vec3, Vec3),
         start: (GasState, f64),
         (_, v1p): (Vec3, Vec3),
         (s1, k1): (GasState, f64),
         dt: f64,
         depth: u32,
-        stokes: bool,
-        g: Vec3,
     ) -> (Vec3, Vec3) {
         let (s0, k0) = start;
         let (x1, v1) = exp_step(
@@ -274,7 +266,7 @@ impl Exponential {
             v0,
             0.5 * (s0.velocity + s1.velocity),
             0.5 * (k0 + k1),
-            g,
+            fx.g,
             dt,
         );
         let slip = (v0 - s0.velocity).norm().max((v1 - s1.velocity).norm());
@@ -283,9 +275,9 @@ impl Exponential {
             return (x1, v1);
         }
         let h = 0.5 * dt;
-        let (xm, vm) = self.substep(env, sp, x0, v0, tp, start, h, depth + 1, stokes, g);
-        let mid = self.forcing(env, sp, &xm, &vm, tp, stokes);
-        self.substep(env, sp, xm, vm, tp, mid, h, depth + 1, stokes, g)
+        let mid = self.substep(env, fx, (x0, v0), start, h, depth + 1);
+        let forcing = self.forcing(env, fx, &mid.0, &mid.1);
+        self.substep(env, fx, mid, forcing, h, depth + 1)
     }
 }
 
@@ -435,20 +427,13 @@ impl ParticleIntegrator for Exponential {
                     exp_step(x0, v0, s.velocity, k, g, dt)
                 } else {
                     let end = (ends[b], rate(&ends[b], sp, f1[b]));
-                    self.correct(
-                        env,
+                    let fx = Fixed {
                         sp,
-                        x0,
-                        v0,
-                        tp(i),
-                        (s, k),
-                        predicted[b],
-                        end,
-                        dt,
-                        0,
+                        tp: tp(i),
                         stokes,
                         g,
-                    )
+                    };
+                    self.correct(env, &fx, (x0, v0), (s, k), predicted[b], end, dt, 0)
                 };
                 batch.pos[i] = x1;
                 batch.vel[i] = v1;
