@@ -159,7 +159,14 @@ fn from_serde(text: &str, file: &str, message: &str, span: Option<Range<usize>>)
     let root = DeTable::parse(text).ok();
     let (mut path, mut line) = match (&root, &span) {
         (Some(root), Some(span)) => {
-            let (p, l) = path_at(root.get_ref(), span, text);
+            // an empty span at the start is the document's own (a top-level key is
+            // missing): no table holds it, though a table whose header opens the file
+            // would contain it
+            let (p, l) = if span.is_empty() && span.start == 0 {
+                (String::new(), None)
+            } else {
+                path_at(root.get_ref(), span, text)
+            };
             (
                 Some(p),
                 Some(l.unwrap_or_else(|| line_of(text, span.start))),
