@@ -114,6 +114,7 @@ pub fn main() -> ExitCode {
                 Ok(())
             }
             Err(e) => Err(dusty::error::Error::Io {
+                action: "cannot draw the figures of",
                 path: dir,
                 source: e,
             }),
@@ -194,7 +195,11 @@ fn run(
     mut opts: RunOptions,
     threads: Option<usize>,
 ) -> Result<(), dusty::error::Error> {
-    let io = |path: PathBuf, source| dusty::error::Error::Io { path, source };
+    let io = |path: PathBuf, source| dusty::error::Error::Io {
+        action: "cannot read",
+        path,
+        source,
+    };
     let (case, checkpoint) = match resume {
         None => (case.expect("clap requires a case without --resume"), None),
         Some(dir) => {

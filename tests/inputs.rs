@@ -78,6 +78,27 @@ fn a_missing_case_file_is_a_clear_error() {
     assert!(err.contains("no_such_case.toml"), "{err}");
 }
 
+/// An output folder that cannot be made (its parent is a file) stops the run before its
+/// first step with exit code 1, naming the folder and what was being done.
+#[test]
+fn an_output_folder_that_cannot_be_made_is_a_clear_error() {
+    let dir = common::scratch("unwritable_out");
+    let blocker = dir.join("a_file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let out_dir = blocker.join("out");
+    let out = dusty_out(&[
+        "run",
+        "tests/inputs/good/minimal.toml",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let want = format!("cannot create the output folder {}", out_dir.display());
+    assert!(err.contains(&want), "{err}");
+    assert_eq!(std::fs::read_to_string(&blocker).unwrap(), "not a folder");
+}
+
 #[test]
 fn units_resolve_to_plain_si() {
     let p = dusty::check(&root("tests/inputs/good/units.toml")).unwrap();

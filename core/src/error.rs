@@ -42,6 +42,8 @@ pub enum Error {
     },
     /// Reading or writing a file failed.
     Io {
+        /// What was being done, in words before the path ("cannot write").
+        action: &'static str,
         /// The file.
         path: std::path::PathBuf,
         /// What the system said.
@@ -72,7 +74,11 @@ impl fmt::Display for Error {
                 dir.display(),
                 dir.display()
             ),
-            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            Error::Io {
+                action,
+                path,
+                source,
+            } => write!(f, "{action} {}: {source}", path.display()),
         }
     }
 }

@@ -113,10 +113,21 @@ pub fn run_with(
     } = prepared;
     let out_dir = scene.output_dir.clone();
     let io = |e: std::io::Error, path: &PathBuf| Error::Io {
+        action: "cannot write",
         path: path.clone(),
         source: e,
     };
-    let out = OutputDir::create(&out_dir).map_err(|e| io(e, &out_dir))?;
+    // a diagnostic's files, in the folder
+    let io_in = |e: std::io::Error, dir: &PathBuf| Error::Io {
+        action: "cannot write the outputs in",
+        path: dir.clone(),
+        source: e,
+    };
+    let out = OutputDir::create(&out_dir).map_err(|e| Error::Io {
+        action: "cannot create the output folder",
+        path: out_dir.clone(),
+        source: e,
+    })?;
     if control.resume.is_none() {
         out.write("case.toml", resolved_toml.as_bytes())
             .map_err(|e| io(e, &out_dir.join("case.toml")))?;
@@ -140,7 +151,7 @@ pub fn run_with(
     };
     let finish = |sim: &Simulation, interrupted: bool| -> Result<Value, Error> {
         for d in &sim.scene.diagnostics {
-            d.write(&out).map_err(|e| io(e, &out_dir))?;
+            d.write(&out).map_err(|e| io_in(e, &out_dir))?;
         }
         let mut summary = summary(sim, &case, started.elapsed().as_secs_f64());
         if let Some(m) = summary.as_object_mut() {
@@ -158,7 +169,7 @@ pub fn run_with(
     };
     let flush = |sim: &mut Simulation| -> Result<(), Error> {
         for d in &mut sim.scene.diagnostics {
-            d.flush(&out).map_err(|e| io(e, &out_dir))?;
+            d.flush(&out).map_err(|e| io_in(e, &out_dir))?;
         }
         Ok(())
     };
