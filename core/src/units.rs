@@ -332,11 +332,15 @@ const UNITS: &[(&str, i32, f64, Dim)] = &[
 pub fn parse_as<D: Dimension>(text: &str) -> Result<f64, String> {
     let t = text.trim();
     let (num, unit) = split_number(t).ok_or_else(|| {
-        format!(
-            "`{text}` is not a {}: write a number (in {}) or a number and a unit, like \"10 um\"",
-            D::NAME,
-            D::SI
-        )
+        if D::DIM == Dim([0; 5]) {
+            format!("`{text}` is not a pure number: write a finite number, or a percentage like \"5 %\"")
+        } else {
+            format!(
+                "`{text}` is not a {}: write a number (in {}) or a number and a unit, like \"10 um\"",
+                D::NAME,
+                D::SI
+            )
+        }
     })?;
     let unit = unit.trim();
     if unit.is_empty() {
@@ -633,6 +637,18 @@ mod tests {
         assert!(parse_as::<dim::Length>("1e999 m").is_err());
         let e = parse_as::<dim::Length>("3 mn").unwrap_err();
         assert!(e.contains("did you mean"), "{e}");
+        // a pure number is not asked for "in 1"
+        let e = parse_as::<dim::One>("nan").unwrap_err();
+        assert!(
+            e.starts_with("`nan` is not a pure number: write a finite number"),
+            "{e}"
+        );
+        assert!(!e.contains("(in 1)"), "{e}");
+        let e = parse_as::<dim::Length>("ten").unwrap_err();
+        assert!(
+            e.contains("write a number (in m) or a number and a unit"),
+            "{e}"
+        );
     }
 
     #[test]
