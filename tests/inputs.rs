@@ -120,6 +120,24 @@ fn units_resolve_to_plain_si() {
     assert!(!t.contains(" um") && !t.contains("mm"), "{t}");
 }
 
+/// An obstacle wholly outside the domain is a warning naming both boxes and what to move.
+#[test]
+fn an_obstacle_outside_the_domain_is_a_warning() {
+    let dir = common::scratch("obstacle_outside");
+    let text = std::fs::read_to_string(root("cases/sphere_m6_collisionless.toml"))
+        .unwrap()
+        .replace("center = [0, 0, 0]", "center = [1, 0, 0]");
+    let path = common::write_case(&dir, "case.toml", &text);
+    let out = dusty_out(&["check", path.to_str().unwrap()]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: the obstacle's box, from (9.7e-1, -3e-2, -3e-2) to (1.03e0, 3e-2, 3e-2) m, lies wholly outside the domain's"),
+        "{err}"
+    );
+    assert!(err.contains("move its `center` into the domain"), "{err}");
+}
+
 /// Allowed but probably not meant: a step that crosses many DSMC cells or spans many
 /// drag relaxation times is a warning with the step to take, not an error; the
 /// ready-made cases give none.

@@ -301,3 +301,84 @@ fn a_dem_run_past_a_cone_leaves_no_particle_inside() {
     assert!(hits > 150, "{hits}");
     assert!(worst > -1e-9, "a particle {worst:e} m inside the cone");
 }
+
+/// The volume a fill takes out for the body is the body's part inside the domain: a
+/// sphere of R = 3 cm whose back 1 cm lies past the domain's x_max = 2 cm (the sphere
+/// scene's box) within 1e-3 of 4/3 pi R^3 minus the cap pi h^2 (3R - h) / 3; a cube cut
+/// in half by a face exactly half; a body inside whole; one outside nothing.
+#[test]
+fn the_volume_a_fill_takes_out_is_the_body_s_part_inside_the_domain() {
+    use dusty::plugin::Boundary;
+    use dusty::plugins::domain::BoxDomain;
+    use dusty::scene::volume_inside;
+    let dir = scratch("volume_inside");
+    let closed = [[Boundary::Reflect; 2]; 3];
+    let scene_box = BoxDomain::new(
+        Vec3::new(-0.04, -0.04, -0.04),
+        Vec3::new(0.02, 0.04, 0.04),
+        closed,
+    );
+    let sphere = body(&format!("type = \"sphere\"\nradius = 0.03\n{WALL}"), &dir);
+    let (r, h) = (0.03f64, 0.01f64);
+    let pi = std::f64::consts::PI;
+    let exact = 4.0 / 3.0 * pi * r.powi(3) - pi * h * h * (3.0 * r - h) / 3.0;
+    let v = volume_inside(sphere.as_ref(), &scene_box);
+    assert!((v / exact - 1.0).abs() < 1e-3, "{v:e} against {exact:e}");
+    // the cube of half extent 1 cm cut at x = 0
+    let cube = body(
+        &format!("type = \"cuboid\"\nhalf_extents = [0.01, 0.01, 0.01]\n{WALL}"),
+        &dir,
+    );
+    let half = BoxDomain::new(Vec3::new(0.0, -0.04, -0.04), Vec3::repeat(0.04), closed);
+    let v = volume_inside(cube.as_ref(), &half);
+    assert!((v / 4e-6 - 1.0).abs() < 1e-12, "{v:e}");
+    let wide = BoxDomain::new(Vec3::repeat(-0.1), Vec3::repeat(0.1), closed);
+    assert_eq!(volume_inside(sphere.as_ref(), &wide), sphere.volume());
+    let away = BoxDomain::new(Vec3::repeat(0.5), Vec3::repeat(0.6), closed);
+    assert_eq!(volume_inside(sphere.as_ref(), &away), 0.0);
+}
+
+/// A fill around a body that sticks out of the domain asks for the volume fraction of
+/// the free volume: the count is C_V (V_domain - V_inside) / V_particle, 3 % more than
+/// with the whole sphere taken out.
+#[test]
+fn a_fill_round_a_body_that_sticks_out_has_the_volume_fraction_asked_for() {
+    let dir = scratch("fill_round_cut_body");
+    let text = format!(
+        r#"
+[run]
+dt = 1e-7
+steps = 1
+[domain]
+type = "box"
+min = ["-4 cm", "-4 cm", "-4 cm"]
+max = ["2 cm", "4 cm", "4 cm"]
+faces = {{ x = "reflect", y = "reflect", z = "reflect" }}
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = "200 um"
+fill = {{ volume_fraction = 1e-4, speed = 1.0 }}
+[obstacle]
+type = "sphere"
+radius = "3 cm"
+{WALL}
+"#
+    );
+    let path = write_case(&dir, "case.toml", &text);
+    let sim = simulation(&path, &dir.join("out"));
+    let pi = std::f64::consts::PI;
+    let (r, h) = (0.03f64, 0.01f64);
+    let inside = 4.0 / 3.0 * pi * r.powi(3) - pi * h * h * (3.0 * r - h) / 3.0;
+    let v_p = pi * 2e-4f64.powi(3) / 6.0;
+    let want = 1e-4 * (0.06 * 0.08 * 0.08 - inside) / v_p;
+    let got = sim.particles.len() as f64;
+    assert!(
+        (got / want - 1.0).abs() < 1e-3,
+        "{got} particles, {want:.1} asked for"
+    );
+    let whole = 1e-4 * (0.06 * 0.08 * 0.08 - 4.0 / 3.0 * pi * r.powi(3)) / v_p;
+    assert!(
+        got > 1.02 * whole,
+        "{got} against {whole:.1} with the whole sphere out"
+    );
+}

@@ -6,10 +6,10 @@
 use crate::build::{BuildCtx, FreeStream, ParamError, SceneInfo};
 use crate::fill::RANDOM_CLOSE_PACKING;
 use crate::input::{Case, SpeciesConfig};
-use crate::math::Vec3;
+use crate::math::{Aabb, Vec3};
 use crate::plugin::{
-    CollisionDetector, Diagnostic, Domain, DragLaw, ForceEnv, GasField, HeatLaw, ObstacleParts,
-    ParticleIntegrator, Radiation,
+    CollisionDetector, Diagnostic, Domain, DragLaw, ForceEnv, GasField, HeatLaw, Obstacle,
+    ObstacleParts, ParticleIntegrator, Radiation,
 };
 use crate::species::{Material, Species, SpeciesTable};
 use crate::work::Work;
@@ -27,7 +27,8 @@ pub struct FillSpec {
     pub speed: f64,
     /// Drift velocity (m/s).
     pub drift: Vec3,
-    /// Computational particles to place: C_V (V_domain - V_obstacle) / (V_particle F),
+    /// Computational particles to place: C_V (V_domain - V_obstacle) / (V_particle F), with
+    /// V_obstacle the part of the body inside the domain ([`volume_inside`]),
     /// rounded.
     pub count: usize,
 }
@@ -254,7 +255,9 @@ impl Scene {
         let mut injectors = Vec::new();
         let mut free: Option<FreeStream> = None;
         let free_volume = domain.volume()
-            - obstacle.as_ref().map_or(0.0, |o| o.body.volume()) * domain.angular_fraction();
+            - obstacle
+                .as_ref()
+                .map_or(0.0, |o| volume_inside(o.body.as_ref(), domain.as_ref()));
         let mut total = 0.0;
         let mut sources = Vec::new();
         for (k, (path, s)) in configs.iter().enumerate() {
@@ -444,6 +447,16 @@ impl Scene {
 
         // Warnings: what is allowed but probably not meant.
         let mut warnings = Vec::new();
+        if let Some(o) = &obstacle {
+            let (b, d) = (o.body.aabb(), domain.bounds());
+            if (0..3).any(|k| b.max[k] <= d.min[k] || b.min[k] >= d.max[k]) {
+                warnings.push(format!(
+                    "the obstacle's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m, lies wholly outside the domain's, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m: no particle can reach it; move its `center` into the domain",
+                    b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z,
+                    d.min.x, d.min.y, d.min.z, d.max.x, d.max.y, d.max.z
+                ));
+            }
+        }
         let v_max = sources
             .iter()
             .map(|s| {
@@ -547,4 +560,36 @@ fn species_of(c: &BuildCtx, s: &SpeciesConfig, k: usize, n: usize) -> Result<Spe
         }
     });
     Ok(Species::new(name, material, d))
+}
+
+/// The volume of the obstacle inside the domain (m^3), taken out of the volume a fill
+/// spreads its particles in: the body's whole volume where its box lies in the domain's
+/// (times the domain's angular fraction, for a wedge about the body's axis), else the
+/// body's part of the box's cells inside the domain's, on a grid of 32^3 cells
+/// ([`Obstacle::fluid_fraction`]: 6^3 points in a cell the surface crosses); 0 for a body
+/// wholly outside. A sphere of R = 3 cm cut 1 cm from its back: within 1e-3 of the exact
+/// 4/3 pi R^3 minus the cap.
+pub fn volume_inside(body: &dyn Obstacle, domain: &dyn Domain) -> f64 {
+    let fraction = domain.angular_fraction();
+    let (b, d) = (body.aabb(), domain.bounds());
+    if fraction < 1.0 || (0..3).all(|k| b.min[k] >= d.min[k] && b.max[k] <= d.max[k]) {
+        return body.volume() * fraction;
+    }
+    let lo = Vec3::from_fn(|k, _| b.min[k].max(d.min[k]));
+    let hi = Vec3::from_fn(|k, _| b.max[k].min(d.max[k]));
+    if (0..3).any(|k| lo[k] >= hi[k]) {
+        return 0.0;
+    }
+    const N: usize = 32;
+    let h = (hi - lo) / N as f64;
+    let mut body_part = crate::math::NeumaierSum::default();
+    for i in 0..N {
+        for j in 0..N {
+            for k in 0..N {
+                let min = lo + Vec3::new(i as f64 * h.x, j as f64 * h.y, k as f64 * h.z);
+                body_part.add(1.0 - body.fluid_fraction(&Aabb::new(min, min + h)));
+            }
+        }
+    }
+    body_part.value() * h.x * h.y * h.z
 }
