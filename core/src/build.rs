@@ -147,6 +147,24 @@ impl<'a> BuildCtx<'a> {
         }
     }
 
+    /// The start of a diagnostic's sampling window, `t` (s): not negative and, for an
+    /// unsteady method, before the run's end at steps x dt (else nothing is sampled and
+    /// the output is all zeros); a steady method samples every hit whatever the start.
+    pub fn sampling_start(&self, key: &str, t: f64) -> Result<f64, ParamError> {
+        let t = self.non_negative(key, t)?;
+        let end = self.scene.dt * self.scene.steps as f64;
+        if !self.scene.steady && t >= end {
+            return Err(self.error(
+                key,
+                format!(
+                    "must be before the run's end at {end:e} s ({} steps of {:e} s), got {t:e} s: nothing would be sampled",
+                    self.scene.steps, self.scene.dt
+                ),
+            ));
+        }
+        Ok(t)
+    }
+
     /// `v >= 0`.
     pub fn non_negative(&self, key: &str, v: f64) -> Result<f64, ParamError> {
         if v >= 0.0 {

@@ -202,7 +202,7 @@ impl DiagnosticConfig for ConcentrationConfig {
             hi,
             center,
             n,
-            start: ctx.non_negative("start", self.start.si())?,
+            start: ctx.sampling_start("start", self.start.si())?,
             free: ctx.scene.free_stream,
             steady: ctx.scene.steady,
             sums: ConcentrationSums {

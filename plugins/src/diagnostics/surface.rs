@@ -92,7 +92,7 @@ impl DiagnosticConfig for SurfaceConfig {
         }
         Ok(Box::new(Surface {
             max,
-            start: ctx.non_negative("start", self.start.si())?,
+            start: ctx.sampling_start("start", self.start.si())?,
             near: ctx.non_negative("near", self.near.si())?,
             free,
             sums: SurfaceSums {
