@@ -8,7 +8,8 @@
 //! ```
 //!
 //! `x, y, z` (m) and `vx, vy, vz` (m/s) are required, in any order; other columns are
-//! ignored. Errors name the file, the line and the column.
+//! ignored, but every row has as many values as the header has columns. Errors name the
+//! file, the line and the column.
 
 use crate::math::Vec3;
 use std::path::Path;
@@ -64,12 +65,20 @@ pub fn parse_particles(text: &str, shown: &str) -> Result<InitialParticles, Stri
     };
     for (ln, l) in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        // a row of another length than the header is malformed (a comma too many or too
+        // few would shift the columns after it)
+        if f.len() != names.len() {
+            return Err(format!(
+                "{shown} line {ln}: {} values, but the header on line {hline} names {} columns (`{header}`)",
+                f.len(),
+                names.len()
+            ));
+        }
         let mut v = [0.0; 6];
         for (k, &c) in idx.iter().enumerate() {
             let name = ["x", "y", "z", "vx", "vy", "vz"][k];
-            let s = f
-                .get(c)
-                .ok_or_else(|| format!("{shown} line {ln}: no value in column `{name}`"))?;
+            // (in range: the row has as many values as the header has columns)
+            let s = f[c];
             let x: f64 = s.parse().map_err(|_| {
                 format!("{shown} line {ln}: `{s}` in column `{name}` is not a number")
             })?;
@@ -124,7 +133,16 @@ mod tests {
         let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3,4,five,6\n", "f.csv").unwrap_err();
         assert_eq!(e, "f.csv line 2: `five` in column `vy` is not a number");
         let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3\n", "f.csv").unwrap_err();
-        assert_eq!(e, "f.csv line 2: no value in column `vx`");
+        assert_eq!(
+            e,
+            "f.csv line 2: 3 values, but the header on line 1 names 6 columns (`x,y,z,vx,vy,vz`)"
+        );
+        let e = parse_particles("# c\nx,y,z,vx,vy,vz\n1,2,3,4,5,6\n1,2,3,4,5,6,7\n", "f.csv")
+            .unwrap_err();
+        assert_eq!(
+            e,
+            "f.csv line 4: 7 values, but the header on line 2 names 6 columns (`x,y,z,vx,vy,vz`)"
+        );
         assert!(
             parse_particles("", "f.csv")
                 .unwrap_err()
