@@ -45,9 +45,15 @@ pub fn parse_particles(text: &str, shown: &str) -> Result<InitialParticles, Stri
         .ok_or_else(|| format!("{shown} is empty: it needs a header row `x,y,z,vx,vy,vz`"))?;
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let col = |n: &str| -> Result<usize, String> {
-        names.iter().position(|h| *h == n).ok_or_else(|| {
+        let k = names.iter().position(|h| *h == n).ok_or_else(|| {
             format!("{shown} line {hline}: no column `{n}`; the header needs x, y, z, vx, vy, vz, got `{header}`")
-        })
+        })?;
+        if names[k + 1..].contains(&n) {
+            return Err(format!(
+                "{shown} line {hline}: column `{n}` appears twice in `{header}`"
+            ));
+        }
+        Ok(k)
     };
     let idx = [
         col("x")?,
@@ -127,6 +133,11 @@ mod tests {
         assert_eq!(
             e,
             "f.csv line 1: no column `vz`; the header needs x, y, z, vx, vy, vz, got `x,y,z,vx,vy`"
+        );
+        let e = parse_particles("x,y,z,vx,vy,vz,x\n1,2,3,4,5,6,7\n", "f.csv").unwrap_err();
+        assert_eq!(
+            e,
+            "f.csv line 1: column `x` appears twice in `x,y,z,vx,vy,vz,x`"
         );
         let e = parse_particles("x,y,z,vx,vy,vz\n1,2,3,4,5,NaN\n", "f.csv").unwrap_err();
         assert_eq!(e, "f.csv line 2: column `vz` must be finite, got NaN");
