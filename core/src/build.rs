@@ -154,10 +154,12 @@ impl<'a> BuildCtx<'a> {
         let t = self.non_negative(key, t)?;
         let end = self.scene.dt * self.scene.steps as f64;
         if !self.scene.steady && t >= end {
+            // the end to 12 digits (300 steps of 1e-7 s end at 2.9999999999999997e-5 s)
+            let shown: f64 = format!("{end:.11e}").parse().unwrap_or(end);
             return Err(self.error(
                 key,
                 format!(
-                    "must be before the run's end at {end:e} s ({} steps of {:e} s), got {t:e} s: nothing would be sampled",
+                    "must be before the run's end at {shown:e} s ({} steps of {:e} s), got {t:e} s: nothing would be sampled",
                     self.scene.steps, self.scene.dt
                 ),
             ));
@@ -181,5 +183,46 @@ impl<'a> BuildCtx<'a> {
         } else {
             Err(self.error(key, format!("must lie in [{lo}, {hi}], got {v}")))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info(dt: f64, steps: u64, steady: bool) -> SceneInfo {
+        SceneInfo {
+            dt,
+            steps,
+            species: Default::default(),
+            bounds: None,
+            has_gas: false,
+            has_obstacle: false,
+            free_stream: None,
+            steady,
+            angular_fraction: 1.0,
+            obstacle: None,
+        }
+    }
+
+    /// A sampling window must open before the run ends: 300 steps of 0.1 us end at
+    /// 30 us (2.9999999999999997e-5 s in f64, shown as 3e-5), so a start at 30 us samples
+    /// nothing and is refused, one step earlier is taken; a steady method takes any start.
+    #[test]
+    fn a_sampling_start_must_come_before_the_run_s_end() {
+        let dir = Path::new(".");
+        let scene = info(1e-7, 300, false);
+        let ctx = BuildCtx::new("diagnostics[0]", dir, &scene, false);
+        let e = ctx.sampling_start("start", 3e-5).unwrap_err();
+        assert_eq!(e.key, "diagnostics[0].start");
+        assert_eq!(
+            e.message,
+            "must be before the run's end at 3e-5 s (300 steps of 1e-7 s), got 3e-5 s: nothing would be sampled"
+        );
+        assert_eq!(ctx.sampling_start("start", 2.99e-5).unwrap(), 2.99e-5);
+        assert!(ctx.sampling_start("start", -1.0).is_err());
+        let steady = info(1e-7, 300, true);
+        let ctx = BuildCtx::new("diagnostics[0]", dir, &steady, false);
+        assert_eq!(ctx.sampling_start("start", 1.0).unwrap(), 1.0);
     }
 }

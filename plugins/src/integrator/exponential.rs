@@ -391,6 +391,8 @@ impl ParticleIntegrator for Exponential {
         // particle. The block's buffers stay small (buffers for a whole batch of 2048 were
         // fresh pages from the system at each call).
         let len = if exact { 0 } else { n.min(BLOCK) };
+        // the start's drag rate and body acceleration of each particle of a block
+        let mut start = vec![(0.0, Vec3::zeros()); n.min(BLOCK)];
         let mut predicted = vec![(Vec3::zeros(), Vec3::zeros()); len];
         let mut at = vec![Vec3::zeros(); len];
         let mut ends = vec![GasState::default(); len];
@@ -398,16 +400,18 @@ impl ParticleIntegrator for Exponential {
         let mut inputs = vec![DragInput::default(); if stokes { 0 } else { len }];
         for first in (0..n).step_by(BLOCK) {
             let m = BLOCK.min(n - first);
-            if !exact {
-                for (b, i) in (first..first + m).enumerate() {
-                    let s = state(i);
-                    let sp = env.species.get(batch.species[i]);
-                    let k = rate(&s, sp, f[i]);
-                    let v0 = batch.vel[i];
-                    let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
-                    predicted[b] = exp_step(batch.pos[i], v0, s.velocity, k, g, dt);
+            for (b, i) in (first..first + m).enumerate() {
+                let s = state(i);
+                let sp = env.species.get(batch.species[i]);
+                let v0 = batch.vel[i];
+                let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
+                start[b] = (rate(&s, sp, f[i]), g);
+                if !exact {
+                    predicted[b] = exp_step(batch.pos[i], v0, s.velocity, start[b].0, g, dt);
                     at[b] = predicted[b].0;
                 }
+            }
+            if !exact {
                 env.sample_gas(&at[..m], &mut ends[..m]);
                 if !stokes {
                     for (b, i) in (first..first + m).enumerate() {
@@ -420,9 +424,8 @@ impl ParticleIntegrator for Exponential {
             for (b, i) in (first..first + m).enumerate() {
                 let s = state(i);
                 let sp = env.species.get(batch.species[i]);
-                let k = rate(&s, sp, f[i]);
+                let (k, g) = start[b];
                 let (x0, v0) = (batch.pos[i], batch.vel[i]);
-                let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
                 let (x1, v1) = if exact {
                     exp_step(x0, v0, s.velocity, k, g, dt)
                 } else {
