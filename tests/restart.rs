@@ -1,6 +1,7 @@
 //! Checkpoint and restart: a run stopped after any step and resumed from its checkpoint
 //! writes the same files, byte for byte, as the run that was never stopped; SIGINT stops
-//! `dusty run` with a checkpoint and the outputs so far, exit code 130.
+//! `dusty run` with a checkpoint and the outputs so far, exit code 130; a step that fails
+//! writes the outputs of the steps before it.
 
 mod common;
 use common::SPHERE_SHOCK_LAYER;
@@ -239,4 +240,83 @@ fn sigint_writes_a_checkpoint_and_the_outputs_and_resume_finishes_the_run() {
         assert!(x == y, "{name} differs after SIGINT and --resume");
     }
     same_summary(&whole, &part);
+}
+
+/// A run whose step fails (here the inflow outgrowing `max_particles`) loses nothing: it
+/// writes the outputs of its whole steps, the same bytes as the same run interrupted just
+/// before the failing step, and a summary that says where and why it stopped.
+#[test]
+fn a_run_that_fails_in_a_step_writes_the_outputs_of_the_steps_before() {
+    dusty::init();
+    let dir = scratch("restart_failed");
+    // about 10 computational particles enter a step, so 1000 are passed near step 100
+    let case = sphere("type = \"none\"\nfactor = 20000")
+        .replace("seed = 5", "seed = 5\nmax_particles = 1000");
+    let path = write_case(&dir, "case.toml", &case);
+    let run =
+        |out: &Path, control: &dusty::runner::RunControl<'_>, stop: Option<(&AtomicBool, u64)>| {
+            let loaded = dusty::input::load(&path).unwrap();
+            let opts = dusty::runner::RunOptions {
+                out: Some(out.to_path_buf()),
+                seed: None,
+            };
+            let prepared = dusty::runner::prepare(loaded, &opts, false).unwrap();
+            dusty::runner::run_with(prepared, control, &mut |s, _| {
+                if let Some((flag, at)) = stop {
+                    if s == at {
+                        flag.store(true, Ordering::SeqCst);
+                    }
+                }
+            })
+        };
+    let failed = dir.join("failed");
+    let err = run(&failed, &Default::default(), None).unwrap_err();
+    assert_eq!(err.exit_code(), 1);
+    let s = summary(&failed);
+    let step = s["failed"]["step"].as_u64().expect("the failed step");
+    assert!((50..240).contains(&step), "failed at step {step}");
+    assert_eq!(s["steps"], step);
+    let msg = err.to_string();
+    for words in [
+        format!("step {step} (t = "),
+        "more than [run] max_particles = 1000".into(),
+        format!("({step} whole steps) are written in {}", failed.display()),
+    ] {
+        assert!(msg.contains(&words), "`{words}` missing from: {msg}");
+    }
+    assert_eq!(
+        s["failed"]["error"].as_str().unwrap(),
+        msg.lines().next().unwrap()
+    );
+    assert!(s["particles"].as_u64().unwrap() <= 1000);
+    // the same run interrupted after the same number of steps
+    let part = dir.join("part");
+    let flag = AtomicBool::new(false);
+    let control = dusty::runner::RunControl {
+        stop: Some(&flag),
+        ..Default::default()
+    };
+    let err = run(&part, &control, Some((&flag, step))).unwrap_err();
+    assert!(
+        matches!(err, dusty::error::Error::Interrupted { .. }),
+        "{err}"
+    );
+    let (a, b) = (files(&failed), files(&part));
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert!(a.iter().any(|f| f.0 == "surface.csv") && a.iter().any(|f| f.0 == "energy.csv"));
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs from the interrupted run's");
+    }
+    // the inflow's check comes before any particle enters: the state is the last step's
+    let strip = |dir: &Path, mark: &str| {
+        let mut s = comparable(summary(dir));
+        let m = s.as_object_mut().unwrap();
+        assert!(m.remove(mark).is_some(), "no `{mark}` in {}", dir.display());
+        m.remove("work");
+        s
+    };
+    assert_eq!(strip(&failed, "failed"), strip(&part, "interrupted"));
 }

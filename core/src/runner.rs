@@ -149,7 +149,7 @@ pub fn run_with(
         out.write("checkpoint.json", &text)
             .map_err(|e| io(e, &out_dir.join("checkpoint.json")))
     };
-    let finish = |sim: &Simulation, interrupted: bool| -> Result<Value, Error> {
+    let finish = |sim: &Simulation, end: End<'_>| -> Result<Value, Error> {
         for d in &sim.scene.diagnostics {
             d.write(&out).map_err(|e| io_in(e, &out_dir))?;
         }
@@ -158,8 +158,27 @@ pub fn run_with(
             if let Some(k) = resumed_at {
                 m.insert("resumed_at_step".into(), json!(k));
             }
-            if interrupted {
-                m.insert("interrupted".into(), json!(true));
+            match end {
+                End::Done => {}
+                End::Interrupted => {
+                    m.insert("interrupted".into(), json!(true));
+                }
+                End::Failed(e) => {
+                    m.insert(
+                        "failed".into(),
+                        json!({
+                            "step": sim.step,
+                            "time": sim.time(),
+                            "error": e.message,
+                            "outputs": format!(
+                                "the diagnostics and counts hold the run up to t = {:e} s ({} whole \
+                                 steps); particles, kinetic_energy_final and momentum_final are the \
+                                 state where step {} stopped",
+                                sim.time(), sim.step, sim.step
+                            ),
+                        }),
+                    );
+                }
             }
         }
         let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
@@ -175,7 +194,19 @@ pub fn run_with(
     };
     flush(&mut sim)?;
     while !sim.done() {
-        sim.step()?;
+        if let Err(e) = sim.step() {
+            // nothing lost: the diagnostics took only whole steps, so they are written as
+            // they are, with a summary that says where and why the run stopped
+            finish(&sim, End::Failed(&e))?;
+            return Err(Error::Run(crate::error::RunError::new(format!(
+                "{}\nthe outputs up to t = {:e} s ({} whole steps) are written in {} \
+                 (summary.json: `failed`)",
+                e.message,
+                sim.time(),
+                sim.step,
+                out_dir.display()
+            ))));
+        }
         flush(&mut sim)?;
         progress(sim.step, steps);
         let stop = control
@@ -185,18 +216,29 @@ pub fn run_with(
             save(&sim)?;
         }
         if stop && !sim.done() {
-            finish(&sim, true)?;
+            finish(&sim, End::Interrupted)?;
             return Err(Error::Interrupted {
                 step: sim.step,
                 dir: out_dir.clone(),
             });
         }
     }
-    let summary = finish(&sim, false)?;
+    let summary = finish(&sim, End::Done)?;
     for w in run_warnings(&sim).iter().skip(sim.scene.warnings.len()) {
         eprintln!("warning: {w}");
     }
     Ok(RunReport { out_dir, summary })
+}
+
+/// How a run ended, for its summary.
+#[derive(Clone, Copy)]
+enum End<'a> {
+    /// Every step done.
+    Done,
+    /// Stopped between steps by a SIGINT.
+    Interrupted,
+    /// A step failed with this error.
+    Failed(&'a crate::error::RunError),
 }
 
 /// The load-time warnings of the scene, and what the run itself found: a steady run

@@ -368,6 +368,27 @@ impl Scene {
                             rate: number * un * area,
                         });
                     }
+                    // one step's injection must fit, with what is already placed
+                    let per_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
+                    if total + per_step > case.run.max_particles as f64 {
+                        return Err(fc.error(
+                            "volume_fraction",
+                            format!(
+                                "injects {per_step:.3e} computational particles a step of {dt:e} s \
+                                 ({:.3e} a second){}, more than [run] max_particles = {}; shorten \
+                                 the step, lower the volume fraction, raise the factor F of the \
+                                 collision method, or raise max_particles if the memory (about 60 \
+                                 bytes a particle) is there",
+                                per_step / dt,
+                                if total > 0.0 {
+                                    format!(" on top of the {total:.3e} placed before")
+                                } else {
+                                    String::new()
+                                },
+                                case.run.max_particles
+                            ),
+                        ));
+                    }
                     if free.is_none() {
                         free = Some(FreeStream {
                             velocity,

@@ -233,6 +233,26 @@ impl Simulation {
         // 1. inflow
         if !scene.injectors.is_empty() && !self.steady_start {
             use rand::RngExt;
+            // what this step brings in must fit under max_particles, checked before any
+            // particle enters (the store is then as the last step left it)
+            let entering: f64 = scene
+                .injectors
+                .iter()
+                .zip(&self.inflow_carry)
+                .map(|(inj, c)| (inj.rate * dt + c).floor())
+                .sum();
+            if particles.len() as f64 + entering > scene.max_particles as f64 {
+                return Err(RunError::new(format!(
+                    "step {} (t = {t0:e} s): the inflow would bring the particles held from {} to {:.0}, more \
+                     than [run] max_particles = {}; lower the inflow's volume fraction, raise the factor F of the collision \
+                     method, shrink the domain, or raise max_particles if the memory (about \
+                     60 bytes a particle) is there",
+                    self.step,
+                    particles.len(),
+                    particles.len() as f64 + entering,
+                    scene.max_particles
+                )));
+            }
             for (k, inj) in scene.injectors.iter().enumerate() {
                 let expected = inj.rate * dt + self.inflow_carry[k];
                 let count = expected.floor();

@@ -63,7 +63,9 @@ pub struct RunConfig {
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// The most computational particles the run may hold (default 1e8, about 6 GB); a
-    /// fill or inflow that would exceed it is an error, not an out-of-memory crash.
+    /// fill, or one step's inflow, that would exceed it is an error at load, and an inflow
+    /// that outgrows it during the run stops the run with an error (and the outputs of the
+    /// steps before), not an out-of-memory crash.
     #[serde(default = "default_max_particles")]
     pub max_particles: u64,
 }
