@@ -25,6 +25,7 @@ fn info() -> SceneInfo {
         free_stream: None,
         steady: false,
         angular_fraction: 1.0,
+        max_particles: 100_000_000,
         obstacle: None,
     }
 }

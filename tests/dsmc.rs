@@ -428,3 +428,53 @@ fn reordering_the_store_stays_within_its_memory_budget() {
     assert!((e1 - e0).abs() <= 1e-12 * e0, "{e0} -> {e1}");
     assert!(sim.counts.pair_collisions > 0);
 }
+
+/// A step far too long for the cells' collision rate stops with an error naming the cell
+/// and its expected attempts, 0.5 (N_c - 1) F (sigma g)_max dt / V_c a particle, with
+/// (sigma g)_max = pi d^2 2 v at the first step (equal speeds v); it looped through them
+/// (at dt = 1e300 s, forever). With `max_attempts` raised, the same step runs.
+#[test]
+fn a_step_far_too_long_for_the_cells_stops_with_an_error_naming_the_cell() {
+    let (size, d, v, dt) = (3e-4, 1e-5, 100.0, 0.05);
+    let run = |extra: &str| {
+        let det = format!(
+            "type = \"dsmc_ntc\"\nsampler = {{ type = \"bird\" }}\nmodel = {{ type = \"hard_sphere\", restitution = 1.0 }}\ncells = [2, 2, 2]\n{extra}"
+        );
+        let dir = scratch(&format!("dsmc_attempts{}", extra.len()));
+        let path = write_case(&dir, "case.toml", &case(size, d, 5e-3, v, dt, 1, &det));
+        let mut sim = simulation(&path, &dir.join("out"));
+        let e0 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+        sim.step().map(|()| {
+            let e1 = sim.particles.totals(&sim.scene.species).kinetic_energy;
+            (sim.counts.pair_collisions, e0, e1)
+        })
+    };
+    let msg = run("").unwrap_err().to_string();
+    for w in [
+        "dsmc_ntc: cell [",
+        "] of [2, 2, 2] asks for ",
+        "collision attempts in step 0 (t = 0e0 s) for its ",
+        "more than max_attempts = 1000 a particle",
+        "shorten dt, or raise max_attempts",
+    ] {
+        assert!(msg.contains(w), "`{w}` missing from: {msg}");
+    }
+    let num = |after: &str, before: &str| -> f64 {
+        let s = &msg[msg.find(after).unwrap() + after.len()..];
+        s[..s.find(before).unwrap()].parse().unwrap()
+    };
+    let attempts = num("asks for ", " collision");
+    let nc = num("for its ", " particles");
+    let cell = (size / 2.0f64).powi(3);
+    let expected = 0.5 * (nc - 1.0) * std::f64::consts::PI * d * d * 2.0 * v * dt / cell;
+    // the carried fraction adds less than one attempt
+    assert!(
+        (attempts / nc - expected).abs() <= expected * 1e-3 + 1.0 / nc,
+        "{} attempts a particle, expected {expected}",
+        attempts / nc
+    );
+    assert!(attempts / nc > 1000.0);
+    let (pairs, e0, e1) = run("max_attempts = 1e5").unwrap();
+    assert!(pairs > 0);
+    assert!((e1 / e0 - 1.0).abs() < 1e-12, "{e0} -> {e1}");
+}

@@ -26,6 +26,7 @@ fn field(table: &str, dir: &Path) -> Result<Box<dyn GasField>, String> {
         free_stream: None,
         steady: false,
         angular_fraction: 1.0,
+        max_particles: 100_000_000,
         obstacle: None,
     };
     cfg.build(&BuildCtx::new("gas", dir, &info, false))

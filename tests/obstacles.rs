@@ -23,6 +23,7 @@ fn body(table: &str, dir: &Path) -> std::sync::Arc<dyn Obstacle> {
         free_stream: None,
         steady: false,
         angular_fraction: 1.0,
+        max_particles: 100_000_000,
         obstacle: None,
     };
     cfg.build(&BuildCtx::new("obstacle", dir, &info, false))

@@ -74,6 +74,8 @@ pub struct SceneInfo {
     pub free_stream: Option<FreeStream>,
     /// Whether the method is steady (weights are rates, 1/s).
     pub steady: bool,
+    /// The most computational particles the run may hold (`[run] max_particles`).
+    pub max_particles: u64,
     /// The domain's part of a full turn about the x axis (1 but for a `sector`), once the
     /// domain is built.
     pub angular_fraction: f64,
@@ -201,6 +203,7 @@ mod tests {
             free_stream: None,
             steady,
             angular_fraction: 1.0,
+            max_particles: 100_000_000,
             obstacle: None,
         }
     }

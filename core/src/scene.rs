@@ -140,6 +140,7 @@ impl Scene {
             free_stream: None,
             steady: false,
             angular_fraction: 1.0,
+            max_particles: case.run.max_particles,
             obstacle: None,
         };
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
@@ -187,6 +188,7 @@ impl Scene {
             free_stream: None,
             steady: false,
             angular_fraction: 1.0,
+            max_particles: case.run.max_particles,
             obstacle: None,
         };
 

@@ -34,6 +34,8 @@ fn eight() -> u32 {
 /// sort_every = 8                       # steps between reorderings of the store by cell
 ///                                      # (at most; sooner where the store is small)
 /// reorder_memory = 5.0                 # bytes a particle a reordering may take
+/// max_attempts = 1000                  # collision attempts a particle of a cell in one
+///                                      # step before the run stops
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,6 +64,15 @@ pub struct DsmcNtcConfig {
     /// default 5, which keeps a one-species store at 64 bytes a particle at its peak).
     #[serde(default = "five")]
     pub reorder_memory: f64,
+    /// The most collision attempts a cell may draw in one step, per particle in it
+    /// (> 0; default 1000): more means a step far too long for the collision rate, and
+    /// the run stops with an error naming the cell rather than loop through them.
+    #[serde(default = "max_attempts")]
+    pub max_attempts: Ratio,
+}
+
+fn max_attempts() -> Ratio {
+    Ratio::new(crate::collisions::dsmc::MAX_ATTEMPTS)
 }
 
 fn five() -> f64 {
@@ -99,7 +110,35 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         let sampler = self.sampler.build(&ctx.child("sampler"))?;
         let model = self.model.build(&ctx.child("model"))?;
         let mut dsmc = Dsmc::new(f, self.remainder, self.sort_every, cells, sampler, model);
+        // the cells' state (32 to 40 bytes a cell) is visited every step: the run's bound
+        // on particles holds for the cells too
+        if let Some(b) = &ctx.scene.bounds {
+            let size = b.size();
+            let n = dsmc.cell_counts(&size);
+            let total = n.iter().fold(1.0, |a, &c| a * c as f64);
+            if total > ctx.scene.max_particles as f64 {
+                let key = if self.cell_size.is_some() {
+                    "cell_size"
+                } else {
+                    "cells"
+                };
+                return Err(ctx.error(
+                    key,
+                    format!(
+                        "makes {n:?} = {total:.3e} cells over the domain's {:e} x {:e} x {:e} m, \
+                         more than [run] max_particles = {} (every step visits every cell, 32 to 40 bytes \
+                         each); take larger cells (a cell should hold about 20 \
+                         particles) or raise max_particles",
+                        size.x,
+                        size.y,
+                        size.z,
+                        ctx.scene.max_particles
+                    ),
+                ));
+            }
+        }
         dsmc.reorder_bytes = ctx.non_negative("reorder_memory", self.reorder_memory)?;
+        dsmc.max_attempts = ctx.positive("max_attempts", self.max_attempts.si())?;
         Ok(Box::new(DsmcDetector(dsmc)))
     }
 

@@ -49,6 +49,19 @@ impl CollisionDetectorConfig for TrajectoriesConfig {
                 format!("both counts must be at least 1, got {:?}", self.grid),
             ));
         }
+        // one trajectory a tube (on each inflow face of the first face's discharge)
+        let tubes = self.grid[0] as u64 * self.grid[1] as u64;
+        if tubes > ctx.scene.max_particles {
+            return Err(ctx.error(
+                "grid",
+                format!(
+                    "{:?} makes {tubes} stream tubes, more than [run] max_particles = {}: \
+                     take fewer tubes, or raise max_particles if the memory (about 60 bytes \
+                     a particle) is there",
+                    self.grid, ctx.scene.max_particles
+                ),
+            ));
+        }
         Ok(Box::new(Trajectories { grid: self.grid }))
     }
 
@@ -71,7 +84,7 @@ pub struct Trajectories {
 
 impl CollisionDetector for Trajectories {
     fn initial_particles(&mut self, scene: &Scene, particles: &mut Particles) -> bool {
-        let tubes = (self.grid[0] * self.grid[1]) as f64;
+        let tubes = self.grid[0] as f64 * self.grid[1] as f64;
         let mut weight = None;
         for inj in &scene.injectors {
             // with F = 1 the injector's rate is in real particles per second

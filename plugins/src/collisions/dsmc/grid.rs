@@ -31,6 +31,11 @@ impl CellGrid {
         }
     }
 
+    /// Cells per axis.
+    pub fn dims(&self) -> [usize; 3] {
+        self.n
+    }
+
     /// Number of cells.
     pub fn count(&self) -> usize {
         self.n[0] * self.n[1] * self.n[2]

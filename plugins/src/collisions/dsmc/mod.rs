@@ -100,6 +100,10 @@ pub enum Remainder {
     Random,
 }
 
+/// The default of [`Dsmc::max_attempts`]: collision attempts per particle of a cell in one
+/// step.
+pub const MAX_ATTEMPTS: f64 = 1000.0;
+
 /// Particle chunks of the counting sort (fixed: the sort's result does not depend on it).
 const SORT_CHUNKS: usize = 4;
 /// The most working memory of a reordering of the store (bytes a particle, beyond the
@@ -156,6 +160,11 @@ pub struct Dsmc {
     /// [`REORDER_BYTES`]): more lets a small store be reordered less often, with the
     /// fields side by side on several threads.
     pub reorder_bytes: f64,
+    /// The most collision attempts a cell may draw in a step, per particle in it (default
+    /// [`MAX_ATTEMPTS`]): a cell asking for more has a step far too long for its collision
+    /// rate (NTC wants well under one collision a particle a step), and the run stops with
+    /// an error naming it instead of looping through them.
+    pub max_attempts: f64,
     /// Cells per axis, or the cell edge (m) to derive them from.
     pub cells: CellSpec,
     /// The normal sampler.
@@ -226,6 +235,7 @@ impl Dsmc {
             remainder,
             sort_every,
             reorder_bytes: REORDER_BYTES,
+            max_attempts: MAX_ATTEMPTS,
             cells,
             sampler,
             model,
@@ -290,7 +300,7 @@ impl Dsmc {
     }
 
     /// Cells per axis over a box of `size` (m): as given, or `size / cell_size` rounded.
-    fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
+    pub(crate) fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
         match self.cells {
             CellSpec::Count(n) => n.map(|k| k.max(1)),
             CellSpec::Size(h) => std::array::from_fn(|k| ((size[k] / h).round() as usize).max(1)),
@@ -482,7 +492,11 @@ impl Dsmc {
         let order = &self.order;
         let start = &self.start;
         let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
-        let mut trials = |p: &mut Particles| -> Vec<(EventLog, usize)> {
+        let max_attempts = self.max_attempts;
+        // a block's result: its events, its attempts, and the first of its cells that asked
+        // for more than max_attempts a particle (cell, particles, expected attempts)
+        type Block = (EventLog, usize, Option<(usize, usize, f64)>);
+        let mut trials = |p: &mut Particles| -> Vec<Block> {
             let vel = Disjoint::new(&mut p.vel);
             let omega = Disjoint::new(&mut p.omega);
             let pos = &p.pos;
@@ -498,6 +512,7 @@ impl Dsmc {
                         ..Default::default()
                     };
                     let mut attempts_total = 0usize;
+                    let mut overflow = None;
                     for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
                         let c = blk * CELL_BLOCK + o;
                         // the particles of the cell after next, asked for now: those that
@@ -544,6 +559,11 @@ impl Dsmc {
                         match remainder {
                             Remainder::Carry => expected += *rem as f64,
                             Remainder::Random => expected += rng.random::<f64>(),
+                        }
+                        // (NaN too: a cell of non-finite speeds)
+                        if expected.is_nan() || expected > max_attempts * nc as f64 {
+                            overflow = Some((c, nc, expected));
+                            break;
                         }
                         let attempts = expected.floor();
                         if remainder == Remainder::Carry {
@@ -621,7 +641,7 @@ impl Dsmc {
                             });
                         }
                     }
-                    (log, attempts_total)
+                    (log, attempts_total, overflow)
                 })
                 .collect()
         };
@@ -644,7 +664,7 @@ impl Dsmc {
         if beside && keep {
             // the kept events' ids and positions, from the reordered store (the same
             // values as the trials would have read from it)
-            results.par_iter_mut().for_each(|(log, _)| {
+            results.par_iter_mut().for_each(|(log, _, _)| {
                 for e in &mut log.pairs {
                     let (pi, pj) = (p.pos[e.i], p.pos[e.j]);
                     e.id_i = p.id.get(e.i);
@@ -653,8 +673,20 @@ impl Dsmc {
                 }
             });
         }
+        if let Some((c, nc, expected)) = results.iter().find_map(|r| r.2) {
+            let n = grid.dims();
+            let at = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
+            return Err(RunError::new(format!(
+                "dsmc_ntc: cell {at:?} of {n:?} asks for {expected:.3e} collision attempts in \
+                 step {} (t = {:e} s) for its {nc} particles, more than max_attempts = {} a \
+                 particle: the step of {dt:e} s is far too long for the cell's collision rate \
+                 (F = {factor}, (sigma g)_max = {:.3e} m^3/s); shorten dt, or raise \
+                 max_attempts if the step really needs them",
+                ctx.step, ctx.time, max_attempts, self.sg_max[c],
+            )));
+        }
         let mut attempts = 0;
-        for (log, a) in &results {
+        for (log, a, _) in &results {
             ctx.log.merge(log);
             attempts += a;
         }
