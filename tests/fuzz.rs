@@ -1,5 +1,6 @@
 //! Fuzzing of every reader of user input: case files (parsed, then resolved and built as
-//! `dusty check` does), STL and OBJ meshes, CSV and VTK gas fields, and particle files.
+//! `dusty check` does), STL and OBJ meshes, CSV and VTK gas fields, and particle files; and
+//! of the run itself: small cases, mutated, built and stepped to their end.
 //! Each target starts from valid seed inputs and mutates them at random (byte flips,
 //! insertions, deletions, splices of its own text, numbers swapped for extreme ones); any
 //! input must give a value or an error, never a panic.
@@ -172,6 +173,85 @@ fn case_files() {
             text: text.to_string(),
         };
         let _ = dusty::runner::prepare(loaded, &dusty::runner::RunOptions::default(), true);
+    });
+    assert!(n > 0);
+}
+
+/// Small cases run to their end (at most 40 steps, 20000 particles): the ready-made box
+/// cases in a box of 0.3 mm (256 particles where they had 32000), and the sphere cases in a
+/// slab of 6 mm by 2 cm by 2 cm before the body (14 particles a step at F = 1000, at the
+/// body after about 11 steps) and 20 x 20 discrete trajectories; every collision method,
+/// wall, force and diagnostic they name is stepped with mutated parameters. The Euler
+/// cases are left out (their gas solve takes seconds), and the sweeps (not run cases).
+#[test]
+fn runs() {
+    let mut seeds = Vec::new();
+    for e in std::fs::read_dir(root("cases")).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if p.extension().is_none_or(|x| x != "toml")
+            || name.contains("euler")
+            || name.starts_with("sweep")
+        {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let small = if text.contains("periodic_box") {
+            text.replace("\"1.5 mm\"", "\"0.3 mm\"")
+        } else {
+            text.replace(
+                "min = [\"-4 cm\", \"-4 cm\", \"-4 cm\"]",
+                "min = [\"-3.2 cm\", \"-1 cm\", \"-1 cm\"]",
+            )
+            .replace(
+                "max = [\"2 cm\", \"4 cm\", \"4 cm\"]",
+                "max = [\"-2.6 cm\", \"1 cm\", \"1 cm\"]",
+            )
+            .replace("grid = [200, 200]", "grid = [20, 20]")
+            .replace("start = \"30 us\"", "start = \"1 us\"")
+        };
+        if small != text {
+            seeds.push(small.into_bytes());
+        }
+    }
+    assert!(seeds.len() >= 15, "{} seeds", seeds.len());
+    let dir = common::scratch("fuzz_runs");
+    // parsed, capped (40 steps, 20000 particles), built and run; None where it does not
+    // parse
+    let run = move |bytes: &[u8]| -> Option<Result<(), dusty::error::Error>> {
+        let text = std::str::from_utf8(bytes).ok()?;
+        let mut case = dusty::input::parse(text, "fuzz.toml").ok()?;
+        case.run.steps = case.run.steps.min(40);
+        case.run.max_particles = case.run.max_particles.min(20_000);
+        let loaded = dusty::input::LoadedCase {
+            case,
+            path: dir.join("fuzz.toml"),
+            text: text.to_string(),
+        };
+        let opts = dusty::runner::RunOptions {
+            out: Some(dir.join("out")),
+            seed: None,
+        };
+        Some(
+            dusty::runner::prepare(loaded, &opts, false)
+                .and_then(|p| dusty::runner::run(p, &mut |_, _| {}).map(|_| ())),
+        )
+    };
+    // the seeds themselves run to their end: the mutations start from working scenes
+    for s in &seeds {
+        let first = String::from_utf8_lossy(s)
+            .lines()
+            .next()
+            .unwrap_or("")
+            .to_string();
+        match run(s) {
+            Some(Ok(())) => {}
+            Some(Err(e)) => panic!("the seed `{first}` fails: {e}"),
+            None => panic!("the seed `{first}` does not parse"),
+        }
+    }
+    let n = fuzz("runs", &seeds, &|bytes| {
+        let _ = run(bytes);
     });
     assert!(n > 0);
 }
