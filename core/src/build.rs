@@ -145,7 +145,10 @@ impl<'a> BuildCtx<'a> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must be positive, got {v}")))
+            Err(self.error(
+                key,
+                format!("must be positive, got {}", crate::units::shown(v)),
+            ))
         }
     }
 
@@ -174,7 +177,10 @@ impl<'a> BuildCtx<'a> {
         if v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must not be negative, got {v}")))
+            Err(self.error(
+                key,
+                format!("must not be negative, got {}", crate::units::shown(v)),
+            ))
         }
     }
 
@@ -183,7 +189,10 @@ impl<'a> BuildCtx<'a> {
         if (lo..=hi).contains(&v) {
             Ok(v)
         } else {
-            Err(self.error(key, format!("must lie in [{lo}, {hi}], got {v}")))
+            Err(self.error(
+                key,
+                format!("must lie in [{lo}, {hi}], got {}", crate::units::shown(v)),
+            ))
         }
     }
 }

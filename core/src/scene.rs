@@ -276,7 +276,8 @@ impl Scene {
                         return Err(fc.error(
                             "volume_fraction",
                             format!(
-                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing), got {phi}"
+                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing), got {}",
+                                crate::units::shown(phi)
                             ),
                         ));
                     }
@@ -287,9 +288,11 @@ impl Scene {
                         return Err(fc.error(
                             "volume_fraction",
                             format!(
-                                "gives no particle: {phi} x {free_volume:e} m^3 / ({:e} m^3 per \
-                                 particle x F = {weight}) rounds to 0; raise it or the domain size",
-                                sp.volume()
+                                "gives no particle: {} x {free_volume:e} m^3 / ({:e} m^3 per \
+                                 particle x F = {}) rounds to 0; raise it or the domain size",
+                                crate::units::shown(phi),
+                                sp.volume(),
+                                crate::units::shown(weight)
                             ),
                         ));
                     }
@@ -321,7 +324,10 @@ impl Scene {
                     if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
                         return Err(fc.error(
                             "volume_fraction",
-                            format!("must lie in (0, {RANDOM_CLOSE_PACKING}], got {phi}"),
+                            format!(
+                                "must lie in (0, {RANDOM_CLOSE_PACKING}], got {}",
+                                crate::units::shown(phi)
+                            ),
                         ));
                     }
                     let velocity = match (&f.velocity, free_stream) {

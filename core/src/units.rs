@@ -586,6 +586,27 @@ fn is_symbol_char(c: char) -> bool {
     c.is_alphabetic() || c == '°' || c == '%' || c == 'µ'
 }
 
+/// A number as an error message shows it: Rust's shortest form where it is short, the
+/// exponent form beyond it (|v| >= 1e16 or 0 < |v| < 1e-4), so that 1e300 is not written
+/// out in 301 digits.
+///
+/// ```
+/// use dusty_core::units::shown;
+/// assert_eq!(shown(0.5), "0.5");
+/// assert_eq!(shown(-1e300), "-1e300");
+/// assert_eq!(shown(2.5e-7), "2.5e-7");
+/// assert_eq!(shown(0.0), "0");
+/// assert_eq!(shown(f64::NAN), "NaN");
+/// ```
+pub fn shown(v: f64) -> String {
+    let a = v.abs();
+    if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

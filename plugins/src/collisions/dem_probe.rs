@@ -39,7 +39,10 @@ impl CollisionDetectorConfig for DemProbeConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
         let f = self.factor.si();
         if f < 1.0 {
-            return Err(ctx.error("factor", format!("must be at least 1, got {f}")));
+            return Err(ctx.error(
+                "factor",
+                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
+            ));
         }
         Ok(Box::new(DemDetector(engine(
             ctx,

@@ -84,7 +84,10 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
         let f = self.factor.si();
         if f < 1.0 {
-            return Err(ctx.error("factor", format!("must be at least 1, got {f}")));
+            return Err(ctx.error(
+                "factor",
+                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
+            ));
         }
         let cells = match (self.cell_size, self.cells) {
             (Some(h), None) => CellSpec::Size(ctx.positive("cell_size", h.si())?),

@@ -32,7 +32,10 @@ impl CollisionDetectorConfig for NoCollisionsConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
         let f = self.factor.si();
         if f < 1.0 {
-            return Err(ctx.error("factor", format!("must be at least 1, got {f}")));
+            return Err(ctx.error(
+                "factor",
+                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
+            ));
         }
         Ok(Box::new(NoCollisions { weight: f }))
     }

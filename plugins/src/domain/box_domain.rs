@@ -72,7 +72,11 @@ impl DomainConfig for BoxConfig {
             if max[k] <= min[k] {
                 return Err(ctx.error(
                     &format!("max[{k}]"),
-                    format!("must exceed min[{k}] = {}, got {}", min[k], max[k]),
+                    format!(
+                        "must exceed min[{k}] = {}, got {}",
+                        dusty_core::units::shown(min[k]),
+                        dusty_core::units::shown(max[k])
+                    ),
                 ));
             }
         }

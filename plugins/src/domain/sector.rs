@@ -70,7 +70,10 @@ impl DomainConfig for SectorConfig {
         }
         let radius = self.radius.si();
         if !(radius > 0.0 && radius.is_finite()) {
-            return Err(ctx.error("radius", format!("must be positive, got {radius}")));
+            return Err(ctx.error(
+                "radius",
+                format!("must be positive, got {}", dusty_core::units::shown(radius)),
+            ));
         }
         let fc = ctx.child("faces");
         let f = &self.faces;

@@ -184,7 +184,13 @@ impl GasFieldConfig for EulerHllConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         let mach = self.mach.si();
         if !(1.5..=30.0).contains(&mach) {
-            return Err(ctx.error("mach", format!("must lie in [1.5, 30], got {mach}")));
+            return Err(ctx.error(
+                "mach",
+                format!(
+                    "must lie in [1.5, 30], got {}",
+                    dusty_core::units::shown(mach)
+                ),
+            ));
         }
         let (t, p) = air::isa(self.altitude.si()).ok_or_else(|| {
             ctx.error(

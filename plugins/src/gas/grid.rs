@@ -92,7 +92,10 @@ impl GasFieldConfig for GridGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         let gamma = self.gamma.si();
         if gamma <= 1.0 {
-            return Err(ctx.error("gamma", format!("must exceed 1, got {gamma}")));
+            return Err(ctx.error(
+                "gamma",
+                format!("must exceed 1, got {}", dusty_core::units::shown(gamma)),
+            ));
         }
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;

@@ -89,7 +89,10 @@ impl GasFieldConfig for ShockLayerConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         let gamma = self.gamma.si();
         if gamma <= 1.0 {
-            return Err(ctx.error("gamma", format!("must exceed 1, got {gamma}")));
+            return Err(ctx.error(
+                "gamma",
+                format!("must exceed 1, got {}", dusty_core::units::shown(gamma)),
+            ));
         }
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
@@ -97,7 +100,10 @@ impl GasFieldConfig for ShockLayerConfig {
         if mach <= 1.05 {
             return Err(ctx.error(
                 "mach",
-                format!("must exceed 1.05 for a detached bow shock, got {mach}"),
+                format!(
+                    "must exceed 1.05 for a detached bow shock, got {}",
+                    dusty_core::units::shown(mach)
+                ),
             ));
         }
         let (t, p) = match (self.altitude, self.temperature, self.pressure) {

@@ -75,7 +75,10 @@ impl GasFieldConfig for UniformGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         let gamma = self.gamma.si();
         if gamma <= 1.0 {
-            return Err(ctx.error("gamma", format!("must exceed 1, got {gamma}")));
+            return Err(ctx.error(
+                "gamma",
+                format!("must exceed 1, got {}", dusty_core::units::shown(gamma)),
+            ));
         }
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
@@ -86,7 +89,7 @@ impl GasFieldConfig for UniformGasConfig {
                     format!(
                         "must lie in the standard atmosphere, -610 m to {} m, got {}",
                         air::ISA_TOP,
-                        h.si()
+                        dusty_core::units::shown(h.si())
                     ),
                 )
             })?,
