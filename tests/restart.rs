@@ -84,26 +84,36 @@ fn same_summary(a: &Path, b: &Path) {
     assert_eq!(strip(summary(a)), strip(summary(b)));
 }
 
+/// Runs the case file at `path` into `out` under `control`; with `stop = (flag, k)`, the
+/// flag is raised once step k is done (as a SIGINT handler would).
+fn run_to(
+    path: &Path,
+    out: &Path,
+    control: &dusty::runner::RunControl<'_>,
+    stop: Option<(&AtomicBool, u64)>,
+) -> Result<dusty::runner::RunReport, dusty::error::Error> {
+    let loaded = dusty::input::load(path).unwrap();
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.to_path_buf()),
+        seed: None,
+    };
+    let prepared = dusty::runner::prepare(loaded, &opts, false).unwrap();
+    dusty::runner::run_with(prepared, control, &mut |s, _| {
+        if let Some((flag, at)) = stop {
+            if s == at {
+                flag.store(true, Ordering::SeqCst);
+            }
+        }
+    })
+}
+
 fn stop_and_resume(name: &str, collisions: &str, stop_at: u64) {
     dusty::init();
     let dir = scratch(name);
     let path = write_case(&dir, "case.toml", &sphere(collisions));
-    let run =
-        |out: &Path, control: &dusty::runner::RunControl<'_>, stop: Option<(&AtomicBool, u64)>| {
-            let loaded = dusty::input::load(&path).unwrap();
-            let opts = dusty::runner::RunOptions {
-                out: Some(out.to_path_buf()),
-                seed: None,
-            };
-            let prepared = dusty::runner::prepare(loaded, &opts, false).unwrap();
-            dusty::runner::run_with(prepared, control, &mut |s, _| {
-                if let Some((flag, at)) = stop {
-                    if s == at {
-                        flag.store(true, Ordering::SeqCst);
-                    }
-                }
-            })
-        };
+    let run = |out: &Path, control: &dusty::runner::RunControl<'_>, stop| {
+        run_to(&path, out, control, stop)
+    };
     // the run never stopped
     let whole = dir.join("whole");
     run(&whole, &Default::default(), None).unwrap();
@@ -253,22 +263,9 @@ fn a_run_that_fails_in_a_step_writes_the_outputs_of_the_steps_before() {
     let case = sphere("type = \"none\"\nfactor = 20000")
         .replace("seed = 5", "seed = 5\nmax_particles = 1000");
     let path = write_case(&dir, "case.toml", &case);
-    let run =
-        |out: &Path, control: &dusty::runner::RunControl<'_>, stop: Option<(&AtomicBool, u64)>| {
-            let loaded = dusty::input::load(&path).unwrap();
-            let opts = dusty::runner::RunOptions {
-                out: Some(out.to_path_buf()),
-                seed: None,
-            };
-            let prepared = dusty::runner::prepare(loaded, &opts, false).unwrap();
-            dusty::runner::run_with(prepared, control, &mut |s, _| {
-                if let Some((flag, at)) = stop {
-                    if s == at {
-                        flag.store(true, Ordering::SeqCst);
-                    }
-                }
-            })
-        };
+    let run = |out: &Path, control: &dusty::runner::RunControl<'_>, stop| {
+        run_to(&path, out, control, stop)
+    };
     let failed = dir.join("failed");
     let err = run(&failed, &Default::default(), None).unwrap_err();
     assert_eq!(err.exit_code(), 1);
