@@ -262,8 +262,35 @@ fn collapse_case(tc: f64, name: &str) -> Result<Simulation, String> {
 fn inelastic_collapse_stops_with_an_error_naming_the_particles() {
     let e = collapse_case(0.0, "dem_collapse").unwrap_err();
     assert!(e.contains("inelastic collapse"), "{e}");
-    assert!(e.contains("id 1 ("), "{e}");
+    assert!(
+        e.contains("a particle with more than max_events = 5 collisions in step"),
+        "{e}"
+    );
+    // the middle one, stopped at its sixth collision
+    assert!(e.contains("most collisions: id 1 (6 collisions)"), "{e}");
     assert!(e.contains("`tc`"), "{e}");
+}
+
+/// Found by the run fuzzer: the polydisperse stress scene (1 um and 100 um particles)
+/// with fine particles of 1e308 kg/m3. Elastic coarse particles pressed between fine ones
+/// that do not yield bounce ever faster in the closing gap; one collided 19 million times
+/// in the first step (54 s) before the step's total cap of max_events x N stopped it. Each
+/// particle's own count is capped too: it stops at its 1001st collision.
+#[test]
+fn a_light_particle_pressed_between_heavy_ones_stops_at_its_own_cap() {
+    let text = std::fs::read_to_string(common::root("cases/stress/polydisperse.toml"))
+        .unwrap()
+        .replacen("density = \"3987 kg/m3\"", "density = \"1e308 kg/m3\"", 1);
+    assert!(text.contains("1e308"));
+    let dir = scratch("dem_pressed");
+    let path = write_case(&dir, "case.toml", &text);
+    let mut sim = simulation(&path, &dir.join("out"));
+    let e = sim.step().unwrap_err().message;
+    assert!(
+        e.starts_with("a particle with more than max_events = 1000 collisions in step 0"),
+        "{e}"
+    );
+    assert!(e.contains(" (1001 collisions), "), "{e}");
 }
 
 #[test]

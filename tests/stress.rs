@@ -191,7 +191,7 @@ fn every_stress_scene_finishes_correctly_or_stops_with_a_clear_error() {
         ("dense", "dem_probe F=8", table(PROBE, one), err(&["above random close packing", "lower volume_fraction or the probe factor"])),
         ("dense", "dem_probe F=2", table(&PROBE.replace("factor = 8", "factor = 2"), one), ok(&[Energy, Momentum])),
         ("dense", "dsmc_ntc", table(DSMC, one), ok(&[Energy, Momentum])),
-        ("inelastic_collapse", "dem_exact", "type = \"dem_exact\"\nmax_events = 200\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), ok(&[Momentum, Dissipates])),
+        ("inelastic_collapse", "dem_exact", "type = \"dem_exact\"\nmax_events = 200\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), err(&["a particle with more than max_events = 200 collisions in step 0", "inelastic collapse", "`tc`"])),
         ("inelastic_collapse", "dem_exact tc", "type = \"dem_exact\"\ntc = \"1 ns\"\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), ok(&[Momentum, Dissipates])),
         ("inelastic_collapse", "dsmc_ntc", table(DSMC, "0.0"), ok(&[Momentum, Dissipates])),
         ("grazing", "dem_exact", table(DEM, one), ok(&[Pairs(0)])),

@@ -772,6 +772,9 @@ impl Dem {
         let t_initial = clock.elapsed().as_secs_f64();
         // 3. events
         let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
+        // and no particle more than max_events of its own (one trapped between two heavy
+        // particles closing in can collide millions of times while the rest move freely)
+        let per = self.params.max_events.ceil().min(u32::MAX as f64) as u32;
         let mut events = 0u64;
         let mut popped = 0usize;
         while let Some(ev) = self.queue.pop() {
@@ -794,7 +797,7 @@ impl Dem {
             }
             if events > cap {
                 self.add_work(ctx, tests, popped);
-                return Err(self.collapse_error(ctx, p, cap));
+                return Err(self.collapse_error(ctx, p, format!("more than {cap} collisions")));
             }
             if bound {
                 if ev.j == WALL {
@@ -803,12 +806,20 @@ impl Dem {
                     let code = (ev.j - FACE) as usize;
                     self.hit_face(ctx, p, paths, i, ev.t, code / 2, code % 2 == 1);
                 }
+                if self.meta[i].count > per {
+                    self.add_work(ctx, tests, popped);
+                    return Err(self.too_many_of_one(ctx, p));
+                }
                 tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
                 self.predict_bounds(ctx, p, paths, i, ev.t);
                 continue;
             }
             let j = ev.j as usize;
             self.collide(ctx, p, paths, &geom, i, j, ev.t);
+            if self.meta[i].count.max(self.meta[j].count) > per {
+                self.add_work(ctx, tests, popped);
+                return Err(self.too_many_of_one(ctx, p));
+            }
             tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
             tests += self.predict(p, paths, &geom, j, ev.t, Partners::AllBut(i));
             if bounded {
@@ -1585,8 +1596,20 @@ impl Dem {
         true
     }
 
-    /// The error for too many collisions in a step.
-    fn collapse_error(&self, ctx: &StepCtx<'_>, p: &Particles, cap: u64) -> RunError {
+    /// The error for a particle with more than `max_events` collisions in a step.
+    fn too_many_of_one(&self, ctx: &StepCtx<'_>, p: &Particles) -> RunError {
+        self.collapse_error(
+            ctx,
+            p,
+            format!(
+                "a particle with more than max_events = {} collisions",
+                dusty_core::units::shown(self.params.max_events)
+            ),
+        )
+    }
+
+    /// The error for too many collisions in a step (`what`: how many).
+    fn collapse_error(&self, ctx: &StepCtx<'_>, p: &Particles, what: String) -> RunError {
         let mut worst: Vec<(u32, u64)> = (0..p.len())
             .map(|i| (self.meta[i].count, p.id.get(i)))
             .collect();
@@ -1597,8 +1620,9 @@ impl Dem {
             .map(|(c, id)| format!("id {id} ({c} collisions)"))
             .collect();
         RunError::new(format!(
-            "more than {cap} collisions in step {} (t = {:e} s): inelastic collapse or a far \
-             too long step; most collisions: {}. Set `tc` (the TC model, e.g. a tenth of the \
+            "{what} in step {} (t = {:e} s): inelastic collapse, particles of very different \
+             masses pressing a light one between them, or a far too long step; most \
+             collisions: {}. Set `tc` (the TC model, e.g. a tenth of the \
              step) in [collisions], shorten dt, or raise `max_events` if the step really needs them",
             ctx.step,
             ctx.time,
