@@ -236,6 +236,9 @@ fn run(
         let report = runner::run_with(prepared, &control, &mut |s, n| progress.update(s, n));
         progress.finish();
         let report = report?;
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
+        }
         let s = &report.summary;
         println!(
             "{}: {} steps, {} particles, {} pair and {} wall collisions, {:.2} s; outputs in {}",

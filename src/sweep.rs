@@ -614,6 +614,9 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
         let clock = Instant::now();
         let report = runner::run(prepared, &mut |_, _| {})?;
         let wall_s = clock.elapsed().as_secs_f64();
+        for w in &report.warnings {
+            eprintln!("warning: {label}: {w}");
+        }
         let cpu_s = cpu_seconds() - cpu0;
         let peak_mem = if peak_ok { peak_memory() } else { f64::NAN };
         let s = &report.summary;

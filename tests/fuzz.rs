@@ -183,6 +183,7 @@ fn case_files() {
 /// body after about 11 steps) and 20 x 20 discrete trajectories; every collision method,
 /// wall, force and diagnostic they name is stepped with mutated parameters. The Euler
 /// cases are left out (their gas solve takes seconds), and the sweeps (not run cases).
+/// The stress scenes of `cases/stress` join them as they are.
 #[test]
 fn runs() {
     let mut seeds = Vec::new();
@@ -215,7 +216,26 @@ fn runs() {
         }
     }
     assert!(seeds.len() >= 15, "{} seeds", seeds.len());
+    let ready_made = seeds.len();
+    // and the stress scenes as they are (20 steps or so), with the particle files they
+    // name copied beside the case; three of them stop with an error by design
     let dir = common::scratch("fuzz_runs");
+    let mut stops = Vec::new();
+    for e in std::fs::read_dir(root("cases/stress")).unwrap() {
+        let p = e.unwrap().path();
+        match p.extension().and_then(|x| x.to_str()) {
+            Some("toml") => {
+                let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+                stops.push(["huge_dt", "huge_probe", "inside_obstacle"].contains(&name.as_str()));
+                seeds.push(std::fs::read(&p).unwrap());
+            }
+            Some("csv") => {
+                std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+            }
+            _ => {}
+        }
+    }
+    assert!(stops.iter().filter(|&&s| !s).count() >= 8);
     // parsed, capped (40 steps, 20000 particles), built and run; None where it does not
     // parse
     let run = move |bytes: &[u8]| -> Option<Result<(), dusty::error::Error>> {
@@ -237,17 +257,20 @@ fn runs() {
                 .and_then(|p| dusty::runner::run(p, &mut |_, _| {}).map(|_| ())),
         )
     };
-    // the seeds themselves run to their end: the mutations start from working scenes
-    for s in &seeds {
+    // the seeds themselves run to their end (the mutations start from working scenes), or
+    // stop with an error where they are made to
+    for (k, s) in seeds.iter().enumerate() {
         let first = String::from_utf8_lossy(s)
             .lines()
             .next()
             .unwrap_or("")
             .to_string();
-        match run(s) {
-            Some(Ok(())) => {}
-            Some(Err(e)) => panic!("the seed `{first}` fails: {e}"),
-            None => panic!("the seed `{first}` does not parse"),
+        let stops = k >= ready_made && stops[k - ready_made];
+        match (run(s), stops) {
+            (Some(Ok(())), false) | (Some(Err(_)), true) => {}
+            (Some(Ok(())), true) => panic!("the seed `{first}` runs, but should stop"),
+            (Some(Err(e)), false) => panic!("the seed `{first}` fails: {e}"),
+            (None, _) => panic!("the seed `{first}` does not parse"),
         }
     }
     let n = fuzz("runs", &seeds, &|bytes| {

@@ -355,5 +355,25 @@ fn a_steady_run_cut_short_warns_that_trajectories_were_still_in_flight() {
             .iter()
             .any(|s| s.as_str().unwrap().contains("still in flight"));
         assert_eq!(flying, warned, "{steps} steps: {w:?}");
+        assert_eq!(
+            out.warnings.len(),
+            usize::from(warned),
+            "{:?}",
+            out.warnings
+        );
+        // `dusty run` shows it once, on stderr
+        let cli = common::dusty_out(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join(format!("cli{steps}")).to_str().unwrap(),
+        ]);
+        assert!(cli.status.success());
+        let err = String::from_utf8_lossy(&cli.stderr);
+        assert_eq!(
+            err.matches("still in flight").count(),
+            usize::from(warned),
+            "{err}"
+        );
     }
 }

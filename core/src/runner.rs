@@ -91,6 +91,9 @@ pub struct RunReport {
     pub out_dir: PathBuf,
     /// The contents of `summary.json`.
     pub summary: Value,
+    /// What the run itself found, beyond the scene's load-time warnings (also in
+    /// `summary.json`), for the caller to show.
+    pub warnings: Vec<String>,
 }
 
 /// Runs a prepared case to its end and writes every output. `progress(step, steps)` is
@@ -224,10 +227,12 @@ pub fn run_with(
         }
     }
     let summary = finish(&sim, End::Done)?;
-    for w in run_warnings(&sim).iter().skip(sim.scene.warnings.len()) {
-        eprintln!("warning: {w}");
-    }
-    Ok(RunReport { out_dir, summary })
+    let warnings = run_warnings(&sim).split_off(sim.scene.warnings.len());
+    Ok(RunReport {
+        out_dir,
+        summary,
+        warnings,
+    })
 }
 
 /// How a run ended, for its summary.

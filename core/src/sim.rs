@@ -243,10 +243,10 @@ impl Simulation {
                 .sum();
             if particles.len() as f64 + entering > scene.max_particles as f64 {
                 return Err(RunError::new(format!(
-                    "step {} (t = {t0:e} s): the inflow would bring the particles held from {} to {:.0}, more \
-                     than [run] max_particles = {}; lower the inflow's volume fraction, raise the factor F of the collision \
-                     method, shrink the domain, or raise max_particles if the memory (about \
-                     60 bytes a particle) is there",
+                    "step {} (t = {t0:e} s): the inflow would bring the particles held from {} \
+                     to {:.0}, more than [run] max_particles = {}; lower the inflow's volume \
+                     fraction, raise the factor F of the collision method, shrink the domain, \
+                     or raise max_particles if the memory (about 60 bytes a particle) is there",
                     self.step,
                     particles.len(),
                     particles.len() as f64 + entering,
