@@ -1,6 +1,7 @@
 //! Fuzzing of every reader of user input: case files (parsed, then resolved and built as
-//! `dusty check` does), STL and OBJ meshes, CSV and VTK gas fields, and particle files; and
-//! of the run itself: small cases, mutated, built and stepped to their end.
+//! `dusty check` does), sweep files, STL and OBJ meshes, CSV and VTK gas fields, and
+//! particle files; and of the run itself: small cases, mutated, built and stepped to
+//! their end.
 //! Each target starts from valid seed inputs and mutates them at random (byte flips,
 //! insertions, deletions, splices of its own text, numbers swapped for extreme ones); any
 //! input must give a value or an error, never a panic.
@@ -275,6 +276,34 @@ fn runs() {
     }
     let n = fuzz("runs", &seeds, &|bytes| {
         let _ = run(bytes);
+    });
+    assert!(n > 0);
+}
+
+/// Sweep files (`dusty check` on them: every run of the sweep resolved and built, none
+/// run), with the ready-made cases they name beside them.
+#[test]
+fn sweep_files() {
+    let dir = common::scratch("fuzz_sweeps");
+    let mut seeds = Vec::new();
+    for e in std::fs::read_dir(root("cases")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
+            if p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("sweep")
+            {
+                seeds.push(std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    assert!(seeds.len() >= 2);
+    let file = dir.join("fuzz_sweep.toml");
+    let n = fuzz("sweep_files", &seeds, &|bytes| {
+        std::fs::write(&file, bytes).unwrap();
+        let _ = dusty::sweep::check(&file);
     });
     assert!(n > 0);
 }
