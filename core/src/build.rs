@@ -184,6 +184,30 @@ impl<'a> BuildCtx<'a> {
         }
     }
 
+    /// `v >= lo` (a factor F of at least 1, say).
+    pub fn at_least(&self, key: &str, v: f64, lo: f64) -> Result<f64, ParamError> {
+        if v >= lo {
+            Ok(v)
+        } else {
+            Err(self.error(
+                key,
+                format!("must be at least {lo}, got {}", crate::units::shown(v)),
+            ))
+        }
+    }
+
+    /// `v > lo` (a ratio of specific heats above 1, say).
+    pub fn above(&self, key: &str, v: f64, lo: f64) -> Result<f64, ParamError> {
+        if v > lo {
+            Ok(v)
+        } else {
+            Err(self.error(
+                key,
+                format!("must exceed {lo}, got {}", crate::units::shown(v)),
+            ))
+        }
+    }
+
     /// `lo <= v <= hi`.
     pub fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
         if (lo..=hi).contains(&v) {

@@ -59,6 +59,10 @@ pub struct Injector {
     pub rate: f64,
 }
 
+/// The end of every error about `[run] max_particles`: what raising it costs.
+pub const RAISE_MAX_PARTICLES: &str =
+    "raise max_particles if the memory (about 60 bytes a particle) is there";
+
 /// Where the particles of one species come from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Source {
@@ -302,8 +306,8 @@ impl Scene {
                             format!(
                                 "asks for {total:.3e} computational particles, more than [run] \
                                  max_particles = {}; shrink the domain, lower the volume fraction, \
-                                 raise the factor F of the collision method, or raise \
-                                 max_particles if the memory (about 60 bytes a particle) is there",
+                                 raise the factor F of the collision method, or \
+                                 {RAISE_MAX_PARTICLES}",
                                 case.run.max_particles
                             ),
                         ));
@@ -385,8 +389,7 @@ impl Scene {
                                 "injects {per_step:.3e} computational particles a step of {dt:e} s \
                                  ({:.3e} a second){}, more than [run] max_particles = {}; shorten \
                                  the step, lower the volume fraction, raise the factor F of the \
-                                 collision method, or raise max_particles if the memory (about 60 \
-                                 bytes a particle) is there",
+                                 collision method, or {RAISE_MAX_PARTICLES}",
                                 per_step / dt,
                                 if total > 0.0 {
                                     format!(" on top of the {total:.3e} placed before")

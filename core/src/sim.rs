@@ -246,11 +246,12 @@ impl Simulation {
                     "step {} (t = {t0:e} s): the inflow would bring the particles held from {} \
                      to {:.0}, more than [run] max_particles = {}; lower the inflow's volume \
                      fraction, raise the factor F of the collision method, shrink the domain, \
-                     or raise max_particles if the memory (about 60 bytes a particle) is there",
+                     or {}",
                     self.step,
                     particles.len(),
                     particles.len() as f64 + entering,
-                    scene.max_particles
+                    scene.max_particles,
+                    crate::scene::RAISE_MAX_PARTICLES
                 )));
             }
             for (k, inj) in scene.injectors.iter().enumerate() {

@@ -37,13 +37,7 @@ pub struct DemProbeConfig {
 #[typetag::serde(name = "dem_probe")]
 impl CollisionDetectorConfig for DemProbeConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
-        let f = self.factor.si();
-        if f < 1.0 {
-            return Err(ctx.error(
-                "factor",
-                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
-            ));
-        }
+        let f = ctx.at_least("factor", self.factor.si(), 1.0)?;
         Ok(Box::new(DemDetector(engine(
             ctx,
             f,

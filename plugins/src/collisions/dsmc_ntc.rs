@@ -82,13 +82,7 @@ fn five() -> f64 {
 #[typetag::serde(name = "dsmc_ntc")]
 impl CollisionDetectorConfig for DsmcNtcConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
-        let f = self.factor.si();
-        if f < 1.0 {
-            return Err(ctx.error(
-                "factor",
-                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
-            ));
-        }
+        let f = ctx.at_least("factor", self.factor.si(), 1.0)?;
         let cells = match (self.cell_size, self.cells) {
             (Some(h), None) => CellSpec::Size(ctx.positive("cell_size", h.si())?),
             (None, Some(n)) => {

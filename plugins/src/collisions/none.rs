@@ -30,13 +30,7 @@ pub struct NoCollisionsConfig {
 #[typetag::serde(name = "none")]
 impl CollisionDetectorConfig for NoCollisionsConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
-        let f = self.factor.si();
-        if f < 1.0 {
-            return Err(ctx.error(
-                "factor",
-                format!("must be at least 1, got {}", dusty_core::units::shown(f)),
-            ));
-        }
+        let f = ctx.at_least("factor", self.factor.si(), 1.0)?;
         Ok(Box::new(NoCollisions { weight: f }))
     }
 

@@ -56,9 +56,10 @@ impl CollisionDetectorConfig for TrajectoriesConfig {
                 "grid",
                 format!(
                     "{:?} makes {tubes} stream tubes, more than [run] max_particles = {}: \
-                     take fewer tubes, or raise max_particles if the memory (about 60 bytes \
-                     a particle) is there",
-                    self.grid, ctx.scene.max_particles
+                     take fewer tubes, or {}",
+                    self.grid,
+                    ctx.scene.max_particles,
+                    dusty_core::scene::RAISE_MAX_PARTICLES
                 ),
             ));
         }

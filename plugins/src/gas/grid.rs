@@ -90,13 +90,7 @@ pub struct GridGasConfig {
 #[typetag::serde(name = "grid")]
 impl GasFieldConfig for GridGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let gamma = self.gamma.si();
-        if gamma <= 1.0 {
-            return Err(ctx.error(
-                "gamma",
-                format!("must exceed 1, got {}", dusty_core::units::shown(gamma)),
-            ));
-        }
+        let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
         let mu = match self.viscosity {

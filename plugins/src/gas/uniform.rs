@@ -73,13 +73,7 @@ pub struct UniformGasConfig {
 #[typetag::serde(name = "uniform")]
 impl GasFieldConfig for UniformGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let gamma = self.gamma.si();
-        if gamma <= 1.0 {
-            return Err(ctx.error(
-                "gamma",
-                format!("must exceed 1, got {}", dusty_core::units::shown(gamma)),
-            ));
-        }
+        let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
         let (t, p) = match (self.altitude, self.temperature, self.pressure, self.density) {
