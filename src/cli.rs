@@ -36,13 +36,20 @@ enum Command {
         /// Go on with the interrupted run in this output folder, from its checkpoint.
         #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "seed"])]
         resume: Option<PathBuf>,
-        /// Write checkpoint.json every N steps (Ctrl-C writes one too).
+        /// Write checkpoint.json every N steps, N at least 1 (Ctrl-C writes one too; a
+        /// resumed run keeps the interval it had).
         #[arg(long, value_name = "N")]
         checkpoint_every: Option<u64>,
+        /// Clear an output folder that holds another run's outputs (without it, such a
+        /// folder is refused; a folder of an earlier run of the same case is cleared
+        /// anyway).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// Output folder (instead of `dir` in `[output]`).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Worker threads (default: all cores); results do not depend on it.
+        /// Worker threads, 1 to 4 per core (default: all cores); results do not depend on
+        /// it.
         #[arg(long)]
         threads: Option<usize>,
         /// Seed of the random streams (instead of [run] seed).
@@ -88,13 +95,15 @@ pub fn main() -> ExitCode {
             case,
             resume,
             checkpoint_every,
+            force,
             out,
             threads,
             seed,
         } => run(
             case,
             resume,
-            checkpoint_every.unwrap_or(0),
+            checkpoint_every,
+            force,
             RunOptions { out, seed },
             threads,
         ),
@@ -145,9 +154,8 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
     }
     let c = &p.case;
     let name = |o: Option<&str>| o.unwrap_or("none").to_string();
-    println!(
-        "{}: valid. domain {}, gas {}, collisions {}, obstacle {}, {} species, {} steps of {:e} s",
-        case.display(),
+    let line = format!(
+        "domain {}, gas {}, collisions {}, obstacle {}, {} species, {} steps of {:e} s",
         c.domain.typetag_name(),
         name(c.gas.as_ref().map(|g| g.typetag_name())),
         name(c.collisions.as_ref().map(|g| g.typetag_name())),
@@ -156,12 +164,49 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
         p.scene.steps,
         p.scene.dt
     );
+    let first = match dusty::try_first_step(p) {
+        Ok(dusty::FirstStep::Ran(n)) => format!("its first step runs ({n} particles)"),
+        Ok(dusty::FirstStep::TooBig(n)) => format!(
+            "its first step not tried: it starts with {n:.3e} particles, above {:e}",
+            dusty::CHECK_STEP_PARTICLES
+        ),
+        Err(e) => {
+            eprintln!(
+                "error: {}: the run would stop in its first step:",
+                case.display()
+            );
+            return Err(e);
+        }
+    };
+    println!("{}: valid. {line}; {first}", case.display());
     Ok(())
 }
 
+/// Bad input on the command line (exit code 2): the option and what is allowed.
+fn bad_option(message: String) -> dusty::error::Error {
+    dusty::error::Error::Input(dusty::input::InputError {
+        file: "the command line".into(),
+        line: None,
+        key: None,
+        message,
+    })
+}
+
+/// The most worker threads a core: the workers spin between the stages of a step, so
+/// many more threads than cores only wait on each other.
+const THREADS_PER_CORE: usize = 4;
+
 fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, dusty::error::Error> {
-    let threads =
-        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = threads.unwrap_or(cores);
+    let most = THREADS_PER_CORE * cores;
+    if threads == 0 || threads > most {
+        return Err(bad_option(format!(
+            "--threads {threads}: must lie in 1 to {most} ({THREADS_PER_CORE} a core on \
+             this machine's {cores}); results are the same for any thread count, and more \
+             threads than cores only wait on each other"
+        )));
+    }
     Ok(rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
@@ -191,26 +236,22 @@ static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(
 fn run(
     case: Option<PathBuf>,
     resume: Option<PathBuf>,
-    checkpoint_every: u64,
+    checkpoint_every: Option<u64>,
+    force: bool,
     mut opts: RunOptions,
     threads: Option<usize>,
 ) -> Result<(), dusty::error::Error> {
-    let io = |path: PathBuf, source| dusty::error::Error::Io {
-        action: "cannot read",
-        path,
-        source,
-    };
+    if checkpoint_every == Some(0) {
+        return Err(bad_option(
+            "--checkpoint-every 0: must be at least 1 (steps between checkpoints); leave it \
+             out for no checkpoints but Ctrl-C's"
+                .into(),
+        ));
+    }
     let (case, checkpoint) = match resume {
         None => (case.expect("clap requires a case without --resume"), None),
         Some(dir) => {
-            let file = dir.join("checkpoint.json");
-            let text = std::fs::read(&file).map_err(|e| io(file.clone(), e))?;
-            let c: dusty::checkpoint::Checkpoint = serde_json::from_slice(&text).map_err(|e| {
-                dusty::error::RunError::new(format!(
-                    "{} is not a dusty checkpoint: {e}",
-                    file.display()
-                ))
-            })?;
+            let c = dusty::checkpoint::read(&dir.join("checkpoint.json"))?;
             opts.out = Some(dir.clone());
             (dir.join("case.toml"), Some(c))
         }
@@ -222,7 +263,8 @@ fn run(
         }
     });
     let control = runner::RunControl {
-        checkpoint_every,
+        checkpoint_every: checkpoint_every.unwrap_or(0),
+        force,
         stop: Some(&STOP),
         resume: checkpoint,
     };

@@ -37,6 +37,47 @@ pub fn check(path: &Path) -> Result<runner::Prepared, error::Error> {
     runner::prepare(loaded, &runner::RunOptions::default(), true)
 }
 
+/// The most computational particles a scene may start with for [`try_first_step`] to
+/// run its first step (a larger one is only checked at load).
+pub const CHECK_STEP_PARTICLES: f64 = 1e6;
+
+/// What [`try_first_step`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FirstStep {
+    /// The first step ran (in memory, nothing written) with this many particles at its end.
+    Ran(usize),
+    /// The scene starts with this many particles, above [`CHECK_STEP_PARTICLES`]: not tried.
+    TooBig(f64),
+}
+
+/// Sets up a checked scene and runs its first step in memory, so that `dusty check`
+/// finds what the run would refuse at step 0 (a fill above random close packing at the
+/// contact radius, a step too long for a periodic box, a particle cap per step, a
+/// non-finite state): the same error as `dusty run` gives. Scenes that start with more
+/// than [`CHECK_STEP_PARTICLES`] particles are not stepped.
+pub fn try_first_step(prepared: runner::Prepared) -> Result<FirstStep, error::Error> {
+    let scene = prepared.scene;
+    let start: f64 = scene
+        .sources
+        .iter()
+        .map(|s| {
+            s.fill.map_or(0.0, |f| f.count as f64)
+                + s.file.as_ref().map_or(0.0, |f| f.pos.len() as f64)
+        })
+        .sum::<f64>()
+        + scene
+            .injectors
+            .iter()
+            .map(|i| i.rate * scene.dt)
+            .sum::<f64>();
+    if start > CHECK_STEP_PARTICLES {
+        return Ok(FirstStep::TooBig(start));
+    }
+    let mut sim = sim::Simulation::new(scene)?;
+    sim.step()?;
+    Ok(FirstStep::Ran(sim.particles.len()))
+}
+
 /// Runs a case file to its end and writes its outputs (what `dusty run` does, without the
 /// progress display). Runs on the current rayon pool.
 pub fn run(path: &Path, opts: &runner::RunOptions) -> Result<runner::RunReport, error::Error> {

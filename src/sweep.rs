@@ -612,7 +612,12 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
         let peak_ok = reset_peak_memory();
         let cpu0 = cpu_seconds();
         let clock = Instant::now();
-        let report = runner::run(prepared, &mut |_, _| {})?;
+        // the sweep owns its run folders: a run of an earlier, changed sweep is cleared
+        let control = runner::RunControl {
+            force: true,
+            ..runner::RunControl::default()
+        };
+        let report = runner::run_with(prepared, &control, &mut |_, _| {})?;
         let wall_s = clock.elapsed().as_secs_f64();
         for w in &report.warnings {
             eprintln!("warning: {label}: {w}");

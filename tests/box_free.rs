@@ -158,7 +158,8 @@ fn another_seed_gives_another_fill_and_the_seed_is_recorded() {
 fn outputs_replace_old_ones_and_leave_no_temporary_files() {
     let d = scratch("box_free_replace");
     let a = d.join("a");
-    std::fs::create_dir_all(&a).unwrap();
+    // an earlier run of the same case, one of its files damaged since
+    run(&["run", "cases/box_free.toml", "--out", a.to_str().unwrap()]);
     std::fs::write(a.join("energy.csv"), "stale").unwrap();
     run(&["run", "cases/box_free.toml", "--out", a.to_str().unwrap()]);
     assert!(read(&a, "energy.csv").starts_with("time,"));

@@ -112,6 +112,7 @@ fn the_field_is_solved_once_cached_by_its_inputs_and_loaded_after() {
         path2.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--force",
     ]);
     assert!(third.status.success());
     assert_eq!(caches(&dir).len(), 4);
@@ -355,6 +356,7 @@ fn the_obstacle_sphere_gives_the_field_of_a_sphere_of_radius() {
             p.to_str().unwrap(),
             "--out",
             dir.join("out").to_str().unwrap(),
+            "--force",
         ]);
         assert!(
             out.status.success(),

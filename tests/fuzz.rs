@@ -6,7 +6,10 @@
 //! insertions, deletions, splices of its own text, numbers swapped for extreme ones); any
 //! input must give a value or an error, never a panic.
 //!
-//! In CI each target runs for `DUSTY_FUZZ_SECONDS` (default 2 s); a long run:
+//! Each target tries a fixed number of mutated inputs, the same ones on every machine
+//! however busy or slow (`DUSTY_FUZZ_INPUTS` scales them, default 1), and then goes on
+//! for whatever is left of `DUSTY_FUZZ_SECONDS` (default 2 s, counted from after the
+//! seeds), so a fast machine tries more but a slow one never fewer; a long run:
 //! `DUSTY_FUZZ_SECONDS=600 cargo test --release --test fuzz -- --nocapture --test-threads 1`.
 //! Regressions found by fuzzing are named after what they found, at the end.
 
@@ -39,6 +42,14 @@ const EXTREMES: &[&str] = &[
     "0.64",
     "\"NaN K\"",
 ];
+
+/// The scale of every target's count of mutated inputs (`DUSTY_FUZZ_INPUTS`, default 1).
+fn input_scale() -> f64 {
+    std::env::var("DUSTY_FUZZ_INPUTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1.0)
+}
 
 fn budget() -> Duration {
     let s: f64 = std::env::var("DUSTY_FUZZ_SECONDS")
@@ -102,20 +113,24 @@ fn mutate(rng: &mut Xoshiro256PlusPlus, seed: &[u8]) -> Vec<u8> {
     v
 }
 
-/// Runs `target` on mutations of `seeds` for the time budget; panics with the input that
-/// made it panic. Returns the number of inputs tried.
-fn fuzz(name: &str, seeds: &[Vec<u8>], target: &dyn Fn(&[u8])) -> u64 {
+/// Runs `target` on the seeds, then on `min_inputs` mutations of them (times
+/// [`input_scale`]) and on more for what is left of the time budget; panics with the input
+/// that made it panic. The inputs are drawn from a stream keyed by the target's name, so
+/// the first `min_inputs` are the same on every machine. Returns the number of mutated
+/// inputs tried.
+fn fuzz(name: &str, seeds: &[Vec<u8>], min_inputs: u64, target: &dyn Fn(&[u8])) -> u64 {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(name.len() as u64 * 7919);
-    let clock = Instant::now();
     let mut n = 0u64;
-    // the seeds themselves first
+    // the seeds themselves first, outside the budget
     for s in seeds {
         target(s);
     }
+    let clock = Instant::now();
+    let min_inputs = (min_inputs as f64 * input_scale()).ceil() as u64;
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let mut found = None;
-    while clock.elapsed() < budget() {
+    while n < min_inputs || clock.elapsed() < budget() {
         let s = &seeds[rng.random_range(0..seeds.len())];
         let input = mutate(&mut rng, s);
         n += 1;
@@ -136,6 +151,7 @@ fn fuzz(name: &str, seeds: &[Vec<u8>], target: &dyn Fn(&[u8])) -> u64 {
         "fuzz {name}: {n} inputs in {:.1} s, no panic",
         clock.elapsed().as_secs_f64()
     );
+    assert!(n >= min_inputs, "{name}: {n} of {min_inputs} inputs");
     n
 }
 
@@ -161,7 +177,7 @@ fn case_files() {
         std::fs::copy(&p, dir.join(p.file_name().unwrap())).unwrap();
     }
     let case_dir = dir.clone();
-    let n = fuzz("case_files", &seeds, &move |bytes| {
+    let n = fuzz("case_files", &seeds, 300, &move |bytes| {
         let Ok(text) = std::str::from_utf8(bytes) else {
             return;
         };
@@ -253,10 +269,13 @@ fn runs() {
             out: Some(dir.join("out")),
             seed: None,
         };
-        Some(
-            dusty::runner::prepare(loaded, &opts, false)
-                .and_then(|p| dusty::runner::run(p, &mut |_, _| {}).map(|_| ())),
-        )
+        Some(dusty::runner::prepare(loaded, &opts, false).and_then(|p| {
+            let control = dusty::runner::RunControl {
+                force: true,
+                ..Default::default()
+            };
+            dusty::runner::run_with(p, &control, &mut |_, _| {}).map(|_| ())
+        }))
     };
     // the seeds themselves run to their end (the mutations start from working scenes), or
     // stop with an error where they are made to
@@ -274,7 +293,7 @@ fn runs() {
             (None, _) => panic!("the seed `{first}` does not parse"),
         }
     }
-    let n = fuzz("runs", &seeds, &|bytes| {
+    let n = fuzz("runs", &seeds, 40, &|bytes| {
         let _ = run(bytes);
     });
     assert!(n > 0);
@@ -301,7 +320,7 @@ fn sweep_files() {
     }
     assert!(seeds.len() >= 2);
     let file = dir.join("fuzz_sweep.toml");
-    let n = fuzz("sweep_files", &seeds, &|bytes| {
+    let n = fuzz("sweep_files", &seeds, 100, &|bytes| {
         std::fs::write(&file, bytes).unwrap();
         let _ = dusty::sweep::check(&file);
     });
@@ -331,7 +350,7 @@ fn meshes() {
         }
         bin.extend([0u8; 2]);
     }
-    let n = fuzz("meshes", &[cube_obj, tet_stl, bin], &|bytes| {
+    let n = fuzz("meshes", &[cube_obj, tet_stl, bin], 2000, &|bytes| {
         let _ = parse_obj(bytes);
         let _ = parse_stl(bytes);
     });
@@ -358,7 +377,7 @@ fn gas_fields() {
         vtk.as_bytes().to_vec(),
         read("tests/inputs/good/flow_axi.csv"),
     ];
-    let n = fuzz("gas_fields", &seeds, &|bytes| {
+    let n = fuzz("gas_fields", &seeds, 1000, &|bytes| {
         let text = String::from_utf8_lossy(bytes);
         for g in [Geometry::ThreeD, Geometry::Axisymmetric] {
             let _ = parse_csv(&text, g);
@@ -374,7 +393,7 @@ fn particle_files() {
         read("cases/stress/grazing.csv"),
         read("cases/stress/coincident.csv"),
     ];
-    let n = fuzz("particle_files", &seeds, &|bytes| {
+    let n = fuzz("particle_files", &seeds, 2000, &|bytes| {
         let _ = dusty::input::parse_particles(&String::from_utf8_lossy(bytes), "fuzz.csv");
     });
     assert!(n > 0);
@@ -391,4 +410,97 @@ fn a_vtk_header_promising_huge_dimensions_is_an_error_not_an_allocation() {
     let text = "# vtk DataFile Version 3.0\nflow\nASCII\nDATASET RECTILINEAR_GRID\nDIMENSIONS 2 1 1\nX_COORDINATES 99999999999 double\n0 1\n";
     let e = parse_vtk(text, Geometry::ThreeD).unwrap_err();
     assert!(e.contains("values"), "{e}");
+}
+
+/// Checkpoints: a real one (a small DEM box stopped after step 12 of 20, with the
+/// concentration diagnostic), mutated and resumed. Half the inputs are mutated whole and
+/// must be refused (the header's hash), never resumed; the other half are mutated in
+/// their JSON body and sealed again with a correct hash, so that the checks behind it
+/// (every array against the case) are what is fuzzed. None may panic.
+#[test]
+fn checkpoints() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    dusty::init();
+    let dir = common::scratch("fuzz_checkpoints");
+    let case = r#"
+[run]
+dt = "0.1 us"
+steps = 20
+seed = 3
+
+[domain]
+type = "periodic_box"
+size = ["0.3 mm", "0.3 mm", "0.3 mm"]
+
+[particles]
+material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
+diameter = "10 um"
+fill = { volume_fraction = 1e-2, speed = "100 m/s", directions = "isotropic" }
+
+[collisions]
+type = "dem_exact"
+tc = "1 ns"
+model = { type = "hard_sphere", restitution = 0.5 }
+
+[[diagnostics]]
+type = "energy"
+
+[[diagnostics]]
+type = "concentration"
+cells = [3, 3, 3]
+"#;
+    let path = common::write_case(&dir, "box.toml", case);
+    let out = dir.join("out");
+    let opts = dusty::runner::RunOptions {
+        out: Some(out.clone()),
+        seed: None,
+    };
+    let prepared =
+        dusty::runner::prepare(dusty::input::load(&path).unwrap(), &opts, false).unwrap();
+    let flag = AtomicBool::new(false);
+    let control = dusty::runner::RunControl {
+        stop: Some(&flag),
+        ..Default::default()
+    };
+    let stopped = dusty::runner::run_with(prepared, &control, &mut |s, _| {
+        if s == 12 {
+            flag.store(true, Ordering::SeqCst);
+        }
+    });
+    assert!(stopped.is_err());
+    let good = std::fs::read(out.join("checkpoint.json")).unwrap();
+    let nl = good.iter().position(|&b| b == b'\n').unwrap();
+    let body = good[nl + 1..].to_vec();
+    let case_toml = std::fs::read_to_string(out.join("case.toml")).unwrap();
+    let resume = |bytes: &[u8]| -> Result<(), String> {
+        let c = dusty::checkpoint::decode(bytes)?;
+        c.check_origin(&case_toml)?;
+        let loaded = dusty::input::load(&out.join("case.toml")).map_err(|e| e.to_string())?;
+        let prepared = dusty::runner::prepare(loaded, &opts, false).map_err(|e| e.to_string())?;
+        let mut sim = dusty::sim::Simulation::new(prepared.scene).map_err(|e| e.to_string())?;
+        sim.restore(&c)?;
+        while !sim.done() {
+            sim.step().map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    };
+    resume(&good).expect("the real checkpoint resumes");
+    let count = std::cell::Cell::new(0u64);
+    let n = fuzz("checkpoints", &[body.clone()], 60, &|bytes| {
+        let k = count.get();
+        count.set(k + 1);
+        if k % 2 == 0 {
+            // the whole file mutated: refused unless unchanged
+            let mut whole = good[..nl + 1].to_vec();
+            whole.extend_from_slice(bytes);
+            let r = resume(&whole);
+            assert!(
+                bytes == body.as_slice() || r.is_err(),
+                "a damaged checkpoint resumed"
+            );
+        } else {
+            let _ = resume(&dusty::checkpoint::seal(bytes));
+        }
+    });
+    assert!(n > 0);
 }

@@ -19,12 +19,26 @@ fn toml_files(dir: &str) -> Vec<String> {
 fn good_inputs_and_every_case_pass_check() {
     let mut files = toml_files("tests/inputs/good");
     files.extend(toml_files("cases"));
-    // the stress scenes, but the one whose point is to be refused (tests/stress.rs)
+    // the stress scenes, but those whose point is to be refused (tests/stress.rs): at
+    // load, or in their first step, which check tries too
+    let stops = ["inside_obstacle.toml", "huge_dt.toml", "huge_probe.toml"];
     files.extend(
         toml_files("cases/stress")
             .into_iter()
-            .filter(|f| !f.ends_with("inside_obstacle.toml")),
+            .filter(|f| !stops.iter().any(|s| f.ends_with(s))),
     );
+    for (f, words) in [
+        ("cases/stress/huge_dt.toml", "shorten dt below"),
+        ("cases/stress/huge_probe.toml", "lower the factor below"),
+    ] {
+        let out = dusty_out(&["check", f]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{f}: {err}");
+        assert!(
+            err.contains("the run would stop in its first step") && err.contains(words),
+            "{f}: {err}"
+        );
+    }
     let out = dusty_out(&["check", "cases/stress/inside_obstacle.toml"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("starts inside the obstacle"));

@@ -76,8 +76,7 @@ fn same_summary(a: &Path, b: &Path) {
     let strip = |s: serde_json::Value| {
         let mut s = comparable(s);
         let m = s.as_object_mut().unwrap();
-        // work counters and the restart's own marks count only the resumed part
-        m.remove("work");
+        // the restart's own mark; the work counters add up over the segments
         m.remove("resumed_at_step");
         s
     };
@@ -133,8 +132,7 @@ fn stop_and_resume(name: &str, collisions: &str, stop_at: u64) {
     let s = summary(&part);
     assert_eq!(s["interrupted"], true);
     assert_eq!(s["steps"], stop_at);
-    let text = std::fs::read(part.join("checkpoint.json")).unwrap();
-    let checkpoint: dusty::checkpoint::Checkpoint = serde_json::from_slice(&text).unwrap();
+    let checkpoint = dusty::checkpoint::read(&part.join("checkpoint.json")).unwrap();
     assert_eq!(checkpoint.step, stop_at);
     // resumed with the case written in the folder, as `dusty run --resume` does
     let loaded = dusty::input::load(&part.join("case.toml")).unwrap();

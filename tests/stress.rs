@@ -1,20 +1,22 @@
-//! The stress suite: every scene of `cases/stress/` with every collision method where it
-//! makes sense. Each must finish with finite values, keep what its method keeps, never
-//! leave a particle inside the obstacle, or stop with an error that says what is wrong
-//! and what to change; never a panic, never a hang (each run is small: the whole suite
-//! takes seconds). Prints the table of the closing note:
-//! `cargo test --release --test stress -- --nocapture`.
+//! The stress suite: every scene of `cases/stress/` with every collision method it admits
+//! (`none`, `dem_exact`, `dem_probe`, `dsmc_ntc`; `trajectories` where particles flow in).
+//! Each must finish with finite values, keep what its method keeps, never leave a
+//! particle inside the obstacle, or stop with an error that says what is wrong and what
+//! to change; never a panic, never a hang (each run is small: the whole suite takes
+//! seconds). Each is run twice: stepped in this process for the physics checks, and by
+//! `dusty run` for the exit code (0, 1 for a run that stops, 2 for bad input). Prints
+//! the table of the closing note: `cargo test --release --test stress -- --nocapture`.
 
 mod common;
-use common::{root, scratch, write_case};
+use common::{dusty, root, scratch, write_case};
 use std::time::Instant;
 
 /// What a run must give.
 enum Expect {
     /// Finishes; then the checks.
     Ok(&'static [Check]),
-    /// Fails with an error containing these words.
-    Err(&'static [&'static str]),
+    /// Fails with an error containing these words, and `dusty run` exits with this code.
+    Err(i32, &'static [&'static str]),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -93,6 +95,23 @@ fn run(scene: &str, label: &str, collisions: &str, expect: &Expect) -> Outcome {
     })();
     let seconds = clock.elapsed().as_secs_f64();
     let name = format!("{scene} / {label}");
+    // the same through the command line: its exit code
+    let cli = dusty()
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join("cli").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let want = match expect {
+        Expect::Ok(_) => 0,
+        Expect::Err(code, _) => *code,
+    };
+    let err = String::from_utf8_lossy(&cli.stderr);
+    assert_eq!(cli.status.code(), Some(want), "{name}: dusty run: {err}");
+    assert!(!err.contains("panicked"), "{name}: {err}");
     match (outcome, expect) {
         (Ok(sim), Expect::Ok(checks)) => {
             let p = &sim.particles;
@@ -157,7 +176,7 @@ fn run(scene: &str, label: &str, collisions: &str, expect: &Expect) -> Outcome {
                 seconds,
             }
         }
-        (Err(e), Expect::Err(words)) => {
+        (Err(e), Expect::Err(_, words)) => {
             let msg = e.to_string();
             for w in *words {
                 assert!(msg.contains(w), "{name}: `{w}` missing from: {msg}");
@@ -168,7 +187,9 @@ fn run(scene: &str, label: &str, collisions: &str, expect: &Expect) -> Outcome {
                 seconds,
             }
         }
-        (Ok(_), Expect::Err(words)) => panic!("{name}: finished, expected an error with {words:?}"),
+        (Ok(_), Expect::Err(_, words)) => {
+            panic!("{name}: finished, expected an error with {words:?}")
+        }
         (Err(e), Expect::Ok(_)) => panic!("{name}: failed: {e}"),
     }
 }
@@ -177,42 +198,58 @@ fn run(scene: &str, label: &str, collisions: &str, expect: &Expect) -> Outcome {
 fn every_stress_scene_finishes_correctly_or_stops_with_a_clear_error() {
     use Check::*;
     let ok = |c: &'static [Check]| Expect::Ok(c);
-    let err = |w: &'static [&'static str]| Expect::Err(w);
+    // a run that stops (exit code 1), bad input (exit code 2)
+    let err = |w: &'static [&'static str]| Expect::Err(1, w);
+    let bad = |w: &'static [&'static str]| Expect::Err(2, w);
     let one = "1.0";
     let cases: Vec<(&str, &str, String, Expect)> = vec![
         ("stiff_drag", "none", NONE.into(), ok(&[AtRest])),
         ("stiff_drag", "dsmc_ntc", table(DSMC, one), ok(&[AtRest])),
         ("stiff_drag", "dem_exact", table(DEM, one), err(&["shorten dt below"])),
+        ("stiff_drag", "dem_probe", table(PROBE, one), err(&["shorten dt below"])),
         ("mach25", "none", format!("{NONE}\nfactor = 20000"), ok(&[])),
         ("mach25", "dsmc_ntc", "type = \"dsmc_ntc\"\nfactor = 20000\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }".into(), ok(&[SomePairs(1)])),
         ("mach25", "dem_probe", "type = \"dem_probe\"\nfactor = 20000\nmodel = { type = \"hard_sphere\", restitution = 0.5 }".into(), ok(&[SomePairs(1)])),
         ("mach25", "trajectories", "type = \"trajectories\"\ngrid = [40, 40]".into(), ok(&[])),
         ("dense", "dem_exact", table(DEM, one), ok(&[Energy, Momentum, SomePairs(10_000)])),
-        ("dense", "dem_probe F=8", table(PROBE, one), err(&["above random close packing", "lower volume_fraction or the probe factor"])),
+        ("dense", "dem_probe F=8", table(PROBE, one), bad(&["above random close packing", "lower volume_fraction or the probe factor"])),
+        ("dense", "none", NONE.into(), ok(&[Energy, Momentum])),
         ("dense", "dem_probe F=2", table(&PROBE.replace("factor = 8", "factor = 2"), one), ok(&[Energy, Momentum])),
         ("dense", "dsmc_ntc", table(DSMC, one), ok(&[Energy, Momentum])),
         ("inelastic_collapse", "dem_exact", "type = \"dem_exact\"\nmax_events = 200\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), err(&["a particle with more than max_events = 200 collisions in step 0", "inelastic collapse", "`tc`"])),
         ("inelastic_collapse", "dem_exact tc", "type = \"dem_exact\"\ntc = \"1 ns\"\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), ok(&[Momentum, Dissipates])),
         ("inelastic_collapse", "dsmc_ntc", table(DSMC, "0.0"), ok(&[Momentum, Dissipates])),
+        ("inelastic_collapse", "dem_probe tc", "type = \"dem_probe\"\nfactor = 2\ntc = \"1 ns\"\nmodel = { type = \"hard_sphere\", restitution = 0.0 }".into(), ok(&[Momentum, Dissipates])),
+        ("inelastic_collapse", "none", NONE.into(), ok(&[Momentum, Energy])),
         ("grazing", "dem_exact", table(DEM, one), ok(&[Pairs(0)])),
         ("grazing", "none", NONE.into(), ok(&[])),
         ("grazing", "dsmc_ntc", table(DSMC, one), ok(&[])),
+        ("grazing", "dem_probe", table(PROBE, one), ok(&[])),
         ("coincident", "dem_exact", table(DEM, "0.5"), ok(&[Momentum, Pairs(1)])),
         ("coincident", "dsmc_ntc", table(DSMC, "0.5"), ok(&[Momentum])),
         ("coincident", "none", NONE.into(), ok(&[Momentum, Energy])),
+        ("coincident", "dem_probe", table(PROBE, "0.5"), ok(&[Momentum])),
         ("huge_probe", "dem_probe", "type = \"dem_probe\"\nfactor = 1e4\nmodel = { type = \"hard_sphere\", restitution = 0.5 }".into(), err(&["contact distance", "lower the factor below"])),
         ("huge_probe", "dem_probe F=1000", "type = \"dem_probe\"\nfactor = 1000\nmodel = { type = \"hard_sphere\", restitution = 0.5 }".into(), ok(&[Momentum, Dissipates])),
+        ("huge_probe", "none", NONE.into(), ok(&[Momentum, Energy])),
+        ("huge_probe", "dem_exact", table(DEM, "0.5"), ok(&[Momentum, Dissipates])),
         ("huge_probe", "dsmc_ntc F=1000", "type = \"dsmc_ntc\"\nfactor = 1000\ncell_size = \"0.1 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }".into(), ok(&[Momentum, Dissipates])),
-        ("inside_obstacle", "dem_exact", table(DEM, one), err(&["line 3 of inside.csv", "inside the obstacle", "move it"])),
-        ("inside_obstacle", "dsmc_ntc", table(DSMC, one), err(&["line 3 of inside.csv", "inside the obstacle"])),
-        ("inside_obstacle", "none", NONE.into(), err(&["line 3 of inside.csv", "inside the obstacle"])),
+        ("inside_obstacle", "dem_exact", table(DEM, one), bad(&["line 3 of inside.csv", "inside the obstacle", "move it"])),
+        ("inside_obstacle", "dsmc_ntc", table(DSMC, one), bad(&["line 3 of inside.csv", "inside the obstacle"])),
+        ("inside_obstacle", "none", NONE.into(), bad(&["line 3 of inside.csv", "inside the obstacle"])),
+        ("inside_obstacle", "dem_probe", table(PROBE, one), bad(&["line 3 of inside.csv", "inside the obstacle"])),
         ("polydisperse", "dem_exact", table(DEM, one), ok(&[Energy, Momentum, SomePairs(1)])),
         ("polydisperse", "dsmc_ntc", table(DSMC, one), ok(&[Energy, Momentum, SomePairs(1)])),
+        ("polydisperse", "dem_probe", table(PROBE, one), ok(&[Energy, Momentum])),
+        ("polydisperse", "none", NONE.into(), ok(&[Energy, Momentum])),
         ("huge_dt", "dem_exact", table(DEM, one), err(&["shorten dt below"])),
         ("huge_dt", "dsmc_ntc", table(DSMC, one), ok(&[Energy, Momentum])),
         ("huge_dt", "none", NONE.into(), ok(&[Energy, Momentum])),
+        ("huge_dt", "dem_probe", table(PROBE, one), err(&["shorten dt below"])),
         ("crowded_cell", "dsmc_ntc", "type = \"dsmc_ntc\"\ncells = [1, 1, 1]\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 1.0 }".into(), ok(&[Energy, Momentum, SomePairs(1000)])),
         ("crowded_cell", "dem_exact", table(DEM, one), ok(&[Energy, Momentum])),
+        ("crowded_cell", "dem_probe", table(PROBE, one), ok(&[Energy, Momentum])),
+        ("crowded_cell", "none", NONE.into(), ok(&[Energy, Momentum])),
     ];
     // every scene of cases/stress is in the table
     let mut scenes: Vec<String> = std::fs::read_dir(root("cases/stress"))
@@ -223,11 +260,22 @@ fn every_stress_scene_finishes_correctly_or_stops_with_a_clear_error() {
         })
         .collect();
     scenes.sort();
+    // every scene of cases/stress is run with every method it admits
     for s in &scenes {
-        assert!(
-            cases.iter().any(|c| c.0 == s),
-            "stress scene {s} is not run"
-        );
+        let mut methods = vec!["none", "dem_exact", "dem_probe", "dsmc_ntc"];
+        if s == "mach25" {
+            // the inflow scene: full-scale DEM of it (F = 1, millions of particles in the
+            // box) is the size of the full-scale reference, not a stress scene
+            methods = vec!["none", "dem_probe", "dsmc_ntc", "trajectories"];
+        }
+        for m in methods {
+            assert!(
+                cases
+                    .iter()
+                    .any(|c| c.0 == s && c.1.split(' ').next() == Some(m)),
+                "stress scene {s} is not run with {m}"
+            );
+        }
     }
     println!("| scene | method | result | events | time (s) |\n|---|---|---|---|---|");
     for (scene, label, collisions, expect) in &cases {

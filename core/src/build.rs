@@ -208,6 +208,33 @@ impl<'a> BuildCtx<'a> {
         }
     }
 
+    /// A physical quantity `v` in the range `[lo, hi]` (`unit` names the SI unit), with
+    /// `what` saying why the range is what it is: a value outside it is not a material or
+    /// a flow (and numbers far outside it make the arithmetic overflow or crawl through
+    /// subnormals).
+    pub fn physical(
+        &self,
+        key: &str,
+        v: f64,
+        (lo, hi): (f64, f64),
+        unit: &str,
+        what: &str,
+    ) -> Result<f64, ParamError> {
+        if (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.error(
+                key,
+                format!(
+                    "must lie in [{}, {}] {unit} ({what}), got {}",
+                    crate::units::shown(lo),
+                    crate::units::shown(hi),
+                    crate::units::shown(v)
+                ),
+            ))
+        }
+    }
+
     /// `lo <= v <= hi`.
     pub fn within(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
         if (lo..=hi).contains(&v) {

@@ -86,6 +86,171 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     result
 }
 
+/// The lock file of a run folder: the process id of the run writing into it.
+pub const LOCK: &str = ".dusty.lock";
+
+/// How a run takes its output folder.
+#[derive(Clone, Copy, Debug)]
+pub enum Claim<'a> {
+    /// A new run, whose `case.toml` will be this text. The folder must be empty, or hold
+    /// the outputs of a run of this very case (cleared: the run is repeated), or `force`
+    /// clears the outputs of another run.
+    Fresh {
+        /// The text of the new run's `case.toml`.
+        case_toml: &'a str,
+        /// Clear a folder that holds another run's outputs.
+        force: bool,
+    },
+    /// A resumed run: the folder's files are the run's own and stay.
+    Resume,
+}
+
+/// An output folder taken by one run: it holds the lock file [`LOCK`] with the process's
+/// id until dropped, so that a second run into the same folder is refused while the
+/// first one writes.
+#[derive(Debug)]
+pub struct RunFolder {
+    out: OutputDir,
+    lock: PathBuf,
+}
+
+impl std::ops::Deref for RunFolder {
+    type Target = OutputDir;
+    fn deref(&self) -> &OutputDir {
+        &self.out
+    }
+}
+
+impl Drop for RunFolder {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.lock);
+    }
+}
+
+/// Why a folder cannot be taken.
+#[derive(Debug)]
+pub enum ClaimError {
+    /// The system refused (create, read, remove): what was being done, the path and the
+    /// system's words.
+    Io(&'static str, PathBuf, io::Error),
+    /// The folder is in use or holds what the run must not mix with: the message.
+    Refused(String),
+}
+
+/// Whether the process `pid` is alive (on systems without `/proc`: assumed alive).
+fn alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    let proc = Path::new("/proc");
+    !proc.is_dir() || proc.join(pid.to_string()).exists()
+}
+
+/// Whether the text is the `case.toml` of a dusty run (its first line says so).
+pub fn is_dusty_case(text: &str) -> bool {
+    text.starts_with("# Resolved by dusty")
+}
+
+/// Takes `dir` (created with its parents) for a run: refuses it while another live
+/// process holds its lock; removes the lock and the temporary files (`.NAME.tmp-PID`) of
+/// dead processes (a run killed with SIGKILL); for a [`Claim::Fresh`] run, refuses a
+/// folder that holds files of something else, as the variant says, and clears the
+/// outputs of an earlier run (every plain file of the folder; subfolders stay).
+pub fn claim(dir: &Path, how: Claim<'_>) -> Result<RunFolder, ClaimError> {
+    let ioe = |p: &Path| {
+        let p = p.to_path_buf();
+        move |e| ClaimError::Io("cannot take the output folder", p, e)
+    };
+    std::fs::create_dir_all(dir)
+        .map_err(|e| ClaimError::Io("cannot create the output folder", dir.to_path_buf(), e))?;
+    let lock = dir.join(LOCK);
+    let me = std::process::id();
+    loop {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&lock)
+        {
+            Ok(mut f) => {
+                f.write_all(me.to_string().as_bytes()).map_err(ioe(&lock))?;
+                break;
+            }
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                let text = std::fs::read_to_string(&lock).unwrap_or_default();
+                match text.trim().parse::<u32>() {
+                    Ok(pid) if alive(pid) => {
+                        return Err(ClaimError::Refused(format!(
+                            "{} is in use by another dusty run (process {pid}, lock file {}): \
+                             wait for it to end, or choose another output folder with --out",
+                            dir.display(),
+                            LOCK
+                        )));
+                    }
+                    // a dead process's lock (or a torn one): take it over
+                    _ => std::fs::remove_file(&lock).map_err(ioe(&lock))?,
+                }
+            }
+            Err(e) => return Err(ClaimError::Io("cannot take the output folder", lock, e)),
+        }
+    }
+    let folder = RunFolder {
+        out: OutputDir {
+            dir: dir.to_path_buf(),
+        },
+        lock,
+    };
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(ioe(dir))? {
+        let e = e.map_err(ioe(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name == LOCK {
+            continue;
+        }
+        // temporaries of dead writers
+        if let Some(pid) = name
+            .strip_prefix('.')
+            .and_then(|n| n.rsplit_once(".tmp-"))
+            .and_then(|(_, p)| p.parse::<u32>().ok())
+        {
+            if !alive(pid) || pid == me {
+                std::fs::remove_file(e.path()).map_err(ioe(&e.path()))?;
+            }
+            continue;
+        }
+        if e.file_type().map_err(ioe(&e.path()))?.is_file() {
+            files.push(e.path());
+        }
+    }
+    if let Claim::Fresh { case_toml, force } = how
+        && !files.is_empty()
+    {
+        let old = std::fs::read_to_string(dir.join("case.toml")).ok();
+        match old.as_deref() {
+            Some(t) if t == case_toml || (force && is_dusty_case(t)) => {}
+            Some(t) if is_dusty_case(t) => {
+                return Err(ClaimError::Refused(format!(
+                    "{} holds the outputs of another run (its case.toml is not this run's): \
+                     choose another output folder with --out, or pass --force to clear it",
+                    dir.display()
+                )));
+            }
+            _ => {
+                return Err(ClaimError::Refused(format!(
+                    "{} is not empty and holds no dusty run (no case.toml of dusty's; {} files, \
+                     {} among them): choose an empty or new output folder with --out",
+                    dir.display(),
+                    files.len(),
+                    files[0].file_name().unwrap_or_default().to_string_lossy()
+                )));
+            }
+        }
+        for f in &files {
+            std::fs::remove_file(f).map_err(ioe(f))?;
+        }
+    }
+    Ok(folder)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,7 +6,6 @@
 
 use crate::error::Error;
 use crate::input::{Case, LoadedCase};
-use crate::output::OutputDir;
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use serde_json::{Map, Value, json};
@@ -25,11 +24,16 @@ pub struct RunOptions {
     pub seed: Option<u64>,
 }
 
-/// How a run is driven beyond its case: checkpoints, interruption, restart.
+/// How a run is driven beyond its case: checkpoints, interruption, restart, its folder.
 #[derive(Debug, Default)]
 pub struct RunControl<'a> {
-    /// Write `checkpoint.json` every this many steps (0: never).
+    /// Write `checkpoint.json` every this many steps (0: never; a resumed run then keeps
+    /// the interval of the run it resumes).
     pub checkpoint_every: u64,
+    /// Clear an output folder that holds another run's outputs (`--force`); without it
+    /// such a folder is refused. A folder of an earlier run of the same case is cleared
+    /// either way (the run is repeated).
+    pub force: bool,
     /// When set (by a SIGINT handler), the run stops after the current step, writes its
     /// checkpoint and outputs so far, and returns [`Error::Interrupted`].
     pub stop: Option<&'a std::sync::atomic::AtomicBool>,
@@ -46,6 +50,9 @@ pub struct Prepared {
     pub scene: Scene,
     /// The text of the resolved case (`case.toml`).
     pub resolved_toml: String,
+    /// The text of the case file as read (for a resumed run: the folder's `case.toml`,
+    /// which its checkpoint must match).
+    pub source_text: String,
 }
 
 /// Resolves a loaded case (every default filled in, `opts` applied) and builds its scene.
@@ -71,6 +78,7 @@ pub fn prepare(
         case: loaded.case,
         scene,
         resolved_toml,
+        source_text: loaded.text,
     })
 }
 
@@ -113,6 +121,7 @@ pub fn run_with(
         scene,
         resolved_toml,
         case,
+        source_text,
     } = prepared;
     let out_dir = scene.output_dir.clone();
     let io = |e: std::io::Error, path: &PathBuf| Error::Io {
@@ -126,37 +135,73 @@ pub fn run_with(
         path: dir.clone(),
         source: e,
     };
-    let out = OutputDir::create(&out_dir).map_err(|e| Error::Io {
-        action: "cannot create the output folder",
-        path: out_dir.clone(),
-        source: e,
+    let resume_error = |e: String| {
+        Error::Run(crate::error::RunError::new(format!(
+            "cannot resume from {}: {e}",
+            out_dir.join("checkpoint.json").display()
+        )))
+    };
+    // the text of the run's case.toml, which every checkpoint names by its hash
+    let case_toml = match &control.resume {
+        Some(c) => {
+            c.check_origin(&source_text).map_err(resume_error)?;
+            if let Some(s) = finished_summary(&out_dir) {
+                return Err(resume_error(format!(
+                    "the run in {} is finished ({s}): there is nothing to resume, and its \
+                     outputs stay as they are",
+                    out_dir.display()
+                )));
+            }
+            source_text
+        }
+        None => resolved_toml,
+    };
+    let how = match control.resume {
+        Some(_) => crate::output::Claim::Resume,
+        None => crate::output::Claim::Fresh {
+            case_toml: &case_toml,
+            force: control.force,
+        },
+    };
+    let out = crate::output::claim(&out_dir, how).map_err(|e| match e {
+        crate::output::ClaimError::Io(action, path, source) => Error::Io {
+            action,
+            path,
+            source,
+        },
+        crate::output::ClaimError::Refused(m) => Error::Run(crate::error::RunError::new(m)),
     })?;
     if control.resume.is_none() {
-        out.write("case.toml", resolved_toml.as_bytes())
+        out.write("case.toml", case_toml.as_bytes())
             .map_err(|e| io(e, &out_dir.join("case.toml")))?;
     }
 
     let mut sim = Simulation::new(scene)?;
     if let Some(c) = &control.resume {
-        sim.restore(c).map_err(|e| {
-            crate::error::RunError::new(format!(
-                "cannot resume from {}: {e}",
-                out_dir.join("checkpoint.json").display()
-            ))
-        })?;
+        sim.restore(c).map_err(resume_error)?;
     }
     let resumed_at = control.resume.as_ref().map(|c| c.step);
     let steps = sim.scene.steps;
+    // a resumed run adds its wall time to that of the segments before it, and keeps their
+    // checkpoint interval unless told another
+    let earlier_wall = control.resume.as_ref().map_or(0.0, |c| c.wall_time_s);
+    let wall = || earlier_wall + started.elapsed().as_secs_f64();
+    let checkpoint_every = match (&control.resume, control.checkpoint_every) {
+        (Some(c), 0) => c.checkpoint_every,
+        (_, n) => n,
+    };
     let save = |sim: &Simulation| -> Result<(), Error> {
-        let text = serde_json::to_vec(&sim.checkpoint()).expect("checkpoint serializes");
-        out.write("checkpoint.json", &text)
+        let bytes = sim
+            .checkpoint(&case_toml, checkpoint_every, wall())
+            .encode();
+        out.write("checkpoint.json", &bytes)
             .map_err(|e| io(e, &out_dir.join("checkpoint.json")))
     };
     let finish = |sim: &Simulation, end: End<'_>| -> Result<Value, Error> {
         for d in &sim.scene.diagnostics {
             d.write(&out).map_err(|e| io_in(e, &out_dir))?;
         }
-        let mut summary = summary(sim, &case, started.elapsed().as_secs_f64());
+        let mut summary = summary(sim, &case, wall());
         if let Some(m) = summary.as_object_mut() {
             if let Some(k) = resumed_at {
                 m.insert("resumed_at_step".into(), json!(k));
@@ -215,7 +260,7 @@ pub fn run_with(
         let stop = control
             .stop
             .is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst));
-        if stop || (control.checkpoint_every > 0 && sim.step % control.checkpoint_every == 0) {
+        if stop || (checkpoint_every > 0 && sim.step % checkpoint_every == 0) {
             save(&sim)?;
         }
         if stop && !sim.done() {
@@ -233,6 +278,22 @@ pub fn run_with(
         summary,
         warnings,
     })
+}
+
+/// What the `summary.json` in `dir` says of a finished run ("200 steps"), if it is there
+/// and the run it describes neither was interrupted nor failed.
+fn finished_summary(dir: &std::path::Path) -> Option<String> {
+    let text = std::fs::read(dir.join("summary.json")).ok()?;
+    let s: Value = serde_json::from_slice(&text).ok()?;
+    let m = s.as_object()?;
+    if m.contains_key("interrupted") || m.contains_key("failed") {
+        return None;
+    }
+    Some(format!(
+        "its summary.json says {} steps done, {} s of wall time",
+        m.get("steps").map_or("?".into(), |v| v.to_string()),
+        m.get("wall_time_s").map_or("?".into(), |v| v.to_string())
+    ))
 }
 
 /// How a run ended, for its summary.

@@ -59,9 +59,45 @@ pub struct Injector {
     pub rate: f64,
 }
 
+/// The densities a particle material may have (kg/m^3): aerogel-like 0.1 to 1e5, past
+/// osmium's 22 590.
+pub const DENSITY_RANGE: (f64, f64) = (0.1, 1e5);
+
+/// The specific heats a particle material may have (J/(kg K)).
+pub const HEAT_CAPACITY_RANGE: (f64, f64) = (1.0, 1e5);
+
+/// The particle diameters dusty takes (m): 1 nm to 10 cm.
+pub const DIAMETER_RANGE: (f64, f64) = (1e-9, 0.1);
+
+/// The speeds (m/s) of particles and gas dusty takes: up to 1e5, past the 72 km/s of the
+/// fastest meteors.
+pub const SPEED_MAX: f64 = 1e5;
+
 /// The end of every error about `[run] max_particles`: what raising it costs.
 pub const RAISE_MAX_PARTICLES: &str =
-    "raise max_particles if the memory (about 60 bytes a particle) is there";
+    "raise max_particles if the memory (up to about 300 bytes a particle) is there";
+
+/// The resident memory a computational particle may take at the peak of a run (bytes):
+/// the store (about 60), the step's paths, the collision method's cell lists or event
+/// queue and the set-up's buffers; measured at 1e6 particles, the DSMC box peaks at
+/// 265 and the DEM at about 240.
+pub const PEAK_BYTES_PER_PARTICLE: f64 = 300.0;
+
+/// The memory a run may take (bytes): `DUSTY_MEMORY_LIMIT` if set (a number of bytes),
+/// else the system's available memory (`MemAvailable` of `/proc/meminfo`); `None` where
+/// neither is known.
+pub fn memory_limit() -> Option<f64> {
+    if let Some(v) = std::env::var("DUSTY_MEMORY_LIMIT")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+    {
+        return Some(v);
+    }
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
 
 /// Where the particles of one species come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -210,6 +246,20 @@ impl Scene {
 
         let gas = gas_cfg.build(&ctx("gas"))?;
         let free_stream = gas.as_ref().map(|g| g.free_stream());
+        if let Some(g) = &free_stream {
+            let u = g.velocity.norm();
+            if !(u <= SPEED_MAX) {
+                return Err(ctx("gas").error(
+                    "",
+                    format!(
+                        "its free-stream speed {} m/s is not below {} m/s (past the fastest \
+                         meteors): check the gas velocity or Mach number",
+                        crate::units::shown(u),
+                        crate::units::shown(SPEED_MAX)
+                    ),
+                ));
+            }
+        }
         let drag = match (&gas, &case.forces.drag) {
             (Some(_), Some(d)) => Some(d.build(&ctx("forces.drag"))?),
             _ => None,
@@ -314,7 +364,13 @@ impl Scene {
                     }
                     Some(FillSpec {
                         volume_fraction: phi,
-                        speed: fc.non_negative("speed", f.speed.si())?,
+                        speed: fc.physical(
+                            "speed",
+                            fc.non_negative("speed", f.speed.si())?,
+                            (0.0, SPEED_MAX),
+                            "m/s",
+                            "past the fastest meteors",
+                        )?,
                         drift: Vec3::from_fn(|i, _| f.drift[i].si()),
                         count: count as usize,
                     })
@@ -344,6 +400,13 @@ impl Scene {
                             ));
                         }
                     };
+                    fc.physical(
+                        "velocity",
+                        velocity.norm(),
+                        (0.0, SPEED_MAX),
+                        "m/s (its magnitude)",
+                        "past the fastest meteors",
+                    )?;
                     let faces: Vec<(usize, bool)> = (0..3)
                         .flat_map(|a| [(a, false), (a, true)])
                         .filter(|&(a, u)| domain.boundary(a, u) == crate::plugin::Boundary::Inflow)
@@ -369,6 +432,27 @@ impl Scene {
                                     velocity[axis]
                                 ),
                             ));
+                        }
+                        if let Some(o) = &obstacle {
+                            let a = species.get(k as u16).radius;
+                            if let Some(p) =
+                                face_in_body(domain.as_ref(), o.body.as_ref(), axis, upper, a)
+                            {
+                                return Err(fc.error(
+                                    "",
+                                    format!(
+                                        "the inflow face {}_{} cuts the obstacle: at ({:e}, {:e}, {:e}) m \
+                                         it lies inside the body (or within a particle radius of it), \
+                                         and particles would enter there; move the face upstream of the \
+                                         body's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m",
+                                        ["x", "y", "z"][axis],
+                                        if upper { "max" } else { "min" },
+                                        p.x, p.y, p.z,
+                                        o.body.aabb().min.x, o.body.aabb().min.y, o.body.aabb().min.z,
+                                        o.body.aabb().max.x, o.body.aabb().max.y, o.body.aabb().max.z,
+                                    ),
+                                ));
+                            }
                         }
                         let area = domain.face_area(axis, upper);
                         injectors.push(Injector {
@@ -419,8 +503,12 @@ impl Scene {
             let file = match &s.file {
                 None => None,
                 Some(name) => {
-                    let parts = crate::input::read_particles(&case_dir.join(name), name)
-                        .map_err(|m| c.error("file", m))?;
+                    let parts = crate::input::read_particles(
+                        &case_dir.join(name),
+                        name,
+                        case.run.max_particles,
+                    )
+                    .map_err(|m| c.error("file", m))?;
                     let a = species.get(k as u16).radius;
                     for (p, line) in parts.pos.iter().zip(&parts.line) {
                         if !domain.contains(p) {
@@ -464,6 +552,59 @@ impl Scene {
             });
         }
 
+        // The particles placed at the start must fit in memory, estimated before any is
+        // allocated
+        let first_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
+        let start = total + first_step;
+        if let Some(limit) = memory_limit() {
+            let need = start * PEAK_BYTES_PER_PARTICLE;
+            if need > limit {
+                let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
+                return Err(ctx(&configs[k].0).error(
+                    if sources[k].fill.is_some() { "fill.volume_fraction" } else { "" },
+                    format!(
+                        "the run starts with {start:.3e} computational particles, which need \
+                         about {:.3e} bytes at the peak ({PEAK_BYTES_PER_PARTICLE} a particle), \
+                         more than the {:.3e} bytes of memory available{}; lower the volume \
+                         fraction, raise the factor F of the collision method, or shrink the domain",
+                        need,
+                        limit,
+                        if std::env::var_os("DUSTY_MEMORY_LIMIT").is_some() {
+                            " (DUSTY_MEMORY_LIMIT)"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
+
+        // The fill at the contact radius (radius times sqrt(F) for probe particles) must
+        // fit below random close packing: checked here, where `dusty check` sees it, as
+        // the fill itself would at the first step.
+        let scale = detector.contact_scale();
+        let covered: f64 = sources
+            .iter()
+            .filter_map(|s| {
+                let f = s.fill?;
+                let r = species.get(s.species).radius * scale;
+                Some(f.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            })
+            .sum();
+        if covered > RANDOM_CLOSE_PACKING * free_volume {
+            let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
+            return Err(ctx(&configs[k].0).child("fill").error(
+                "volume_fraction",
+                format!(
+                    "the fill needs a volume fraction of {:.3} of the domain at the contact radius \
+                     (radius times sqrt(F) = {scale} for probe particles), above random close \
+                     packing {RANDOM_CLOSE_PACKING}; lower volume_fraction or the probe factor, \
+                     or enlarge the domain",
+                    covered / free_volume
+                ),
+            ));
+        }
+
         // Diagnostics, which may normalise by the free stream.
         info.free_stream = free;
         info.steady = det_cfg.steady();
@@ -488,6 +629,16 @@ impl Scene {
                     d.min.x, d.min.y, d.min.z, d.max.x, d.max.y, d.max.z
                 ));
             }
+        }
+        let entering: f64 =
+            injectors.iter().map(|i| i.rate).sum::<f64>() * dt * case.run.steps as f64;
+        if !injectors.is_empty() && entering < 1.0 && !det_cfg.steady() {
+            warnings.push(format!(
+                "the inflow brings {entering:.3e} computational particles in the whole run \
+                 ({} steps of {dt:e} s): none may enter; lower the factor F of the collision \
+                 method, raise the volume fraction, or run longer",
+                case.run.steps
+            ));
         }
         let v_max = sources
             .iter()
@@ -572,8 +723,20 @@ impl Scene {
 fn species_of(c: &BuildCtx, s: &SpeciesConfig, k: usize, n: usize) -> Result<Species, ParamError> {
     let m = c.child("material");
     let material = Material {
-        density: m.positive("density", s.material.density.si())?,
-        heat_capacity: m.positive("heat_capacity", s.material.heat_capacity.si())?,
+        density: m.physical(
+            "density",
+            m.positive("density", s.material.density.si())?,
+            DENSITY_RANGE,
+            "kg/m3",
+            "from aerogels to the densest metals",
+        )?,
+        heat_capacity: m.physical(
+            "heat_capacity",
+            m.positive("heat_capacity", s.material.heat_capacity.si())?,
+            HEAT_CAPACITY_RANGE,
+            "J/(kg K)",
+            "solids and liquids lie in 100-5000",
+        )?,
         emissivity: match s.material.emissivity {
             Some(e) => m.within("emissivity", e.si(), 0.0, 1.0)?,
             None => 0.0,
@@ -583,7 +746,13 @@ fn species_of(c: &BuildCtx, s: &SpeciesConfig, k: usize, n: usize) -> Result<Spe
             None => None,
         },
     };
-    let d = c.positive("diameter", s.diameter.si())?;
+    let d = c.physical(
+        "diameter",
+        c.positive("diameter", s.diameter.si())?,
+        DIAMETER_RANGE,
+        "m",
+        "from nanometre smoke to 10 cm stones",
+    )?;
     let name = s.name.clone().unwrap_or_else(|| {
         if n == 1 {
             "particles".into()
@@ -592,6 +761,45 @@ fn species_of(c: &BuildCtx, s: &SpeciesConfig, k: usize, n: usize) -> Result<Spe
         }
     });
     Ok(Species::new(name, material, d))
+}
+
+/// Points per side of the grid on an inflow face at which [`face_in_body`] looks for the
+/// body.
+const FACE_SAMPLES: usize = 128;
+
+/// A point of the inflow face (`axis`, `upper`) of `domain` that lies inside `body` or
+/// within `radius` (m) of it, if any: the face is tested where it meets the body's
+/// bounding box, on a grid of [`FACE_SAMPLES`]^2 points of the face ([`Domain::face_point`])
+/// and the point of the face nearest the body's box centre. A particle entering there
+/// would start inside the body.
+pub fn face_in_body(
+    domain: &dyn Domain,
+    body: &dyn Obstacle,
+    axis: usize,
+    upper: bool,
+    radius: f64,
+) -> Option<Vec3> {
+    let b = body.aabb();
+    let x = domain.face_point(axis, upper, [0.5, 0.5])[axis];
+    if x < b.min[axis] - radius || x > b.max[axis] + radius {
+        return None;
+    }
+    let n = FACE_SAMPLES;
+    let inside = |p: &Vec3| body.signed_distance(p) < radius;
+    let centre = (b.min + b.max) * 0.5;
+    let mut nearest = centre;
+    nearest[axis] = x;
+    if domain.contains(&nearest) && inside(&nearest) {
+        return Some(nearest);
+    }
+    (0..n * n).find_map(|k| {
+        let u = [
+            ((k % n) as f64 + 0.5) / n as f64,
+            ((k / n) as f64 + 0.5) / n as f64,
+        ];
+        let p = domain.face_point(axis, upper, u);
+        inside(&p).then_some(p)
+    })
 }
 
 /// The volume of the obstacle inside the domain (m^3), taken out of the volume a fill

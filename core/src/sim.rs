@@ -361,6 +361,12 @@ impl Simulation {
         particles.remove_sorted(&self.left);
         self.counts.removed += report.removed as u64;
 
+        if let Some(e) = non_finite(particles, &scene.species) {
+            return Err(RunError::new(format!(
+                "step {} (t = {t0:e} s): {e}",
+                self.step
+            )));
+        }
         let t_bnd = clock.elapsed().as_secs_f64();
         // 5. diagnostics
         self.step += 1;
@@ -401,4 +407,60 @@ impl Simulation {
             d.record(&frame);
         }
     }
+}
+
+/// The first particle (in store order) whose position, velocity, spin or temperature is
+/// not finite, described with the keys that likely made it so; `None` when every value
+/// is finite. A non-finite state is an error, never a result.
+fn non_finite(p: &Particles, species: &crate::species::SpeciesTable) -> Option<String> {
+    let finite3 = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
+    let n = p.len();
+    let k = (0..n)
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .position_first(|k| {
+            !(finite3(&p.pos[k])
+                && finite3(&p.vel[k])
+                && p.omega.get(k).is_none_or(finite3)
+                && p.temp.get(k).is_none_or(|t| t.is_finite()))
+        })?;
+    let show = |v: &Vec3| format!("({:e}, {:e}, {:e})", v.x, v.y, v.z);
+    let (what, value, keys) = if !finite3(&p.vel[k]) || !finite3(&p.pos[k]) {
+        let which = if finite3(&p.vel[k]) {
+            "position"
+        } else {
+            "velocity"
+        };
+        (
+            which,
+            if which == "velocity" {
+                show(&p.vel[k])
+            } else {
+                show(&p.pos[k])
+            },
+            "the gas (its velocity, density and temperature, or the grid file's values), the \
+             particles' material.density and diameter, the forces, and [run] dt",
+        )
+    } else if p.omega.get(k).is_some_and(|w| !finite3(w)) {
+        (
+            "spin",
+            show(&p.omega[k]),
+            "the collision model's friction, [forces] rotation and lift, and [run] dt",
+        )
+    } else {
+        (
+            "temperature",
+            format!("{:e} K", p.temp[k]),
+            "the heat law, the material's heat_capacity and emissivity, [forces] radiation, and the gas temperature",
+        )
+    };
+    let sp = species.get(p.species[k]);
+    Some(format!(
+        "particle {} (species `{}`, {:e} m) has a non-finite {what} {value}, at position {}: the \
+         state is no longer physical, and the run stops rather than write it; check {keys}",
+        p.id.get(k),
+        sp.name,
+        sp.diameter,
+        show(&p.pos[k])
+    ))
 }

@@ -330,6 +330,14 @@ const UNITS: &[(&str, i32, f64, Dim)] = &[
 /// assert!(parse_as::<dim::Length>("3 furlong").unwrap_err().contains("unknown unit `furlong`"));
 /// ```
 pub fn parse_as<D: Dimension>(text: &str) -> Result<f64, String> {
+    if text.len() > 200 {
+        return Err(format!(
+            "`{}` is not a {}: a quantity is a number (in {}) or a number and a unit, like \"10 um\"",
+            clipped(text),
+            D::NAME,
+            D::SI
+        ));
+    }
     let t = text.trim();
     let (num, unit) = split_number(t).ok_or_else(|| {
         if D::DIM == Dim([0; 5]) {
@@ -607,9 +615,28 @@ pub fn shown(v: f64) -> String {
     }
 }
 
+/// `text` as an error message quotes it: whole up to 80 characters, else its first 60
+/// and how long it was (a 50 MB value does not make a 50 MB message).
+pub fn clipped(text: &str) -> String {
+    if text.chars().count() <= 80 {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(60).collect();
+        format!("{head}... ({} bytes in all)", text.len())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_huge_value_gives_a_short_message() {
+        let big = "1".repeat(50_000_000) + " um";
+        let e = parse_as::<dim::Length>(&big).unwrap_err();
+        assert!(e.len() < 200, "{} bytes", e.len());
+        assert!(e.contains("(50000003 bytes in all)"), "{e}");
+    }
 
     #[test]
     fn prefixes_are_exact_in_decimal() {

@@ -92,8 +92,64 @@ pub fn parse(text: &str, file: &str) -> Result<Case, InputError> {
         message: format!("invalid TOML: {}", e.message().trim()),
     })?;
     type_first(root.get_mut());
-    Case::deserialize(toml::de::Deserializer::from(root))
-        .map_err(|e| from_serde(text, file, e.message(), e.span()))
+    let given = root.get_ref().clone();
+    let case = Case::deserialize(toml::de::Deserializer::from(root))
+        .map_err(|e| from_serde(text, file, e.message(), e.span()))?;
+    // serde reads a fixed-size array ([x, y, z]) from the first elements of a longer one
+    // and drops the rest: every array of the file must come back whole
+    if let Ok(toml::Value::Table(read)) = toml::Value::try_from(&case)
+        && let Some((key, span, given, kept)) = cut_array(&given, &read, "")
+    {
+        return Err(InputError {
+            file: file.to_string(),
+            line: Some(line_of(text, span.start)),
+            key: Some(key),
+            message: format!(
+                "has {given} elements, but it takes {kept}{}",
+                if kept == 3 { " (x, y, z)" } else { "" }
+            ),
+        });
+    }
+    Ok(case)
+}
+
+/// The first array of `given` (the file's tables) that `read` (the case as read, written
+/// back) holds with fewer elements: its key path, span, and both lengths.
+fn cut_array(
+    given: &DeTable<'_>,
+    read: &toml::Table,
+    path: &str,
+) -> Option<(String, Range<usize>, usize, usize)> {
+    for (k, v) in given.iter() {
+        let key = join(path, k.get_ref());
+        let Some(r) = read.get(k.get_ref().as_ref()) else {
+            continue;
+        };
+        if let Some(found) = cut_value(v, r, &key) {
+            return Some(found);
+        }
+    }
+    None
+}
+
+fn cut_value(
+    given: &Spanned<DeValue<'_>>,
+    read: &toml::Value,
+    key: &str,
+) -> Option<(String, Range<usize>, usize, usize)> {
+    match (given.get_ref(), read) {
+        (DeValue::Table(t), toml::Value::Table(r)) => cut_array(t, r, key),
+        (DeValue::Array(a), toml::Value::Array(r)) => {
+            if r.len() < a.len() {
+                return Some((key.to_string(), given.span(), a.len(), r.len()));
+            }
+            a.iter()
+                .zip(r)
+                .enumerate()
+                .find_map(|(i, (x, y))| cut_value(x, y, &format!("{key}[{i}]")))
+        }
+        _ => None,
+    }
 }
 
 /// Puts the `type` key first in every table, so that plugin tables deserialize straight

@@ -28,10 +28,36 @@ pub struct InitialParticles {
 }
 
 /// Reads `path` (shown as `shown` in messages).
-pub fn read_particles(path: &Path, shown: &str) -> Result<InitialParticles, String> {
+pub fn read_particles(
+    path: &Path,
+    shown: &str,
+    max_particles: u64,
+) -> Result<InitialParticles, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{shown} is not a regular file (a device, a pipe or a folder): give a CSV file"
+        ));
+    }
+    // a row takes at least 12 bytes ("0,0,0,0,0,0\n"); more than max_particles rows of
+    // up to MAX_ROW_BYTES cannot be meant
+    let most = max_particles
+        .saturating_mul(MAX_ROW_BYTES)
+        .saturating_add(1 << 20);
+    if meta.len() > most {
+        return Err(format!(
+            "{shown} has {} bytes, more than [run] max_particles = {max_particles} rows of up \
+             to {MAX_ROW_BYTES} bytes could take",
+            meta.len()
+        ));
+    }
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {shown}: {e}"))?;
     parse_particles(&text, shown)
 }
+
+/// The longest row of a particles file that [`read_particles`] allows for in its size
+/// check (bytes).
+pub const MAX_ROW_BYTES: u64 = 1024;
 
 /// Parses the text of a particles file.
 pub fn parse_particles(text: &str, shown: &str) -> Result<InitialParticles, String> {

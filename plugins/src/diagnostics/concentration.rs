@@ -367,8 +367,17 @@ impl Diagnostic for Concentration {
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
         let sums: ConcentrationSums = serde_json::from_value(state.clone())
             .map_err(|e| format!("bad concentration state: {e}"))?;
-        if sums.number.len() != self.sums.number.len() {
-            return Err("bad concentration state: cell count differs".into());
+        let n = self.sums.number.len();
+        for (name, len) in [
+            ("number", sums.number.len()),
+            ("volume", sums.volume.len()),
+            ("mass", sums.mass.len()),
+        ] {
+            if len != n {
+                return Err(format!(
+                    "bad concentration state: {name} has {len} cells, the case {n}"
+                ));
+            }
         }
         self.sums = sums;
         Ok(())

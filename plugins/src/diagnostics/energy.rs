@@ -39,8 +39,15 @@ impl Diagnostic for Energy {
     }
 
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        self.rows =
+        let rows: Vec<Vec<f64>> =
             serde_json::from_value(state.clone()).map_err(|e| format!("bad energy state: {e}"))?;
+        if let Some(k) = rows.iter().position(|r| r.len() != 5) {
+            return Err(format!(
+                "bad energy state: row {k} has {} values, not 5",
+                rows[k].len()
+            ));
+        }
+        self.rows = rows;
         Ok(())
     }
 

@@ -163,8 +163,18 @@ impl Diagnostic for Surface {
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
         let sums: SurfaceSums =
             serde_json::from_value(state.clone()).map_err(|e| format!("bad surface state: {e}"))?;
-        if sums.count.len() != self.sums.count.len() {
-            return Err("bad surface state: band count differs".into());
+        let n = self.sums.count.len();
+        for (name, len) in [
+            ("count", sums.count.len()),
+            ("weight", sums.weight.len()),
+            ("vn", sums.vn.len()),
+            ("energy", sums.energy.len()),
+        ] {
+            if len != n {
+                return Err(format!(
+                    "bad surface state: {name} has {len} bands, the case {n}"
+                ));
+            }
         }
         self.sums = sums;
         Ok(())

@@ -3,7 +3,7 @@
 //! is oriented (parry's `TriMeshFlags::ORIENTED`) so that inside tests work; triangles
 //! facing inwards (negative enclosed volume) are all flipped.
 
-use super::mesh_io::{read_mesh, signed_volume};
+use super::mesh_io::{check_closed, read_mesh, signed_volume};
 use super::parry_body::dv;
 use super::placement::{parts, pose};
 use dusty_core::build::{BuildCtx, ParamError};
@@ -54,6 +54,7 @@ impl ObstacleConfig for MeshConfig {
         let scale = ctx.positive("scale", self.scale.si())?;
         let path = ctx.case_dir.join(&self.file);
         let (v, mut t) = read_mesh(&path).map_err(|e| ctx.error("file", e))?;
+        check_closed(&v, &t).map_err(|e| ctx.error("file", format!("{}: {e}", path.display())))?;
         let v: Vec<_> = v.into_iter().map(|p| p * scale).collect();
         let mut vol = signed_volume(&v, &t);
         if vol < 0.0 {

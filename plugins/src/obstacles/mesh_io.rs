@@ -154,6 +154,78 @@ impl Welder {
     }
 }
 
+/// Checks that triangles `t` over vertices `v` form closed, consistently oriented
+/// surfaces: no triangle repeats a vertex, and every edge is shared by exactly two
+/// triangles that run along it in opposite directions (so each directed edge appears
+/// once, and its reverse once). The error names the first edge at fault (its ends, in
+/// file units) and how many edges fail: holes (an edge of one triangle), edges of three
+/// or more triangles, and triangles facing the wrong way.
+pub fn check_closed(v: &[Vec3], t: &[[u32; 3]]) -> Result<(), String> {
+    let at = |k: u32| {
+        let p = v[k as usize];
+        format!("({}, {}, {})", p.x, p.y, p.z)
+    };
+    if let Some(k) = t.iter().position(|&[a, b, c]| a == b || b == c || a == c) {
+        let [a, b, c] = t[k];
+        return Err(format!(
+            "triangle {} repeats a vertex ({} {} {}): a degenerate triangle",
+            k + 1,
+            at(a),
+            at(b),
+            at(c)
+        ));
+    }
+    // directed edge -> how many triangles run along it
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * t.len());
+    for &[a, b, c] in t {
+        for e in [(a, b), (b, c), (c, a)] {
+            *directed.entry(e).or_insert(0) += 1;
+        }
+    }
+    let (mut open, mut shared, mut flipped) = (0usize, 0usize, 0usize);
+    let mut first: Option<(u32, u32, String)> = None;
+    let mut keys: Vec<_> = directed.keys().copied().collect();
+    keys.sort_unstable();
+    for (a, b) in keys {
+        let forward = directed[&(a, b)];
+        let back = directed.get(&(b, a)).copied().unwrap_or(0);
+        let what = if forward > 1 && back == 0 {
+            flipped += 1;
+            format!(
+                "{forward} triangles run along it the same way (neighbours facing opposite ways)"
+            )
+        } else if forward + back > 2 {
+            if back > 0 && a > b {
+                continue; // counted from (b, a)
+            }
+            shared += 1;
+            format!(
+                "it is shared by {} triangles (not a manifold)",
+                forward + back
+            )
+        } else if back == 0 {
+            open += 1;
+            "it belongs to one triangle only (a hole in the surface)".to_string()
+        } else {
+            continue;
+        };
+        if first.is_none() {
+            first = Some((a, b, what));
+        }
+    }
+    match first {
+        None => Ok(()),
+        Some((a, b, what)) => Err(format!(
+            "the mesh is not a closed, consistently oriented surface: the edge from {} to {}: \
+             {what}; {open} edges on a hole, {shared} shared by more than two triangles, \
+             {flipped} with neighbours facing opposite ways. A closed surface has every edge \
+             in exactly two triangles, listed in opposite directions",
+            at(a),
+            at(b)
+        )),
+    }
+}
+
 /// The signed volume enclosed by triangles (positive for outward-facing ones).
 pub fn signed_volume(v: &[Vec3], t: &[[u32; 3]]) -> f64 {
     t.iter()
@@ -200,6 +272,41 @@ mod tests {
         assert_eq!(a.1.len(), 4);
         assert_eq!(a.0.len(), 4, "welded");
         assert!((signed_volume(&a.0, &a.1) - signed_volume(&b.0, &b.1)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn check_closed_accepts_a_closed_mesh_and_names_the_edge_of_an_open_one() {
+        let (v, t) = parse_obj(TETRA_OBJ.as_bytes()).unwrap();
+        check_closed(&v, &t).unwrap();
+        // one face missing: three edges on a hole
+        let e = check_closed(&v, &t[..3]).unwrap_err();
+        assert!(
+            e.contains("a hole in the surface") && e.contains("3 edges on a hole"),
+            "{e}"
+        );
+        // one face turned round: its three edges run the same way as its neighbours'
+        let mut turned = t.clone();
+        turned[3].swap(1, 2);
+        let e = check_closed(&v, &turned).unwrap_err();
+        assert!(
+            e.contains("facing opposite ways") && e.contains("3 with neighbours"),
+            "{e}"
+        );
+        // a single triangle, and a degenerate one
+        assert!(
+            check_closed(&v, &t[..1])
+                .unwrap_err()
+                .contains("3 edges on a hole")
+        );
+        let e = check_closed(&v, &[[0, 1, 1]]).unwrap_err();
+        assert!(e.contains("degenerate"), "{e}");
+        // a fin: a fifth triangle on an edge of the tetrahedron
+        let mut fin = v.clone();
+        fin.push(Vec3::new(2.0, 2.0, 2.0));
+        let mut ft = t.clone();
+        ft.extend([[0, 1, 4], [1, 0, 4]]);
+        let e = check_closed(&fin, &ft).unwrap_err();
+        assert!(e.contains("not a manifold"), "{e}");
     }
 
     #[test]

@@ -248,12 +248,17 @@ impl Grid {
         while padded(&n) > max_cells.max(TILE * TILE * TILE) && n.iter().any(|&c| c > 1) {
             n = n.map(|c| (c - c / 4).max(1));
         }
-        let width: [f64; 3] = std::array::from_fn(|k| size[k] / n[k] as f64);
+        Self::with_counts(std::array::from_fn(|k| size[k]), periodic, n)
+    }
+
+    /// The grid of `n` cells per axis over a box of edges `length` (m).
+    fn with_counts(length: [f64; 3], periodic: [bool; 3], n: [usize; 3]) -> Self {
+        let width: [f64; 3] = std::array::from_fn(|k| length[k] / n[k] as f64);
         Self {
             width,
             inv: width.map(|w| 1.0 / w),
             inv_n: n.map(|c| 1.0 / c as f64),
-            length: std::array::from_fn(|k| size[k]),
+            length,
             n,
             tiles: n.map(|c| c.div_ceil(TILE)),
             periodic,
@@ -465,18 +470,38 @@ pub struct Dem {
 
 impl Dem {
     /// The state carried between steps: the TC model's last collision time per id
-    /// (sorted by id).
+    /// (sorted by id), and the cell grid the step kept (cells per axis, box edges, periodic
+    /// axes), so that a resumed run makes the same grid choices and does the same work.
     pub fn save_state(&self) -> serde_json::Value {
         let mut recent: Vec<(u64, f64)> = self.recent.iter().map(|(&k, &v)| (k, v)).collect();
         recent.sort_by_key(|r| r.0);
-        serde_json::json!({ "recent": recent })
+        let g = &self.grid;
+        serde_json::json!({
+            "recent": recent,
+            "grid": { "n": g.n, "length": g.length, "periodic": g.periodic },
+        })
     }
 
     /// Restores [`save_state`](Dem::save_state).
     pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let recent: Vec<(u64, f64)> = serde_json::from_value(state["recent"].clone())
-            .map_err(|e| format!("bad DEM state: {e}"))?;
+        let bad = |e: serde_json::Error| format!("bad DEM state: {e}");
+        let recent: Vec<(u64, f64)> =
+            serde_json::from_value(state["recent"].clone()).map_err(bad)?;
+        let g = &state["grid"];
+        let n: [usize; 3] = serde_json::from_value(g["n"].clone()).map_err(bad)?;
+        let length: [f64; 3] = serde_json::from_value(g["length"].clone()).map_err(bad)?;
+        let periodic: [bool; 3] = serde_json::from_value(g["periodic"].clone()).map_err(bad)?;
         self.recent = recent.into_iter().collect();
+        // no grid yet (no step with particles): the default
+        if n == [0; 3] {
+            return Ok(());
+        }
+        if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| !(*l >= 0.0)) {
+            return Err(format!(
+                "bad DEM state: a grid of {n:?} cells over {length:?} m"
+            ));
+        }
+        self.grid = Grid::with_counts(length, periodic, n);
         Ok(())
     }
 }
