@@ -486,7 +486,7 @@ cells = [3, 3, 3]
     };
     resume(&good).expect("the real checkpoint resumes");
     let count = std::cell::Cell::new(0u64);
-    let n = fuzz("checkpoints", &[body.clone()], 60, &|bytes| {
+    let n = fuzz("checkpoints", std::slice::from_ref(&body), 60, &|bytes| {
         let k = count.get();
         count.set(k + 1);
         if k % 2 == 0 {

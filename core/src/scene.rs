@@ -248,7 +248,7 @@ impl Scene {
         let free_stream = gas.as_ref().map(|g| g.free_stream());
         if let Some(g) = &free_stream {
             let u = g.velocity.norm();
-            if !(u <= SPEED_MAX) {
+            if u.is_nan() || u > SPEED_MAX {
                 return Err(ctx("gas").error(
                     "",
                     format!(

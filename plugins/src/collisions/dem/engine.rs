@@ -496,7 +496,8 @@ impl Dem {
         if n == [0; 3] {
             return Ok(());
         }
-        if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| !(*l >= 0.0)) {
+        if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| l.is_nan() || *l < 0.0)
+        {
             return Err(format!(
                 "bad DEM state: a grid of {n:?} cells over {length:?} m"
             ));
