@@ -275,22 +275,25 @@ fn inelastic_collapse_stops_with_an_error_naming_the_particles() {
 /// with fine particles of 1e308 kg/m3. Elastic coarse particles pressed between fine ones
 /// that do not yield bounce ever faster in the closing gap; one collided 19 million times
 /// in the first step (54 s) before the step's total cap of max_events x N stopped it. Each
-/// particle's own count is capped too: it stops at its 1001st collision.
+/// particle's own count is capped since (the collapse test above checks a particle stopped
+/// at its own cap), and such a density is now refused at load: it lies outside the
+/// physical range of materials.
 #[test]
-fn a_light_particle_pressed_between_heavy_ones_stops_at_its_own_cap() {
+fn a_density_of_1e308_is_refused_at_load() {
     let text = std::fs::read_to_string(common::root("cases/stress/polydisperse.toml"))
         .unwrap()
         .replacen("density = \"3987 kg/m3\"", "density = \"1e308 kg/m3\"", 1);
     assert!(text.contains("1e308"));
     let dir = scratch("dem_pressed");
     let path = write_case(&dir, "case.toml", &text);
-    let mut sim = simulation(&path, &dir.join("out"));
-    let e = sim.step().unwrap_err().message;
+    let loaded = dusty::input::load(&path).unwrap();
+    let e = dusty::runner::prepare(loaded, &Default::default(), true).unwrap_err();
     assert!(
-        e.starts_with("a particle with more than max_events = 1000 collisions in step 0"),
+        e.to_string().contains(
+            "must lie in [0.1, 100000] kg/m3 (from aerogels to the densest metals), got 1e308"
+        ),
         "{e}"
     );
-    assert!(e.contains(" (1001 collisions), "), "{e}");
 }
 
 #[test]
