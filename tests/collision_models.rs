@@ -1,6 +1,6 @@
 //! Property tests for every registered collision model and restitution law: linear
 //! momentum is conserved exactly (to 1e-12 relative), kinetic energy is conserved for
-//! e = 1, f = 0 and otherwise lost by exactly physics.md's formula (and the model reports
+//! e = 1, f = 0 and otherwise lost by exactly docs/theory.md's formula (and the model reports
 //! that loss), angular momentum (orbital about the origin plus spin) is conserved with
 //! friction, and the normal relative velocity is reversed and scaled by the law's e.
 
@@ -165,7 +165,7 @@ proptest! {
             + (im.m2 * (r1 + (im.a1 + im.a2) * im.n).cross(&im.v2)).norm()
             + (i1 * im.w1).norm() + (i2 * im.w2).norm();
         prop_assert!((l1 - l0).norm() <= 1e-12 * scale, "{:?} vs {:?}", l0, l1);
-        // the loss physics.md gives for sticking, and the derived one for sliding
+        // the loss docs/theory.md gives for sticking, and the derived one for sliding
         let mu = im.m1 * im.m2 / (im.m1 + im.m2);
         let g = im.v1 - im.v2;
         let gn = im.n.dot(&g);

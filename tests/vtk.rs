@@ -248,7 +248,7 @@ gas = [24, 16, 16]
     assert_eq!(dims, [24, 16, 16]);
     assert!((origin[0] as f64 + 0.04 - 0.5 * 0.06 / 24.0).abs() < 1e-6);
     assert!((spacing[0] as f64 - 0.0025).abs() < 1e-7);
-    let rho_inf = 0.41351; // 10 km, ISA (physics.md)
+    let rho_inf = 0.41351; // 10 km, ISA (docs/theory.md)
     assert!(
         (g["density"][0] / rho_inf - 1.0).abs() < 2e-3,
         "{}",

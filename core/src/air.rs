@@ -1,7 +1,7 @@
 //! Air as a perfect gas: the International Standard Atmosphere, Sutherland's viscosity,
 //! the state relations and the normal-shock (Rankine-Hugoniot) jump.
 //!
-//! Values are those of physics.md section 2: gamma = 1.4, R = 287.05 J/(kg K), Pr = 0.72.
+//! Values are those of docs/theory.md section 2: gamma = 1.4, R = 287.05 J/(kg K), Pr = 0.72.
 
 use crate::math::Vec3;
 use crate::plugin::GasState;
@@ -18,7 +18,7 @@ pub const G0: f64 = 9.80665;
 /// Sutherland's law for air: mu = 1.458e-6 T^1.5 / (T + 110.4) (Pa s), T in K.
 ///
 /// ```
-/// // physics.md: 1.457e-5 Pa s at 223.15 K
+/// // docs/theory.md: 1.457e-5 Pa s at 223.15 K
 /// assert!((dusty_core::air::sutherland(223.15) - 1.457e-5).abs() < 1e-8);
 /// ```
 pub fn sutherland(t: f64) -> f64 {
@@ -46,7 +46,7 @@ pub const ISA_TOP: f64 = 84_852.0;
 /// ```
 /// let (t, p) = dusty_core::air::isa(10_000.0).unwrap();
 /// assert!((t - 223.15).abs() < 1e-9);
-/// assert!((p - 26436.0).abs() < 1.0); // physics.md: 26436 Pa
+/// assert!((p - 26436.0).abs() < 1.0); // docs/theory.md: 26436 Pa
 /// ```
 pub fn isa(h: f64) -> Option<(f64, f64)> {
     if !(-610.0..=ISA_TOP).contains(&h) {
@@ -173,7 +173,7 @@ mod tests {
     }
 
     #[test]
-    fn sphere_scene_free_stream_of_physics_md() {
+    fn sphere_scene_free_stream_of_the_theory_manual() {
         let (t, p) = isa(10_000.0).unwrap();
         let g = state(t, p, Vec3::zeros());
         assert!((g.density - 0.41271).abs() < 2e-5);

@@ -1,7 +1,7 @@
 //! Small numeric helpers shared by the core and the plugins.
 //!
 //! Every quantity is an `f64` in SI units. Vectors are [`Vec3`] (nalgebra), so that
-//! physics code reads like the formulas in `physics.md`.
+//! physics code reads like the formulas in `docs/theory.md`.
 
 /// A 3-vector of `f64` (metres, metres per second, radians per second, ... as documented
 /// where it is used).

@@ -5,7 +5,7 @@ use crate::math::Vec3;
 use crate::species::Species;
 use std::fmt;
 
-/// One impact of sphere 1 on sphere 2 (physics.md section 6), filled in by the detector and
+/// One impact of sphere 1 on sphere 2 (docs/theory.md section 6), filled in by the detector and
 /// updated in place by the model.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Impact {

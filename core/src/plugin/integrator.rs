@@ -76,7 +76,7 @@ pub struct ForceEnv<'a> {
     pub radiation: Option<Radiation>,
     /// Uniform body acceleration, e.g. gravity (m/s^2).
     pub acceleration: Vec3,
-    /// Whether the Rubinow-Keller lift acts on spinning particles (physics.md section 5):
+    /// Whether the Rubinow-Keller lift acts on spinning particles (docs/theory.md section 5):
     /// F = pi a^3 rho_g (Omega_rel x w), Omega_rel = curl(u)/2 - omega_p, w = u - v; as an
     /// acceleration (3/4) (rho_g / rho_p) (Omega_rel x w).
     pub lift: bool,

@@ -1,5 +1,5 @@
 //! `henderson`: Henderson's drag coefficient of a sphere in continuum to rarefied, subsonic
-//! to supersonic flow (Henderson 1976, AIAA J. 14:707), as physics.md section 3 gives it.
+//! to supersonic flow (Henderson 1976, AIAA J. 14:707), as docs/theory.md section 3 gives it.
 //! With S = M sqrt(gamma / 2) and T_r = T_p / T_g:
 //!
 //! - M <= 1: C_D = 24 / [Re + S (4.33 + (3.65 - 1.53 T_r) / (1 + 0.353 T_r) exp(-0.247 Re / S))]

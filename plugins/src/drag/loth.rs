@@ -1,4 +1,4 @@
-//! `loth`: Loth's drag coefficient of a sphere (Loth 2008, AIAA J. 46:2219), as physics.md
+//! `loth`: Loth's drag coefficient of a sphere (Loth 2008, AIAA J. 46:2219), as docs/theory.md
 //! section 3 gives it: a compression-dominated branch for Re > 45 and a rarefaction-
 //! dominated branch for Re <= 45, with Kn = sqrt(pi gamma / 2) M / Re and S = M sqrt(gamma/2).
 //! The factor returned is f = C_D Re / 24.

@@ -13,7 +13,7 @@ mod tests {
     use super::*;
     use dusty_core::air;
 
-    /// Shock entry in the sphere scene (physics.md section 2): 10 um particles at 1796.8 m/s
+    /// Shock entry in the sphere scene (docs/theory.md section 2): 10 um particles at 1796.8 m/s
     /// meet the gas behind the normal shock (u2 = 341.1 m/s, T2 = 7.9406 T1, rho2 = 5.2683
     /// rho1) at their free-stream temperature.
     fn shock_entry() -> (f64, f64, f64) {
@@ -30,7 +30,7 @@ mod tests {
     }
 
     #[test]
-    fn shock_entry_conditions_are_those_of_physics_md() {
+    fn shock_entry_conditions_are_those_of_the_theory_manual() {
         let (re, m, _) = shock_entry();
         assert!((re - 550.0).abs() < 10.0, "Re {re}");
         assert!((m - 1.7).abs() < 0.05, "M {m}");

@@ -1,6 +1,6 @@
 //! `stokes`: creeping-flow drag, C_D = 24 / Re, so f = 1 and the relaxation time is
 //! tau = rho_p d^2 / (18 mu). Valid for Re << 1 and M << 1; in the sphere scene's shock
-//! layer (Re ~ 550, M ~ 1.7) it underestimates drag about 25-fold (physics.md section 2).
+//! layer (Re ~ 550, M ~ 1.7) it underestimates drag about 25-fold (docs/theory.md section 2).
 
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::plugin::{DragInput, DragLaw, DragLawConfig};

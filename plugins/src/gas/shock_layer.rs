@@ -348,12 +348,12 @@ mod tests {
     #[test]
     fn billig_standoff_and_normal_shock_on_the_axis() {
         let f = m6();
-        // physics.md: Delta = 4.69 mm
+        // docs/theory.md: Delta = 4.69 mm
         assert!((f.standoff() - 4.69e-3).abs() < 0.01e-3, "{}", f.standoff());
         let behind = f.at(&Vec3::new(-0.03 - 4.68e-3, 0.0, 0.0));
         let ahead = f.at(&Vec3::new(-0.03 - 4.70e-3, 0.0, 0.0));
         assert_eq!(ahead, f.free_stream());
-        // just behind the shock: Rankine-Hugoniot at M = 6 (physics.md)
+        // just behind the shock: Rankine-Hugoniot at M = 6 (docs/theory.md)
         assert!(
             (behind.velocity.x / 341.1 - 1.0).abs() < 0.01,
             "{:?}",
@@ -368,7 +368,7 @@ mod tests {
         let f = m6();
         let s = f.at(&Vec3::new(-0.03 - 1e-12, 0.0, 0.0));
         assert!(s.velocity.norm() < 1e-6);
-        // physics.md: T0 = 1829.8 K, p0 = 1.2376 MPa
+        // docs/theory.md: T0 = 1829.8 K, p0 = 1.2376 MPa
         assert!((s.temperature - 1829.8).abs() < 1.0, "{}", s.temperature);
         assert!((s.pressure / 1.2376e6 - 1.0).abs() < 2e-3, "{}", s.pressure);
     }

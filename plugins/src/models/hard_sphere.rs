@@ -1,5 +1,5 @@
 //! `hard_sphere`: the hard-sphere collision with restitution e and Coulomb friction f of
-//! Crowe, Sommerfeld and Tsuji (1998), physics.md section 6.
+//! Crowe, Sommerfeld and Tsuji (1998), docs/theory.md section 6.
 //!
 //! n is the unit normal from sphere 1 to sphere 2, G = v1 - v2, g_n = n.G > 0 for an
 //! approaching pair, G_c = G + a1 w1 x n + a2 w2 x n the slip velocity of the contact
@@ -159,7 +159,7 @@ impl CollisionModel for HardSphere {
     }
 }
 
-/// One impact with restitution `e` and friction `f` (physics.md section 6).
+/// One impact with restitution `e` and friction `f` (docs/theory.md section 6).
 #[inline]
 pub fn apply(im: &mut Impact, e: f64, f: f64) {
     let n = im.n;

@@ -1,4 +1,4 @@
-//! Collision models: `hard_sphere` (restitution and Coulomb friction, physics.md section 6).
+//! Collision models: `hard_sphere` (restitution and Coulomb friction, docs/theory.md section 6).
 
 pub mod hard_sphere;
 

@@ -1,4 +1,4 @@
-//! `hard_sphere_wall`: the hard-sphere collision of physics.md section 6 with the wall as
+//! `hard_sphere_wall`: the hard-sphere collision of docs/theory.md section 6 with the wall as
 //! a second body of infinite mass at rest (m2/M = 1, v2 = omega2 = 0): restitution e and
 //! Coulomb friction f, sliding or sticking, spin included.
 

@@ -1,5 +1,5 @@
 //! Wall models: `restitution` (normal and tangential coefficients) and
-//! `hard_sphere_wall` (physics.md section 6 with the wall as the second body).
+//! `hard_sphere_wall` (docs/theory.md section 6 with the wall as the second body).
 
 mod hard_sphere_wall;
 mod restitution;
