@@ -422,41 +422,15 @@ fn checkpoints() {
     use std::sync::atomic::{AtomicBool, Ordering};
     dusty::init();
     let dir = common::scratch("fuzz_checkpoints");
-    let case = r#"
-[run]
-dt = "0.1 us"
-steps = 20
-seed = 3
-
-[domain]
-type = "periodic_box"
-size = ["0.3 mm", "0.3 mm", "0.3 mm"]
-
-[particles]
-material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
-diameter = "10 um"
-fill = { volume_fraction = 1e-2, speed = "100 m/s", directions = "isotropic" }
-
-[collisions]
-type = "dem_exact"
-tc = "1 ns"
-model = { type = "hard_sphere", restitution = 0.5 }
-
-[[diagnostics]]
-type = "energy"
-
-[[diagnostics]]
-type = "concentration"
-cells = [3, 3, 3]
-"#;
-    let path = common::write_case(&dir, "box.toml", case);
+    // common::DEM_BOX made smaller: about 500 particles, 20 steps
+    let case = common::DEM_BOX
+        .replace("\"0.5 mm\"", "\"0.3 mm\"")
+        .replace("steps = 100", "steps = 20")
+        .replace("cells = [4, 4, 4]", "cells = [3, 3, 3]");
+    assert!(case.contains("0.3 mm") && case.contains("steps = 20"));
+    let path = common::write_case(&dir, "box.toml", &case);
     let out = dir.join("out");
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    let prepared =
-        dusty::runner::prepare(dusty::input::load(&path).unwrap(), &opts, false).unwrap();
+    let prepared = common::prepared(&path, &out);
     let flag = AtomicBool::new(false);
     let control = dusty::runner::RunControl {
         stop: Some(&flag),
@@ -476,6 +450,7 @@ cells = [3, 3, 3]
         let c = dusty::checkpoint::decode(bytes)?;
         c.check_origin(&case_toml)?;
         let loaded = dusty::input::load(&out.join("case.toml")).map_err(|e| e.to_string())?;
+        let opts = dusty::runner::RunOptions::default();
         let prepared = dusty::runner::prepare(loaded, &opts, false).map_err(|e| e.to_string())?;
         let mut sim = dusty::sim::Simulation::new(prepared.scene).map_err(|e| e.to_string())?;
         sim.restore(&c)?;

@@ -7,37 +7,23 @@ use common::{dusty, root, scratch, summary, write_case};
 use std::path::Path;
 use std::process::Output;
 
-/// A closed box of 0.5 mm with about 2400 particles colliding (DEM, e = 0.5), 100 steps,
-/// with the concentration diagnostic beside the default ones: a second or so.
-const BOX: &str = r#"
-[run]
-dt = "0.1 us"
-steps = 100
-seed = 1
-
-[domain]
-type = "periodic_box"
-size = ["0.5 mm", "0.5 mm", "0.5 mm"]
-
-[particles]
-material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
-diameter = "10 um"
-fill = { volume_fraction = 1e-2, speed = "100 m/s", directions = "isotropic" }
-
-[collisions]
-type = "dem_exact"
-model = { type = "hard_sphere", restitution = 0.5 }
-
-[[diagnostics]]
-type = "energy"
-
-[[diagnostics]]
-type = "concentration"
-cells = [4, 4, 4]
-"#;
+/// The case of these tests: [`common::DEM_BOX`].
+const BOX: &str = common::DEM_BOX;
 
 fn run(args: &[&str]) -> Output {
     dusty().args(args).output().expect("dusty runs")
+}
+
+/// `dusty run CASE --out OUT`, then the `extra` arguments.
+fn run_into(case: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
 }
 
 fn stderr(o: &Output) -> String {
@@ -77,15 +63,9 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 /// leaves it: the checkpoint of step 90 and the outputs of the steps before.
 fn killed_run(dir: &Path, case: &str) -> std::path::PathBuf {
     use std::sync::atomic::{AtomicBool, Ordering};
-    dusty::init();
     let path = write_case(dir, "box.toml", case);
     let out = dir.join("out");
-    let loaded = dusty::input::load(&path).unwrap();
-    let opts = dusty::runner::RunOptions {
-        out: Some(out.clone()),
-        seed: None,
-    };
-    let prepared = dusty::runner::prepare(loaded, &opts, false).unwrap();
+    let prepared = common::prepared(&path, &out);
     let flag = AtomicBool::new(false);
     let control = dusty::runner::RunControl {
         checkpoint_every: 30,
@@ -231,12 +211,7 @@ fn resume_keeps_the_checkpoint_interval_and_adds_up_wall_time_and_work() {
     // the run never stopped
     let path = write_case(&dir, "whole.toml", &case);
     let whole = dir.join("whole");
-    let o = run(&[
-        "run",
-        path.to_str().unwrap(),
-        "--out",
-        whole.to_str().unwrap(),
-    ]);
+    let o = run_into(&path, &whole, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     // killed after its checkpoint of step 90, resumed without --checkpoint-every
     let out = killed_run(&dir, &case);
@@ -284,27 +259,34 @@ fn two_runs_into_one_folder_never_mix() {
         &BOX[..cut].replace("seed = 1", "seed = 2"),
     );
     let out = dir.join("out");
-    let o = out.to_str().unwrap();
-    let first = run(&["run", one.to_str().unwrap(), "--out", o]);
+    let first = run_into(&one, &out, &[]);
     assert!(first.status.success(), "{}", stderr(&first));
     let before = files(&out);
     assert!(before.iter().any(|f| f.0 == "concentration.csv"));
     // another case into the same folder: refused, the folder untouched
     fails_with(
-        &run(&["run", two.to_str().unwrap(), "--out", o]),
+        &run_into(&two, &out, &[]),
         &["holds the outputs of another run", "--force"],
     );
     assert!(files(&out) == before);
     // the same case again: the run repeated, the same files
-    let again = run(&["run", one.to_str().unwrap(), "--out", o]);
+    // (named by another path: case.toml's header differs, the case does not)
+    let again = run_into(&dir.join(".").join("one.toml"), &out, &[]);
     assert!(again.status.success(), "{}", stderr(&again));
     let after = files(&out);
+    // (case.toml differs in its header line only)
+    let body = |t: &[u8]| t[t.iter().position(|&c| c == b'\n').unwrap()..].to_vec();
+    assert_eq!(before.len(), after.len());
     for ((a, x), (b, y)) in before.iter().zip(&after) {
         assert_eq!(a, b);
-        assert!(a == "summary.json" || x == y, "{a} differs");
+        match a.as_str() {
+            "summary.json" => {}
+            "case.toml" => assert!(x != y && body(x) == body(y), "case.toml"),
+            _ => assert!(x == y, "{a} differs"),
+        }
     }
     // --force clears the earlier run: no stale concentration.csv beside the new files
-    let forced = run(&["run", two.to_str().unwrap(), "--out", o, "--force"]);
+    let forced = run_into(&two, &out, &["--force"]);
     assert!(forced.status.success(), "{}", stderr(&forced));
     let names: Vec<String> = files(&out).into_iter().map(|f| f.0).collect();
     assert!(
@@ -317,13 +299,7 @@ fn two_runs_into_one_folder_never_mix() {
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("thesis.tex"), "mine").unwrap();
     fails_with(
-        &run(&[
-            "run",
-            one.to_str().unwrap(),
-            "--out",
-            other.to_str().unwrap(),
-            "--force",
-        ]),
+        &run_into(&one, &other, &["--force"]),
         &["is not empty and holds no dusty run", "thesis.tex"],
     );
     assert_eq!(
@@ -341,12 +317,7 @@ fn a_folder_in_use_is_refused_and_a_killed_run_s_lock_and_temporaries_are_cleare
     // a live process holds the lock (this test's own process)
     std::fs::write(out.join(".dusty.lock"), std::process::id().to_string()).unwrap();
     fails_with(
-        &run(&[
-            "run",
-            case.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]),
+        &run_into(&case, &out, &[]),
         &[
             "is in use by another dusty run",
             &format!("process {}", std::process::id()),
@@ -356,12 +327,7 @@ fn a_folder_in_use_is_refused_and_a_killed_run_s_lock_and_temporaries_are_cleare
     let dead = dead_pid();
     std::fs::write(out.join(".dusty.lock"), dead.to_string()).unwrap();
     std::fs::write(out.join(format!(".checkpoint.json.tmp-{dead}")), "torn").unwrap();
-    let o = run(&[
-        "run",
-        case.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_into(&case, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
@@ -417,12 +383,10 @@ fn check_finds_what_the_first_step_would_refuse() {
         "type = \"dem_probe\"\nfactor = 8\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
     );
     for cmd in ["check", "run"] {
-        let o = run(&[
-            cmd,
-            dense.to_str().unwrap(),
-            "--out",
-            dir.join("o").to_str().unwrap(),
-        ][..if cmd == "check" { 2 } else { 4 }]);
+        let o = match cmd {
+            "check" => run(&["check", dense.to_str().unwrap()]),
+            _ => run_into(&dense, &dir.join("o"), &[]),
+        };
         assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("above random close packing"),
@@ -446,12 +410,7 @@ fn check_finds_what_the_first_step_would_refuse() {
         &c,
         &["the run would stop in its first step", "shorten dt below"],
     );
-    let r = run(&[
-        "run",
-        huge.to_str().unwrap(),
-        "--out",
-        dir.join("huge").to_str().unwrap(),
-    ]);
+    let r = run_into(&huge, &dir.join("huge"), &[]);
     fails_with(&r, &["shorten dt below"]);
     // and a valid case says its first step ran
     let ok = run(&["check", root("cases/box_dem.toml").to_str().unwrap()]);
@@ -473,12 +432,7 @@ fn a_non_finite_state_stops_the_run_naming_the_particle_and_the_keys() {
         .replace("[gas]", "[forces]\ngravity = [1e308, 0, 0]\n\n[gas]");
     let path = write_case(&dir, "case.toml", &case);
     let out = dir.join("out");
-    let o = run(&[
-        "run",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_into(&path, &out, &[]);
     fails_with(
         &o,
         &[

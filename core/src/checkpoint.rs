@@ -75,7 +75,7 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, String> {
     }
     if words[1] != VERSION.to_string() {
         return Err(format!(
-            "it is in checkpoint format {}, this dusty reads format {VERSION}: resume it              with the dusty that wrote it",
+            "it is in checkpoint format {}, this dusty reads format {VERSION}: resume it with the dusty that wrote it",
             crate::units::clipped(words[1])
         ));
     }
@@ -84,7 +84,7 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, String> {
     let got = format!("{:016x}", fnv1a64(body));
     if want != got {
         return Err(format!(
-            "it is damaged: its body hashes to {got}, its header says {}; the file was              changed or cut after it was written",
+            "it is damaged: its body hashes to {got}, its header says {}; the file was changed or cut after it was written",
             crate::units::clipped(want)
         ));
     }

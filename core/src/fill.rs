@@ -25,6 +25,20 @@ pub const RSA_LIMIT: f64 = 0.25;
 /// Random close packing: the largest volume fraction a random fill can have.
 pub const RANDOM_CLOSE_PACKING: f64 = 0.64;
 
+/// Refuses a fill whose particles take the volume fraction `phi` of the free volume at
+/// their contact radius (radius times sqrt(F) for probe particles), sum N (4/3) pi r_c^3
+/// over the volume, above [`RANDOM_CLOSE_PACKING`]: no placement can reach it.
+pub fn check_packing(phi: f64) -> Result<(), String> {
+    if phi > RANDOM_CLOSE_PACKING {
+        return Err(format!(
+            "the fill needs a volume fraction of {phi:.3} of the domain at the contact radius \
+             (radius times sqrt(F) for probe particles), above random close packing {RANDOM_CLOSE_PACKING}; \
+             lower volume_fraction or the probe factor, or enlarge the domain"
+        ));
+    }
+    Ok(())
+}
+
 /// One species to place.
 #[derive(Clone, Copy, Debug)]
 pub struct FillRequest {
@@ -71,13 +85,7 @@ pub fn fill(
         .map(|r| r.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.contact_radius.powi(3))
         .sum();
     let phi = covered / free_volume;
-    if phi > RANDOM_CLOSE_PACKING {
-        return Err(format!(
-            "the fill needs a volume fraction of {phi:.3} of the domain at the contact radius \
-             (radius times sqrt(F) for probe particles), above random close packing {RANDOM_CLOSE_PACKING}; \
-             lower volume_fraction or the probe factor, or enlarge the domain"
-        ));
-    }
+    check_packing(phi)?;
     let r_max = requests
         .iter()
         .map(|r| r.contact_radius)

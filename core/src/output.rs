@@ -146,9 +146,22 @@ fn alive(pid: u32) -> bool {
     !proc.is_dir() || proc.join(pid.to_string()).exists()
 }
 
+/// The first words of every `case.toml` dusty writes ([`crate::runner::resolved_text`]).
+pub const CASE_HEADER: &str = "# Resolved by dusty";
+
 /// Whether the text is the `case.toml` of a dusty run (its first line says so).
 pub fn is_dusty_case(text: &str) -> bool {
-    text.starts_with("# Resolved by dusty")
+    text.starts_with(CASE_HEADER)
+}
+
+/// A `case.toml` without its header comment (which names the file it was resolved from):
+/// two runs of the same case from differently written paths have the same body.
+fn case_body(text: &str) -> &str {
+    let mut rest = text;
+    while rest.starts_with('#') {
+        rest = rest.split_once('\n').map_or("", |(_, r)| r);
+    }
+    rest
 }
 
 /// Takes `dir` (created with its parents) for a run: refuses it while another live
@@ -226,7 +239,7 @@ pub fn claim(dir: &Path, how: Claim<'_>) -> Result<RunFolder, ClaimError> {
     {
         let old = std::fs::read_to_string(dir.join("case.toml")).ok();
         match old.as_deref() {
-            Some(t) if t == case_toml || (force && is_dusty_case(t)) => {}
+            Some(t) if is_dusty_case(t) && (force || case_body(t) == case_body(case_toml)) => {}
             Some(t) if is_dusty_case(t) => {
                 return Err(ClaimError::Refused(format!(
                     "{} holds the outputs of another run (its case.toml is not this run's): \

@@ -87,8 +87,9 @@ pub fn resolved_text(case: &Case, source: &str) -> String {
     let body = toml::to_string(case)
         .unwrap_or_else(|e| format!("# the resolved case could not be written: {e}\n"));
     format!(
-        "# Resolved by dusty {VERSION} from {source}: every default filled in, numbers in SI.\n\
-         # Running this file again gives the same results.\n\n{body}"
+        "{} {VERSION} from {source}: every default filled in, numbers in SI.\n\
+         # Running this file again gives the same results.\n\n{body}",
+        crate::output::CASE_HEADER
     )
 }
 
@@ -145,13 +146,6 @@ pub fn run_with(
     let case_toml = match &control.resume {
         Some(c) => {
             c.check_origin(&source_text).map_err(resume_error)?;
-            if let Some(s) = finished_summary(&out_dir) {
-                return Err(resume_error(format!(
-                    "the run in {} is finished ({s}): there is nothing to resume, and its \
-                     outputs stay as they are",
-                    out_dir.display()
-                )));
-            }
             source_text
         }
         None => resolved_toml,
@@ -171,6 +165,16 @@ pub fn run_with(
         },
         crate::output::ClaimError::Refused(m) => Error::Run(crate::error::RunError::new(m)),
     })?;
+    // read while the folder is this run's
+    if control.resume.is_some()
+        && let Some(s) = finished_summary(&out_dir)
+    {
+        return Err(resume_error(format!(
+            "the run in {} is finished ({s}): there is nothing to resume, and its outputs \
+             stay as they are",
+            out_dir.display()
+        )));
+    }
     if control.resume.is_none() {
         out.write("case.toml", case_toml.as_bytes())
             .map_err(|e| io(e, &out_dir.join("case.toml")))?;

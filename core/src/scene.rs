@@ -83,20 +83,20 @@ pub const RAISE_MAX_PARTICLES: &str =
 /// 265 and the DEM at about 240.
 pub const PEAK_BYTES_PER_PARTICLE: f64 = 300.0;
 
-/// The memory a run may take (bytes): `DUSTY_MEMORY_LIMIT` if set (a number of bytes),
-/// else the system's available memory (`MemAvailable` of `/proc/meminfo`); `None` where
-/// neither is known.
-pub fn memory_limit() -> Option<f64> {
+/// The memory a run may take (bytes) and where that figure comes from:
+/// `DUSTY_MEMORY_LIMIT` if set (a number of bytes), else the system's available memory
+/// (`MemAvailable` of `/proc/meminfo`); `None` where neither is known.
+pub fn memory_limit() -> Option<(f64, &'static str)> {
     if let Some(v) = std::env::var("DUSTY_MEMORY_LIMIT")
         .ok()
         .and_then(|v| v.trim().parse::<f64>().ok())
     {
-        return Some(v);
+        return Some((v, "DUSTY_MEMORY_LIMIT"));
     }
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024.0)
+    Some((kb * 1024.0, "MemAvailable"))
 }
 
 /// Where the particles of one species come from.
@@ -438,6 +438,7 @@ impl Scene {
                             if let Some(p) =
                                 face_in_body(domain.as_ref(), o.body.as_ref(), axis, upper, a)
                             {
+                                let b = o.body.aabb();
                                 return Err(fc.error(
                                     "",
                                     format!(
@@ -448,8 +449,8 @@ impl Scene {
                                         ["x", "y", "z"][axis],
                                         if upper { "max" } else { "min" },
                                         p.x, p.y, p.z,
-                                        o.body.aabb().min.x, o.body.aabb().min.y, o.body.aabb().min.z,
-                                        o.body.aabb().max.x, o.body.aabb().max.y, o.body.aabb().max.z,
+                                        b.min.x, b.min.y, b.min.z,
+                                        b.max.x, b.max.y, b.max.z,
                                     ),
                                 ));
                             }
@@ -556,24 +557,22 @@ impl Scene {
         // allocated
         let first_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
         let start = total + first_step;
-        if let Some(limit) = memory_limit() {
+        if let Some((limit, source)) = memory_limit() {
             let need = start * PEAK_BYTES_PER_PARTICLE;
             if need > limit {
                 let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
                 return Err(ctx(&configs[k].0).error(
-                    if sources[k].fill.is_some() { "fill.volume_fraction" } else { "" },
+                    if sources[k].fill.is_some() {
+                        "fill.volume_fraction"
+                    } else {
+                        ""
+                    },
                     format!(
                         "the run starts with {start:.3e} computational particles, which need \
-                         about {:.3e} bytes at the peak ({PEAK_BYTES_PER_PARTICLE} a particle), \
-                         more than the {:.3e} bytes of memory available{}; lower the volume \
-                         fraction, raise the factor F of the collision method, or shrink the domain",
-                        need,
-                        limit,
-                        if std::env::var_os("DUSTY_MEMORY_LIMIT").is_some() {
-                            " (DUSTY_MEMORY_LIMIT)"
-                        } else {
-                            ""
-                        }
+                         about {need:.3e} bytes at the peak ({PEAK_BYTES_PER_PARTICLE} a \
+                         particle), more than the {limit:.3e} bytes of memory available \
+                         ({source}); lower the volume fraction, raise the factor F of the \
+                         collision method, or shrink the domain"
                     ),
                 ));
             }
@@ -591,18 +590,9 @@ impl Scene {
                 Some(f.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
             })
             .sum();
-        if covered > RANDOM_CLOSE_PACKING * free_volume {
+        if let Err(e) = crate::fill::check_packing(covered / free_volume) {
             let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
-            return Err(ctx(&configs[k].0).child("fill").error(
-                "volume_fraction",
-                format!(
-                    "the fill needs a volume fraction of {:.3} of the domain at the contact radius \
-                     (radius times sqrt(F) = {scale} for probe particles), above random close \
-                     packing {RANDOM_CLOSE_PACKING}; lower volume_fraction or the probe factor, \
-                     or enlarge the domain",
-                    covered / free_volume
-                ),
-            ));
+            return Err(ctx(&configs[k].0).child("fill").error("volume_fraction", e));
         }
 
         // Diagnostics, which may normalise by the free stream.

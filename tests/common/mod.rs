@@ -45,17 +45,53 @@ pub fn comparable(mut s: serde_json::Value) -> serde_json::Value {
     s
 }
 
-/// Loads, resolves and builds a case file, ready to step by hand.
-pub fn simulation(path: &Path, out: &Path) -> dusty::sim::Simulation {
+/// Loads, resolves and builds the case file at `path` with its outputs in `out`, ready
+/// to run (`dusty::runner::run_with`).
+pub fn prepared(path: &Path, out: &Path) -> dusty::runner::Prepared {
     dusty::init();
     let loaded = dusty::input::load(path).expect("case loads");
     let opts = dusty::runner::RunOptions {
         out: Some(out.to_path_buf()),
         seed: None,
     };
-    let prepared = dusty::runner::prepare(loaded, &opts, false).expect("case builds");
-    dusty::sim::Simulation::new(prepared.scene).expect("simulation starts")
+    dusty::runner::prepare(loaded, &opts, false).expect("case builds")
 }
+
+/// Loads, resolves and builds a case file, ready to step by hand.
+pub fn simulation(path: &Path, out: &Path) -> dusty::sim::Simulation {
+    dusty::sim::Simulation::new(prepared(path, out).scene).expect("simulation starts")
+}
+
+/// A periodic box of 0.5 mm with about 2400 particles of 10 um colliding (DEM, e = 0.5,
+/// the TC model with tc = 1 ns), 100 steps of 0.1 us, with the concentration diagnostic
+/// on 4^3 cells beside `energy`: a second or so.
+pub const DEM_BOX: &str = r#"
+[run]
+dt = "0.1 us"
+steps = 100
+seed = 1
+
+[domain]
+type = "periodic_box"
+size = ["0.5 mm", "0.5 mm", "0.5 mm"]
+
+[particles]
+material = { density = "3987 kg/m3", heat_capacity = "753 J/(kg K)" }
+diameter = "10 um"
+fill = { volume_fraction = 1e-2, speed = "100 m/s", directions = "isotropic" }
+
+[collisions]
+type = "dem_exact"
+tc = "1 ns"
+model = { type = "hard_sphere", restitution = 0.5 }
+
+[[diagnostics]]
+type = "energy"
+
+[[diagnostics]]
+type = "concentration"
+cells = [4, 4, 4]
+"#;
 
 /// Writes a case file into a scratch folder and returns its path.
 pub fn write_case(dir: &Path, name: &str, text: &str) -> PathBuf {
