@@ -414,6 +414,18 @@ impl Simulation {
 /// is finite. A non-finite state is an error, never a result.
 fn non_finite(p: &Particles, species: &crate::species::SpeciesTable) -> Option<String> {
     let finite3 = |v: &Vec3| v.x.is_finite() && v.y.is_finite() && v.z.is_finite();
+    // the fast pass over the velocities (a position moves by finite velocities and
+    // accelerations only, so it stays finite while they do; an acceleration that is not
+    // finite makes the velocity so too), spins and temperatures; the slow one below, over
+    // every value, only to find the particle
+    if all_finite3(&p.vel)
+        && all_finite3(&p.omega)
+        && p.temp
+            .par_chunks(1 << 14)
+            .all(|c| zero_sum(c.iter().copied()))
+    {
+        return None;
+    }
     let n = p.len();
     let k = (0..n)
         .into_par_iter()
@@ -463,4 +475,58 @@ fn non_finite(p: &Particles, species: &crate::species::SpeciesTable) -> Option<S
         sp.diameter,
         show(&p.pos[k])
     ))
+}
+
+/// Whether every value of `xs` is finite: x * 0 is 0 (or -0) for a finite x and NaN for
+/// an infinite or NaN one, so the sum of the products is 0 exactly when all are finite.
+/// Eight partial sums, so that the adds do not wait on each other.
+fn zero_sum(xs: impl Iterator<Item = f64>) -> bool {
+    let mut acc = [0.0f64; 8];
+    for (k, x) in xs.enumerate() {
+        acc[k % 8] += x * 0.0;
+    }
+    acc.iter().sum::<f64>() == 0.0
+}
+
+/// [`zero_sum`] over the components of `v`, in parallel blocks.
+fn all_finite3(v: &[Vec3]) -> bool {
+    v.par_chunks(1 << 14).all(|c| {
+        let mut acc = [0.0f64; 12];
+        let mut quads = c.chunks_exact(4);
+        for q in &mut quads {
+            for (j, w) in q.iter().enumerate() {
+                acc[3 * j] += w.x * 0.0;
+                acc[3 * j + 1] += w.y * 0.0;
+                acc[3 * j + 2] += w.z * 0.0;
+            }
+        }
+        let rest = quads.remainder().iter().flat_map(|w| [w.x, w.y, w.z]);
+        acc.iter().sum::<f64>() == 0.0 && zero_sum(rest)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fast_finite_test_finds_every_non_finite_value_and_no_finite_one() {
+        // 4099 vectors: four-vector blocks and a remainder of three
+        let mut v = vec![Vec3::new(1e308, -1e308, 0.0); 4099];
+        assert!(all_finite3(&v));
+        for k in [0, 1, 2050, 4096, 4098] {
+            for c in 0..3 {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let keep = v[k][c];
+                    v[k][c] = bad;
+                    assert!(!all_finite3(&v), "{bad} at {k}.{c}");
+                    v[k][c] = keep;
+                }
+            }
+        }
+        assert!(zero_sum(
+            [1.0, -2.0, f64::MAX, f64::MIN_POSITIVE].into_iter()
+        ));
+        assert!(!zero_sum([1.0, f64::NAN].into_iter()));
+    }
 }
