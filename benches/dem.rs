@@ -12,7 +12,7 @@
 //! warm-up steps that let the velocities relax from equal speeds.
 
 mod common;
-use common::{list_arg, median};
+use common::{list_arg, median, reset_peak, resident};
 
 use dusty::sim::Simulation;
 use std::time::Instant;
@@ -92,7 +92,13 @@ fn main() {
             pool.install(|| {
                 let warm = 10;
                 let timed = if n >= 1e6 { 3 } else { 10 };
+                // resident memory: the set-up's peak, then the stepping's peak and what is
+                // held, beside the engine's own count
+                reset_peak();
+                let (before, _) = resident();
                 let mut sim = build(phi, n, travel, warm + 5 * timed);
+                let (_, setup_peak) = resident();
+                reset_peak();
                 for _ in 0..warm {
                     sim.step().unwrap();
                 }
@@ -111,6 +117,16 @@ fn main() {
                     cps.push(c / s);
                     coll_per_step.push(c / timed as f64);
                 }
+                let (held, step_peak) = resident();
+                let np = sim.particles.len() as f64;
+                println!(
+                    "{:>6} {:>9} resident bytes a particle: set-up peak {:.1}, stepping peak {:.1}, held {:.1}",
+                    phi,
+                    sim.particles.len(),
+                    (setup_peak - before) / np,
+                    (step_peak - before) / np,
+                    (held - before) / np
+                );
                 let ns = median(per) * 1e9;
                 if base == 0.0 {
                     base = ns;

@@ -19,7 +19,7 @@
 //! only the two-thread blocks).
 
 mod common;
-use common::{list_arg, median};
+use common::{list_arg, median, reset_peak, resident};
 
 use dusty::sim::Simulation;
 use std::time::Instant;
@@ -128,7 +128,12 @@ fn main() {
         // slow spell of the shared machine hits them alike
         let warm = 8;
         let timed = 8 * (1e6 / n).round().clamp(1.0, 8.0) as usize;
+        // resident memory: the set-up's peak, then the stepping's peak and what is held
+        reset_peak();
+        let (before, _) = resident();
         let mut sim = build(n, (warm + REPS * timed * pools.len()) as u64);
+        let (_, setup_peak) = resident();
+        reset_peak();
         pools[0].install(|| {
             for _ in 0..warm {
                 sim.step().unwrap();
@@ -157,6 +162,16 @@ fn main() {
                 });
             }
         }
+        let (held, step_peak) = resident();
+        let np = sim.particles.len() as f64;
+        println!(
+            "{:>9} resident bytes a particle: set-up peak {:.1}, stepping peak {:.1}, held {:.1} (the store's own count {:.1})",
+            sim.particles.len(),
+            (setup_peak - before) / np,
+            (step_peak - before) / np,
+            (held - before) / np,
+            sim.memory_bytes() as f64 / np
+        );
         let (mut one_thread, mut one_quickest) = (f64::NAN, f64::NAN);
         for (k, &threads) in thread_counts.iter().enumerate() {
             let ns = median(per[k].clone()) * 1e9;

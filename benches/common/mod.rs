@@ -20,3 +20,23 @@ pub fn list_arg(flag: &str) -> Option<Vec<f64>> {
             .collect(),
     )
 }
+
+/// Resident memory of this process (bytes): (now, the peak since the last
+/// [`reset_peak`]), from `/proc/self/status` (`VmRSS`, `VmHWM`); NaN where not known.
+pub fn resident() -> (f64, f64) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|k| k.parse::<f64>().ok())
+            .map_or(f64::NAN, |kb| kb * 1024.0)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+/// Resets the peak of [`resident`] to the resident memory now (Linux).
+pub fn reset_peak() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}

@@ -91,7 +91,6 @@ pub fn fill(
         .map(|r| r.contact_radius)
         .fold(0.0, f64::max);
     let mut grid = Grid::new(region, periodic, 2.0 * r_max, total);
-    let mut placed: Vec<(Vec3, f64)> = Vec::with_capacity(total);
     let monodisperse = requests.iter().all(|r| r.contact_radius == r_max);
     if phi <= RSA_LIMIT || !monodisperse {
         if phi > RSA_LIMIT {
@@ -119,8 +118,7 @@ pub fn fill(
                         continue;
                     }
                     if !grid.overlaps(&p, req.contact_radius) {
-                        grid.insert(placed.len(), &p, req.contact_radius);
-                        placed.push((p, req.contact_radius));
+                        grid.insert(grid.items.len(), &p, req.contact_radius);
                         ok = true;
                         break;
                     }
@@ -151,23 +149,15 @@ pub fn fill(
                 .find(|(k, _)| *k == req.species)
                 .unwrap()
                 .1;
-            push_species(particles, req, &placed[s..s + req.count], seed);
+            push_species(particles, req, &grid.items[s..s + req.count], seed);
         }
     } else {
         lattice_fill(
-            &mut placed,
-            &mut grid,
-            region,
-            periodic,
-            r_max,
-            total,
-            obstacle,
-            &outside,
-            seed,
+            &mut grid, region, periodic, r_max, total, obstacle, &outside, seed,
         )?;
         let mut s = 0;
         for req in requests {
-            push_species(particles, req, &placed[s..s + req.count], seed);
+            push_species(particles, req, &grid.items[s..s + req.count], seed);
             s += req.count;
         }
     }
@@ -200,7 +190,6 @@ fn push_species(particles: &mut Particles, req: &FillRequest, pos: &[(Vec3, f64)
 /// FCC lattice, random choice of sites, hard-sphere Monte Carlo.
 #[allow(clippy::too_many_arguments)]
 fn lattice_fill(
-    placed: &mut Vec<(Vec3, f64)>,
     grid: &mut Grid,
     region: &Aabb,
     periodic: [bool; 3],
@@ -271,8 +260,7 @@ fn lattice_fill(
     pick.sort_unstable();
     for &s in &pick {
         let p = &sites[s as usize];
-        grid.insert(placed.len(), p, r);
-        placed.push((*p, r));
+        grid.insert(grid.items.len(), p, r);
     }
     // Monte Carlo: 40 sweeps, moves up to a gap-sized step.
     let phi_gap = 0.5 * ((sites.len() as f64 / n as f64).cbrt() - 1.0).max(0.05);
@@ -280,8 +268,8 @@ fn lattice_fill(
     let hi = lo + span;
     let mut moves = MoveStream { rng: &mut rng };
     for _ in 0..40 {
-        for (i, slot) in placed.iter_mut().enumerate() {
-            let old = slot.0;
+        for i in 0..grid.items.len() {
+            let old = grid.items[i].0;
             let mut p = old + delta * moves.offset();
             for k in 0..3 {
                 if periodic[k] {
@@ -296,12 +284,12 @@ fn lattice_fill(
                 continue;
             }
             grid.remove(i, &old);
-            if grid.overlaps_except(&p, r, i) {
-                grid.insert(i, &old, r);
+            let at = if grid.overlaps_except(&p, r, i) {
+                old
             } else {
-                slot.0 = p;
-                grid.insert(i, &p, r);
-            }
+                p
+            };
+            grid.insert(i, &at, r);
         }
     }
     Ok(())
@@ -317,16 +305,26 @@ impl MoveStream<'_> {
     }
 }
 
-/// A uniform grid of cells holding the placed particles (index, centre, radius), for
-/// overlap tests: a test reads only the cells, not the list of placed particles (whose
-/// order is random after the lattice's draw, a cache miss a neighbour at 1e6 particles).
+/// The placed particles (centre, radius, in the order placed) and a uniform grid of cells
+/// over them, for overlap tests.
 struct Grid {
     min: Vec3,
     size: Vec3,
     cells: [usize; 3],
     periodic: [bool; 3],
-    items: Vec<Vec<(usize, Vec3, f64)>>,
+    /// The first particle of each cell ([`NO_ITEM`] where empty), the head of a list
+    /// through `next`: 4 bytes a cell and 4 a particle, where a vector a cell took 24
+    /// bytes a cell and a heap block of at least 160 bytes an occupied one (about 200
+    /// bytes a particle at the peak of a fill of 1e6).
+    head: Vec<u32>,
+    /// The next particle in the same cell.
+    next: Vec<u32>,
+    /// Each placed particle's centre and radius, by its index.
+    items: Vec<(Vec3, f64)>,
 }
+
+/// The end of a cell's list in [`Grid`].
+const NO_ITEM: u32 = u32::MAX;
 
 impl Grid {
     /// Cells at least `cell` wide, at most about two per particle.
@@ -342,7 +340,9 @@ impl Grid {
             size,
             cells,
             periodic,
-            items: vec![Vec::new(); cells[0] * cells[1] * cells[2]],
+            head: vec![NO_ITEM; cells[0] * cells[1] * cells[2]],
+            next: Vec::with_capacity(particles),
+            items: Vec::with_capacity(particles),
         }
     }
 
@@ -360,14 +360,31 @@ impl Grid {
     /// Places particle `i` of centre `p` and radius `r`.
     fn insert(&mut self, i: usize, p: &Vec3, r: f64) {
         let k = self.index(self.coord(p));
-        self.items[k].push((i, *p, r));
+        if self.items.len() <= i {
+            self.items.resize(i + 1, (Vec3::zeros(), 0.0));
+            self.next.resize(i + 1, NO_ITEM);
+        }
+        self.items[i] = (*p, r);
+        self.next[i] = self.head[k];
+        self.head[k] = i as u32;
     }
 
     /// Takes particle `i`, placed at `p`, out.
     fn remove(&mut self, i: usize, p: &Vec3) {
         let k = self.index(self.coord(p));
-        if let Some(pos) = self.items[k].iter().position(|x| x.0 == i) {
-            self.items[k].swap_remove(pos);
+        let i = i as u32;
+        if self.head[k] == i {
+            self.head[k] = self.next[i as usize];
+            return;
+        }
+        let mut j = self.head[k];
+        while j != NO_ITEM {
+            let after = self.next[j as usize];
+            if after == i {
+                self.next[j as usize] = self.next[i as usize];
+                return;
+            }
+            j = after;
         }
     }
 
@@ -405,8 +422,12 @@ impl Grid {
         for &x in &rx.0[..rx.1] {
             for &y in &ry.0[..ry.1] {
                 for &z in &rz.0[..rz.1] {
-                    for &(j, q, rq) in &self.items[self.index([x, y, z])] {
-                        if j == skip {
+                    let mut j = self.head[self.index([x, y, z])];
+                    while j != NO_ITEM {
+                        let (q, rq) = self.items[j as usize];
+                        let this = j as usize;
+                        j = self.next[this];
+                        if this == skip {
                             continue;
                         }
                         let mut d = p - q;

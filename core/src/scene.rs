@@ -77,10 +77,11 @@ pub const SPEED_MAX: f64 = 1e5;
 pub const RAISE_MAX_PARTICLES: &str =
     "raise max_particles if the memory (up to about 300 bytes a particle) is there";
 
-/// The resident memory a computational particle may take at the peak of a run (bytes):
-/// the store (about 60), the step's paths, the collision method's cell lists or event
-/// queue and the set-up's buffers; measured at 1e6 particles, the DSMC box peaks at
-/// 265 and the DEM at about 240.
+/// The resident memory a computational particle may take at the peak of a run (bytes),
+/// the bound the memory check at load uses: the store (about 60), the step's paths, the
+/// collision method's cell lists or event queue and the fill's grid. Measured at 1e6
+/// particles (`cargo bench --bench dsmc`, `--bench dem`): the fill peaks at about 100,
+/// DSMC steps at about 71, the DEM at 228-236; 300 leaves a margin over the DEM.
 pub const PEAK_BYTES_PER_PARTICLE: f64 = 300.0;
 
 /// The memory a run may take (bytes) and where that figure comes from:
