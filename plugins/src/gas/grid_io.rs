@@ -56,7 +56,8 @@ impl GridData {
         self.len() == 0
     }
 
-    /// Checks the values: finite, positive density, temperature and pressure, r >= 0.
+    /// Checks the values: finite, positive density, temperature and pressure, velocity
+    /// components below [`dusty_core::scene::SPEED_MAX`] (m/s), r >= 0.
     fn validate(&self, geometry: Geometry) -> Result<(), String> {
         let node = |n: usize| {
             let (nx, ny) = (self.coords[0].len(), self.coords[1].len());
@@ -81,14 +82,20 @@ impl GridData {
                     return Err(format!(
                         "{name} at {} is {}: it must be positive and finite (fill the body's inside with a valid state)",
                         node(n),
-                        v[n]
+                        dusty_core::units::shown(v[n])
                     ));
                 }
             }
         }
+        let most = dusty_core::scene::SPEED_MAX;
         for (name, v) in ["u", "v", "w"].iter().zip(&self.velocity) {
-            if let Some(n) = v.iter().position(|x| !x.is_finite()) {
-                return Err(format!("{name} at {} is {}", node(n), v[n]));
+            if let Some(n) = v.iter().position(|x| !(x.abs() <= most)) {
+                return Err(format!(
+                    "{name} at {} is {}: a gas velocity must be finite and below {most:e} m/s \
+                     (past the fastest meteors)",
+                    node(n),
+                    dusty_core::units::shown(v[n])
+                ));
             }
         }
         if geometry == Geometry::Axisymmetric && self.coords[1][0] < 0.0 {
