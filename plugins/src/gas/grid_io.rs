@@ -89,7 +89,7 @@ impl GridData {
         }
         let most = dusty_core::scene::SPEED_MAX;
         for (name, v) in ["u", "v", "w"].iter().zip(&self.velocity) {
-            if let Some(n) = v.iter().position(|x| !(x.abs() <= most)) {
+            if let Some(n) = v.iter().position(|x| x.is_nan() || x.abs() > most) {
                 return Err(format!(
                     "{name} at {} is {}: a gas velocity must be finite and below {most:e} m/s \
                      (past the fastest meteors)",
