@@ -57,19 +57,7 @@ pub enum FirstStep {
 /// than [`CHECK_STEP_PARTICLES`] particles are not stepped.
 pub fn try_first_step(prepared: runner::Prepared) -> Result<FirstStep, error::Error> {
     let scene = prepared.scene;
-    let start: f64 = scene
-        .sources
-        .iter()
-        .map(|s| {
-            s.fill.map_or(0.0, |f| f.count as f64)
-                + s.file.as_ref().map_or(0.0, |f| f.pos.len() as f64)
-        })
-        .sum::<f64>()
-        + scene
-            .injectors
-            .iter()
-            .map(|i| i.rate * scene.dt)
-            .sum::<f64>();
+    let start = scene.start_particles();
     if start > CHECK_STEP_PARTICLES {
         return Ok(FirstStep::TooBig(start));
     }

@@ -696,6 +696,19 @@ impl Scene {
         })
     }
 
+    /// The computational particles the run holds after its first step's inflow: the
+    /// fills, the particle files and one step of every injector.
+    pub fn start_particles(&self) -> f64 {
+        self.sources
+            .iter()
+            .map(|s| {
+                s.fill.map_or(0.0, |f| f.count as f64)
+                    + s.file.as_ref().map_or(0.0, |f| f.pos.len() as f64)
+            })
+            .sum::<f64>()
+            + self.injectors.iter().map(|i| i.rate * self.dt).sum::<f64>()
+    }
+
     /// The forces of the scene, for integrators.
     pub fn env<'a>(&'a self, work: &'a Work) -> ForceEnv<'a> {
         ForceEnv {
