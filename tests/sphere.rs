@@ -195,6 +195,7 @@ inflow = { volume_fraction = 1e-3, velocity = [100.0, 0, 0] }
 /// intensity = (cos t1 + cos t2) / 2, and every particle arrives at speed V with normal
 /// component V cos(theta): normal_velocity = (2/3) (c1^3 - c2^3) / (c1^2 - c2^2), and
 /// energy_flux = intensity (derived). Checked within 4 standard errors of the samples.
+/// Every impact is a first impact.
 #[test]
 fn ballistic_particles_give_the_ballistic_impact_statistics() {
     let gas = "[gas]\ntype = \"uniform\"\naltitude = \"10 km\"\nvelocity = [\"1796.8 m/s\", 0, 0]";
@@ -228,6 +229,13 @@ fn ballistic_particles_give_the_ballistic_impact_statistics() {
             "normal velocity {line}: want {vn}"
         );
         assert!((f[6] / f[4] - 1.0).abs() < 1e-6, "energy flux {line}");
+        // straight paths off a convex body never return: every impact is a first one
+        assert_eq!(
+            (f[8], f[9], f[10], f[11]),
+            (f[3], f[4], f[5], f[6]),
+            "{line}"
+        );
+        assert_eq!((f[12], f[13], f[14], f[15]), (0.0, 0.0, 0.0, 0.0), "{line}");
     }
 }
 
@@ -261,14 +269,13 @@ fn the_shock_layer_slows_particles_before_the_stagnation_point() {
 /// The discrete trajectories method and an unsteady collisionless run of the same scene
 /// (shock layer, Henderson drag) give the same surface statistics: band by band within
 /// four standard errors of the unsteady counts plus the trajectories' own discretisation
-/// (one tube in the band's count), where both have enough impacts. Both are cut at the
-/// same horizon (42 us): rebounded particles that hover in the stagnation region and hit
-/// again and again for hundreds of microseconds (the trajectories take 250 us to leave)
-/// add 5 % to the intensity at 20-30 degrees in the full steady solution, which an
-/// unsteady run of 42 us cannot have yet.
+/// (one tube in the band's count), where both have enough impacts. The unsteady run
+/// samples the steady window of the ready-made cases, 110-200 us (after the reflected
+/// particles have settled: `tests/steady_window.rs`); the trajectories run until every
+/// one has left. So are their first and repeat impacts (repeats: a particle reflected
+/// near the axis that the shock layer turns back onto the nose).
 #[test]
 fn trajectories_agree_with_the_unsteady_collisionless_run() {
-    let surface = "[[diagnostics]]\ntype = \"surface\"\nstart = \"24 us\"\nbands = 9";
     let read = |dir: &std::path::Path| -> Vec<Vec<f64>> {
         std::fs::read_to_string(dir.join("surface.csv"))
             .unwrap()
@@ -284,14 +291,19 @@ fn trajectories_agree_with_the_unsteady_collisionless_run() {
         &sphere_case(
             "type = \"trajectories\"\ngrid = [160, 160]",
             SHOCK,
-            420,
-            surface,
+            3000,
+            "[[diagnostics]]\ntype = \"surface\"\nbands = 9",
         ),
     );
     let unsteady = write_case(
         &dir,
         "unsteady.toml",
-        &sphere_case("type = \"none\"\nfactor = 400", SHOCK, 420, surface),
+        &sphere_case(
+            "type = \"none\"\nfactor = 2000",
+            SHOCK,
+            2000,
+            "[[diagnostics]]\ntype = \"surface\"\nstart = \"110 us\"\nbands = 9",
+        ),
     );
     let opts = |o: &str| dusty::runner::RunOptions {
         out: Some(dir.join(o)),
@@ -311,6 +323,10 @@ fn trajectories_agree_with_the_unsteady_collisionless_run() {
     let (a, b) = (read(&dir.join("dtm")), read(&dir.join("unsteady")));
     let mut compared = 0;
     for (x, y) in a.iter().zip(&b) {
+        println!(
+            "{}-{} deg: intensity {:.4} vs {:.4}, first {:.4} vs {:.4}, repeat {:.4} vs {:.4} ({} impacts)",
+            x[0], x[1], x[4], y[4], x[9], y[9], x[13], y[13], y[3]
+        );
         if y[3] < 300.0 || x[3] < 50.0 {
             continue;
         }
@@ -325,6 +341,15 @@ fn trajectories_agree_with_the_unsteady_collisionless_run() {
             (x[6] / y[6] - 1.0).abs() < tol,
             "energy flux {x:?} vs {y:?}"
         );
+        let tol = 4.0 / y[8].sqrt() + 1.0 / x[8];
+        assert!(
+            (x[9] / y[9] - 1.0).abs() < tol,
+            "first impacts {x:?} vs {y:?}"
+        );
+        // repeat impacts: within 4 standard errors of the unsteady run's count, in units
+        // of the free-stream flux
+        let err = 4.0 * y[13] / y[12].max(1.0).sqrt() + x[13] / x[12].max(1.0) + 1e-3;
+        assert!((x[13] - y[13]).abs() < err, "repeat impacts {x:?} vs {y:?}");
     }
     assert!(compared >= 6, "{compared} bands compared");
 }
@@ -376,4 +401,45 @@ fn a_steady_run_cut_short_warns_that_trajectories_were_still_in_flight() {
             "{err}"
         );
     }
+}
+
+/// A window that starts while the body is still being reached (from t = 0: the first
+/// particles hit after 5.8 us, the last band after 19 us) gets the warning, with the
+/// midpoint to start from and the steps to run, on the terminal and in `summary.json`.
+#[test]
+fn a_sampling_window_in_the_transient_is_a_warning_with_the_step_to_take() {
+    let dir = scratch("sphere_unsettled");
+    let path = write_case(
+        &dir,
+        "case.toml",
+        &sphere_case(
+            "type = \"none\"\nfactor = 4000",
+            SHOCK,
+            300,
+            "[[diagnostics]]\ntype = \"surface\"",
+        ),
+    );
+    let out = dir.join("out");
+    let o = common::dusty_out(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let want = "warning: surface: the second half of the sampling window (15 us to 30 us) differs from the first (0 us to 15 us) beyond its noise";
+    assert!(err.contains(want), "{err}");
+    assert!(err.contains("all impacts +"), "{err}");
+    assert!(
+        err.contains("sample later, from start = \"15 us\"") && err.contains("[run] steps = 450"),
+        "{err}"
+    );
+    let s = common::summary(&out);
+    let w = s["warnings"].as_array().unwrap();
+    assert!(
+        w.iter()
+            .any(|w| w.as_str().unwrap().starts_with(&want[9..])),
+        "{w:?}"
+    );
 }

@@ -313,7 +313,8 @@ enum End<'a> {
 
 /// The load-time warnings of the scene, and what the run itself found: a steady run
 /// (one trajectory per stream tube) that ended with trajectories still in flight has not
-/// counted their impacts.
+/// counted their impacts; and, once every step is done, the diagnostics' own warnings
+/// ([`crate::plugin::Diagnostic::warnings`]).
 pub fn run_warnings(sim: &Simulation) -> Vec<String> {
     let mut w = sim.scene.warnings.clone();
     if sim.is_steady() && !sim.particles.is_empty() && sim.step >= sim.scene.steps {
@@ -323,6 +324,11 @@ pub fn run_warnings(sim: &Simulation) -> Vec<String> {
             sim.particles.len(),
             sim.step
         ));
+    }
+    if sim.step >= sim.scene.steps {
+        for d in &sim.scene.diagnostics {
+            w.extend(d.warnings());
+        }
     }
     w
 }

@@ -89,6 +89,13 @@ pub trait Diagnostic: Send + fmt::Debug {
         Ok(())
     }
 
+    /// What it found that the user should know once the run has reached its end (a
+    /// sampling window that had not settled, with the step to take): shown on the
+    /// terminal and kept in `summary.json` under `warnings`. Default: nothing.
+    fn warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Adds its entries to `summary.json`.
     fn summary(&self, summary: &mut serde_json::Map<String, serde_json::Value>) {
         let _ = summary;

@@ -1,7 +1,9 @@
 //! `surface`: what the particles deliver to the obstacle, per band of polar angle theta
 //! from the stagnation point (the paper's figures 5 to 9), written to `surface.csv`:
 //!
-//! `theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real`
+//! `theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real,`
+//! `impacts_first,intensity_first,normal_velocity_first,energy_flux_first,`
+//! `impacts_repeat,intensity_repeat,normal_velocity_repeat,energy_flux_repeat`
 //!
 //! - `area`: the band's surface (m^2), in a `sector` domain its part in the wedge
 //!   (times Phi / 2 pi), so that the other columns are those of the whole body;
@@ -11,11 +13,20 @@
 //! - `normal_velocity`: mean normal impact speed (weighted by real impacts) over V_inf;
 //! - `energy_flux`: kinetic energy delivered per unit area and time, sum of (1/2) m v^2
 //!   over real impacts, over Q_inf = (1/2) rho_p,inf V_inf^3;
-//! - `impacts_real`: real impacts (F-weighted).
+//! - `impacts_real`: real impacts (F-weighted);
+//! - the same four (`impacts`, `intensity`, `normal_velocity`, `energy_flux`) over the
+//!   *first* impacts only (a particle's first hit on the body since the start of the run,
+//!   whether or not that was inside the sampling window) and over the *repeat* impacts
+//!   (every later hit of the same particle: reflected particles knocked back into the wall
+//!   by collisions, or returning of their own). First plus repeat is the total; the
+//!   normal velocity of each is its own impact-weighted mean. In a collisionless run
+//!   without repeat hits the first columns equal the totals; the screening effect of
+//!   the paper lowers the first impacts, while collisions raise the repeat ones.
 //!
 //! With it, `surface.vtp` (for ParaView): the body's triangulation (`Obstacle::surface_mesh`)
 //! with each triangle's band values as cell data (`band_theta_deg`, `intensity`,
-//! `normal_velocity`, `energy_flux`; NaN past `max_angle`).
+//! `normal_velocity`, `energy_flux`, `intensity_first`, `intensity_repeat`; NaN past
+//! `max_angle`).
 //!
 //! Sampling runs from `start` (s) to the end of the run; for a steady method
 //! (`trajectories`) the weights are already rates and every hit counts. Pair collisions are counted near
@@ -29,6 +40,7 @@ use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs};
 use dusty_core::units::{Angle, Ratio, Time};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
+use std::collections::HashSet;
 
 fn bands() -> u32 {
     18
@@ -100,10 +112,20 @@ impl DiagnosticConfig for SurfaceConfig {
                 weight: vec![0.0; self.bands as usize],
                 vn: vec![0.0; self.bands as usize],
                 energy: vec![0.0; self.bands as usize],
+                first: BandSums::new(self.bands as usize),
+                repeat: BandSums::new(self.bands as usize),
                 sampled: 0.0,
                 near_count: [0, 0],
                 near_real: [0.0, 0.0],
+                hit: Vec::new(),
+                halves: [vec![0; self.bands as usize], vec![0; self.bands as usize]],
+                near_halves: [[0; 2]; 2],
             },
+            hit: HashSet::new(),
+            end: ctx.scene.dt * ctx.scene.steps as f64,
+            dt: ctx.scene.dt,
+            steps: ctx.scene.steps,
+            finished: false,
             areas: Vec::new(),
             mesh: None,
             share: ctx.scene.angular_fraction,
@@ -121,18 +143,47 @@ dusty_core::register_plugin!(
 type BandMesh = (Vec<dusty_core::Vec3>, Vec<[u32; 3]>, Vec<usize>);
 
 /// The sums of the `surface` diagnostic, per band: impacts, real impacts (weights), sum
-/// of normal impact speeds (m/s, weighted) and of kinetic energies (J, weighted); the
-/// time sampled (s); pair collisions near the surface and away from it (computational
-/// and real).
+/// of normal impact speeds (m/s, weighted) and of kinetic energies (J, weighted), of all
+/// impacts, of first impacts and of repeat impacts; the time sampled (s); pair collisions near the
+/// surface and away from it (computational and real); the ids of the particles in the
+/// store that have hit the body (sorted in a checkpoint).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct SurfaceSums {
     count: Vec<u64>,
     weight: Vec<f64>,
     vn: Vec<f64>,
     energy: Vec<f64>,
+    first: BandSums,
+    repeat: BandSums,
     sampled: f64,
     near_count: [u64; 2],
     near_real: [f64; 2],
+    hit: Vec<u64>,
+    /// Impacts per band in the first and second halves of the window.
+    halves: [Vec<u64>; 2],
+    /// Pair collisions near the surface and away from it in each half.
+    near_halves: [[u64; 2]; 2],
+}
+
+/// Per-band sums over one class of impacts: count, real impacts, weighted normal speed
+/// (m/s) and weighted kinetic energy (J).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+struct BandSums {
+    count: Vec<u64>,
+    weight: Vec<f64>,
+    vn: Vec<f64>,
+    energy: Vec<f64>,
+}
+
+impl BandSums {
+    fn new(n: usize) -> Self {
+        Self {
+            count: vec![0; n],
+            weight: vec![0.0; n],
+            vn: vec![0.0; n],
+            energy: vec![0.0; n],
+        }
+    }
 }
 
 /// The `surface` diagnostic.
@@ -142,8 +193,12 @@ pub struct Surface {
     start: f64,
     near: f64,
     free: FreeStream,
-    /// What is summed over the sampling: the state a checkpoint keeps.
+    /// What is summed over the sampling: the state a checkpoint keeps (its `hit` is
+    /// filled from [`Surface::hit`] only when saved).
     sums: SurfaceSums,
+    /// Ids of the particles that have hit the body since the start of the run (pruned of
+    /// those no longer in the store once it holds twice as many as the store).
+    hit: HashSet<u64>,
     areas: Vec<f64>,
     /// The body's triangulation and each triangle's band (`usize::MAX` past `max_angle`),
     /// from the first frame, for `surface.vtp`.
@@ -153,11 +208,114 @@ pub struct Surface {
     share: f64,
     /// Weights are rates (a steady method): no sampling time.
     steady: bool,
+    /// The run's end (s): the window is [start, end], its halves meet at the midpoint.
+    end: f64,
+    /// The run's step (s) and steps, for the advice of a warning.
+    dt: f64,
+    steps: u64,
+    /// Whether a frame at the run's end has been recorded (halves are compared then).
+    finished: bool,
+}
+
+/// The standard errors by which two Poisson counts' rates differ, beyond which the halves
+/// of the sampling window are reported as different.
+pub const HALVES_Z: f64 = 4.0;
+
+impl Surface {
+    /// The midpoint of the sampling window (s).
+    fn mid(&self) -> f64 {
+        0.5 * (self.start + self.end)
+    }
+
+    /// The comparison of the window's halves [start, mid) and [mid, end] (unsteady runs
+    /// that reached their end): the impacts of each band with at least 20 in the window,
+    /// all impacts, and the pair collisions near and away from the surface, as rates
+    /// c / T of each half. Rates a = c_a / T_a and b = c_b / T_b differ by
+    /// z = (b - a) / sqrt(c_a / T_a^2 + c_b / T_b^2) standard errors (Poisson counts); a
+    /// warning names the (at most three) largest |z| above [`HALVES_Z`] and the step to
+    /// take. None if the halves agree.
+    pub fn halves_warning(&self) -> Option<String> {
+        if self.steady || !self.finished {
+            return None;
+        }
+        let mid = self.mid();
+        let (ta, tb) = (mid - self.start, self.end - mid);
+        if ta <= 0.0 || tb <= 0.0 {
+            return None;
+        }
+        let h = &self.sums.halves;
+        let nb = h[0].len();
+        let deg = self.max.to_degrees();
+        let mut found: Vec<(f64, f64, String)> = Vec::new();
+        let mut test = |a: u64, b: u64, what: String| {
+            if a + b < 20 {
+                return;
+            }
+            let (ra, rb) = (a as f64 / ta, b as f64 / tb);
+            let var = a as f64 / (ta * ta) + b as f64 / (tb * tb);
+            let z = (rb - ra) / var.sqrt();
+            if z.abs() > HALVES_Z {
+                found.push((z, rb / ra - 1.0, what));
+            }
+        };
+        for b in 0..nb {
+            let lo = deg * b as f64 / nb as f64;
+            let hi = deg * (b + 1) as f64 / nb as f64;
+            test(h[0][b], h[1][b], format!("impacts at {lo:.3}-{hi:.3} deg"));
+        }
+        test(
+            h[0].iter().sum(),
+            h[1].iter().sum(),
+            "all impacts".to_string(),
+        );
+        let n = &self.sums.near_halves;
+        test(
+            n[0][0],
+            n[1][0],
+            "pair collisions near the surface".to_string(),
+        );
+        test(n[0][1], n[1][1], "pair collisions away from it".to_string());
+        if found.is_empty() {
+            return None;
+        }
+        found.sort_by(|x, y| y.0.abs().total_cmp(&x.0.abs()));
+        let us = |t: f64| format!("{} us", (t * 1e9).round() / 1e3);
+        let what: Vec<String> = found
+            .iter()
+            .take(3)
+            .map(|(z, rel, what)| format!("{what} {:+.1} % ({z:+.1} standard errors)", 100.0 * rel))
+            .collect();
+        let steps = self.steps + ((mid - self.start) / self.dt).ceil() as u64;
+        Some(format!(
+            "surface: the second half of the sampling window ({} to {}) differs from the \
+             first ({} to {}) beyond its noise: {}{}. The flow had not settled when \
+             sampling started: sample later, from start = \"{}\" (the second half), and \
+             to keep the window's length run longer too ([run] steps = {steps})",
+            us(mid),
+            us(self.end),
+            us(self.start),
+            us(mid),
+            what.join(", "),
+            if found.len() > 3 {
+                format!(" and {} more", found.len() - 3)
+            } else {
+                String::new()
+            },
+            us(mid)
+        ))
+    }
 }
 
 impl Diagnostic for Surface {
+    fn warnings(&self) -> Vec<String> {
+        self.halves_warning().into_iter().collect()
+    }
+
     fn save_state(&self) -> serde_json::Value {
-        serde_json::to_value(&self.sums).unwrap_or_default()
+        let mut sums = self.sums.clone();
+        sums.hit = self.hit.iter().copied().collect();
+        sums.hit.sort_unstable();
+        serde_json::to_value(&sums).unwrap_or_default()
     }
 
     fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
@@ -169,6 +327,16 @@ impl Diagnostic for Surface {
             ("weight", sums.weight.len()),
             ("vn", sums.vn.len()),
             ("energy", sums.energy.len()),
+            ("first.count", sums.first.count.len()),
+            ("first.weight", sums.first.weight.len()),
+            ("first.vn", sums.first.vn.len()),
+            ("first.energy", sums.first.energy.len()),
+            ("repeat.count", sums.repeat.count.len()),
+            ("repeat.weight", sums.repeat.weight.len()),
+            ("repeat.vn", sums.repeat.vn.len()),
+            ("repeat.energy", sums.repeat.energy.len()),
+            ("halves[0]", sums.halves[0].len()),
+            ("halves[1]", sums.halves[1].len()),
         ] {
             if len != n {
                 return Err(format!(
@@ -176,7 +344,9 @@ impl Diagnostic for Surface {
                 ));
             }
         }
+        self.hit = sums.hit.iter().copied().collect();
         self.sums = sums;
+        self.sums.hit = Vec::new();
         Ok(())
     }
 
@@ -217,10 +387,14 @@ impl Diagnostic for Surface {
         if frame.step == 0 {
             return;
         }
+        self.finished = frame.step >= self.steps;
+        let mid = self.mid();
         let t1 = frame.time;
         let t0 = t1 - frame.dt;
         self.sums.sampled += (t1 - t0.max(self.start)).max(0.0);
         for e in &frame.log.walls {
+            // every hit marks its particle, also before the window
+            let first = self.hit.insert(e.id);
             if e.time < self.start && !self.steady {
                 continue;
             }
@@ -229,10 +403,25 @@ impl Diagnostic for Surface {
                 continue;
             }
             let b = ((th / self.max * nb as f64) as usize).min(nb - 1);
+            let energy = e.weight * 0.5 * e.mass * e.speed * e.speed;
             self.sums.count[b] += 1;
+            self.sums.halves[usize::from(e.time >= mid)][b] += 1;
             self.sums.weight[b] += e.weight;
             self.sums.vn[b] += e.weight * e.normal_speed;
-            self.sums.energy[b] += e.weight * 0.5 * e.mass * e.speed * e.speed;
+            self.sums.energy[b] += energy;
+            let f = if first {
+                &mut self.sums.first
+            } else {
+                &mut self.sums.repeat
+            };
+            f.count[b] += 1;
+            f.weight[b] += e.weight;
+            f.vn[b] += e.weight * e.normal_speed;
+            f.energy[b] += energy;
+        }
+        if self.hit.len() > 2 * frame.particles.len().max(1024) {
+            let alive: HashSet<u64> = frame.particles.id.iter().collect();
+            self.hit.retain(|id| alive.contains(id));
         }
         let limit = self.near * ob.reference_length();
         for e in &frame.log.pairs {
@@ -241,6 +430,7 @@ impl Diagnostic for Surface {
             }
             let k = usize::from(ob.signed_distance(&e.position) > limit);
             self.sums.near_count[k] += 1;
+            self.sums.near_halves[usize::from(e.time >= mid)][k] += 1;
             self.sums.near_real[k] += frame.particles.weight;
         }
     }
@@ -259,7 +449,6 @@ impl Diagnostic for Surface {
             .map(|b| {
                 let deg = self.max.to_degrees();
                 let a = self.areas.get(b).copied().unwrap_or(f64::NAN);
-                let w = self.sums.weight[b];
                 // per unit area; a band without surface has no flux (NaN should a hit be
                 // counted in one, which the band areas rule out to their accuracy)
                 let per_area = |x: f64| {
@@ -271,25 +460,37 @@ impl Diagnostic for Surface {
                         f64::NAN
                     }
                 };
-                vec![
+                // impacts, intensity, normal velocity and energy flux of one class
+                let class = |count: u64, w: f64, vn: f64, energy: f64| {
+                    [
+                        count as f64,
+                        per_area(w) / n_inf,
+                        if w > 0.0 { vn / w / v_inf } else { 0.0 },
+                        per_area(energy) / q_inf,
+                    ]
+                };
+                let s = &self.sums;
+                let (f, r) = (&s.first, &s.repeat);
+                let all = class(s.count[b], s.weight[b], s.vn[b], s.energy[b]);
+                let first = class(f.count[b], f.weight[b], f.vn[b], f.energy[b]);
+                let repeat = class(r.count[b], r.weight[b], r.vn[b], r.energy[b]);
+                let mut row = vec![
                     deg * b as f64 / nb as f64,
                     deg * (b + 1) as f64 / nb as f64,
                     a,
-                    self.sums.count[b] as f64,
-                    per_area(w) / n_inf,
-                    if w > 0.0 {
-                        self.sums.vn[b] / w / v_inf
-                    } else {
-                        0.0
-                    },
-                    per_area(self.sums.energy[b]) / q_inf,
-                    w,
-                ]
+                ];
+                row.extend_from_slice(&all);
+                row.push(s.weight[b]);
+                row.extend_from_slice(&first);
+                row.extend_from_slice(&repeat);
+                row
             })
             .collect();
         out.write_csv(
             "surface.csv",
-            "theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real",
+            "theta_lo_deg,theta_hi_deg,area,impacts,intensity,normal_velocity,energy_flux,impacts_real,\
+             impacts_first,intensity_first,normal_velocity_first,energy_flux_first,\
+             impacts_repeat,intensity_repeat,normal_velocity_repeat,energy_flux_repeat",
             &rows,
         )?;
         if let Some((v, t, band)) = &self.mesh {
@@ -300,6 +501,7 @@ impl Diagnostic for Surface {
                     .collect()
             };
             let (theta, intensity, vn, q) = (col(0), col(4), col(5), col(6));
+            let (first, repeat) = (col(9), col(13));
             let theta: Vec<f64> = theta
                 .iter()
                 .zip(band)
@@ -327,6 +529,8 @@ impl Diagnostic for Surface {
                     arr("intensity", &intensity),
                     arr("normal_velocity", &vn),
                     arr("energy_flux", &q),
+                    arr("intensity_first", &first),
+                    arr("intensity_repeat", &repeat),
                 ],
             );
             out.write("surface.vtp", text.as_bytes())?;
@@ -350,5 +554,174 @@ impl Diagnostic for Surface {
             "surface_impacts".into(),
             json!(self.sums.count.iter().sum::<u64>()),
         );
+        s.insert(
+            "surface_impacts_first".into(),
+            json!(self.sums.first.count.iter().sum::<u64>()),
+        );
+        s.insert(
+            "surface_impacts_repeat".into(),
+            json!(self.sums.repeat.count.iter().sum::<u64>()),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::obstacles::SphereObstacle;
+    use dusty_core::Vec3;
+    use dusty_core::events::{EventLog, RunCounts, WallEvent};
+    use dusty_core::particles::Particles;
+    use dusty_core::species::{Material, Species, SpeciesTable};
+
+    fn surface(start: f64) -> Surface {
+        let free = FreeStream {
+            velocity: Vec3::new(1000.0, 0.0, 0.0),
+            volume_fraction: 1e-4,
+            number_density: 1e9,
+            mass: 1e-12,
+            density: 0.4,
+        };
+        let sums = SurfaceSums {
+            count: vec![0; 2],
+            weight: vec![0.0; 2],
+            vn: vec![0.0; 2],
+            energy: vec![0.0; 2],
+            first: BandSums::new(2),
+            repeat: BandSums::new(2),
+            sampled: 0.0,
+            near_count: [0, 0],
+            near_real: [0.0, 0.0],
+            hit: Vec::new(),
+            halves: [vec![0; 2], vec![0; 2]],
+            near_halves: [[0; 2]; 2],
+        };
+        Surface {
+            max: std::f64::consts::FRAC_PI_2,
+            start,
+            near: 0.02,
+            free,
+            sums,
+            hit: HashSet::new(),
+            areas: Vec::new(),
+            mesh: None,
+            share: 1.0,
+            steady: false,
+            end: 4.0,
+            dt: 1.0,
+            steps: 4,
+            finished: false,
+        }
+    }
+
+    /// A hit of particle `id` at time `t` on the unit sphere at polar angle 10 degrees
+    /// (band 0) or 60 degrees (band 1), at normal speed `vn`.
+    fn hit(id: u64, t: f64, band: usize, vn: f64) -> WallEvent {
+        let th = if band == 0 { 10f64 } else { 60f64 }.to_radians();
+        let point = Vec3::new(-th.cos(), th.sin(), 0.0);
+        WallEvent {
+            time: t,
+            i: 0,
+            id,
+            point,
+            normal: point,
+            normal_speed: vn,
+            speed: 2.0 * vn,
+            mass: 1e-12,
+            weight: 3.0,
+            dissipated: 0.0,
+        }
+    }
+
+    fn record(s: &mut Surface, step: u64, walls: Vec<WallEvent>) {
+        let ob = SphereObstacle {
+            center: Vec3::zeros(),
+            radius: 1.0,
+        };
+        let species = SpeciesTable::new(vec![Species::new(
+            "dust",
+            Material {
+                density: 3987.0,
+                heat_capacity: 753.0,
+                emissivity: 0.0,
+                melting_point: None,
+            },
+            1e-5,
+        )]);
+        let log = EventLog {
+            walls,
+            ..EventLog::default()
+        };
+        let particles = Particles::new(3.0, false, false);
+        let counts = RunCounts::default();
+        s.record(&Frame {
+            step,
+            time: step as f64,
+            dt: 1.0,
+            output_due: false,
+            particles: &particles,
+            species: &species,
+            log: &log,
+            counts: &counts,
+            totals: None,
+            obstacle: Some(&ob),
+            gas: None,
+        });
+    }
+
+    #[test]
+    fn a_particle_s_second_hit_is_a_repeat_impact_even_when_its_first_came_before_the_window() {
+        // the window starts at t = 2: particle 7 hits at 1.5 (not sampled) and at 2.5;
+        // particle 8 hits at 2.2 and 2.7; particle 9 once, at 2.9
+        let mut s = surface(2.0);
+        record(&mut s, 0, vec![]);
+        record(&mut s, 2, vec![hit(7, 1.5, 0, 10.0)]);
+        record(&mut s, 3, vec![hit(8, 2.2, 0, 20.0), hit(7, 2.5, 1, 30.0)]);
+        // a checkpoint and restore between the steps keeps who has hit
+        let state = s.save_state();
+        let mut s2 = surface(2.0);
+        record(&mut s2, 0, vec![]);
+        s2.load_state(&state).unwrap();
+        record(&mut s2, 3, vec![hit(8, 2.7, 0, 40.0), hit(9, 2.9, 1, 50.0)]);
+        let (f, r) = (&s2.sums.first, &s2.sums.repeat);
+        assert_eq!(s2.sums.count, vec![2, 2]);
+        assert_eq!((f.count.clone(), r.count.clone()), (vec![1, 1], vec![1, 1]));
+        // band 0: first = 8 at 20, repeat = 8 at 40; band 1: first = 9, repeat = 7
+        assert_eq!((f.vn[0], r.vn[0]), (3.0 * 20.0, 3.0 * 40.0));
+        assert_eq!((f.vn[1], r.vn[1]), (3.0 * 50.0, 3.0 * 30.0));
+        assert_eq!(s2.sums.vn[0], 3.0 * 60.0);
+        assert_eq!(f.energy[1], 3.0 * 0.5 * 1e-12 * 100.0 * 100.0);
+        let mut ids: Vec<u64> = s2.hit.iter().copied().collect();
+        ids.sort_unstable();
+        assert_eq!(ids, vec![7, 8, 9]);
+    }
+
+    #[test]
+    fn the_halves_of_the_window_are_compared_against_their_poisson_noise() {
+        // window [0, 4]: halves [0, 2) and [2, 4]; 400 impacts in band 0 in each half
+        // (steady), then a second half with 500 (z = 100 / sqrt(900) / 1 = 3.3: within
+        // the noise), then 600 (z = 200 / sqrt(1000) = 6.3: reported)
+        for (second, warned) in [(400u64, false), (500, false), (600, true)] {
+            let mut s = surface(0.0);
+            record(&mut s, 0, vec![]);
+            let a: Vec<WallEvent> = (0..400).map(|k| hit(k, 1.0, 0, 10.0)).collect();
+            record(&mut s, 2, a);
+            let b: Vec<WallEvent> = (0..second).map(|k| hit(1000 + k, 3.0, 0, 10.0)).collect();
+            record(&mut s, 3, b);
+            // not before the run's end
+            assert_eq!(s.halves_warning(), None);
+            record(&mut s, 4, vec![]);
+            let w = s.halves_warning();
+            assert_eq!(w.is_some(), warned, "{second}: {w:?}");
+            if let Some(w) = w {
+                assert!(w.contains("impacts at 0.000-45.000 deg +50.0 %"), "{w}");
+                assert!(w.contains("all impacts +50.0 %"), "{w}");
+                // the advice: sample from the midpoint, run two steps longer
+                assert!(
+                    w.contains("start = \"2000000 us\"") && w.contains("steps = 6"),
+                    "{w}"
+                );
+            }
+        }
     }
 }
