@@ -116,8 +116,8 @@ fn every_sphere_case_samples_after_the_reflected_particles_have_settled() {
         }
     }
     // beyond 5 mm no return
-    for k in 5..radii.len() {
-        assert_eq!(hits[k].len(), 1, "r = {k} mm: {:?}", hits[k]);
+    for (k, h) in hits.iter().enumerate().skip(5) {
+        assert_eq!(h.len(), 1, "r = {k} mm: {h:?}");
     }
     let settled = t1 + 2.0 * tau;
     let mut checked = 0;

@@ -258,10 +258,10 @@ impl Surface {
                 found.push((z, rb / ra - 1.0, what));
             }
         };
-        for b in 0..nb {
+        for (b, (&a, &c)) in h[0].iter().zip(&h[1]).enumerate() {
             let lo = deg * b as f64 / nb as f64;
             let hi = deg * (b + 1) as f64 / nb as f64;
-            test(h[0][b], h[1][b], format!("impacts at {lo:.3}-{hi:.3} deg"));
+            test(a, c, format!("impacts at {lo:.3}-{hi:.3} deg"));
         }
         test(
             h[0].iter().sum(),
