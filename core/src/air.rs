@@ -22,7 +22,8 @@ pub const G0: f64 = 9.80665;
 /// assert!((dusty_core::air::sutherland(223.15) - 1.457e-5).abs() < 1e-8);
 /// ```
 pub fn sutherland(t: f64) -> f64 {
-    1.458e-6 * t.powf(1.5) / (t + 110.4)
+    // T^1.5 as T sqrt(T): within an ulp of powf, at a fraction of its cost
+    1.458e-6 * t * t.sqrt() / (t + 110.4)
 }
 
 /// The ISA layers up to 84.852 km geopotential: (base altitude m, base temperature K,

@@ -155,7 +155,6 @@ pub struct ShockLayer {
     gamma: f64,
     r: f64,
     pr: f64,
-    cp: f64,
     t0: f64,
     /// Billig's standoff Delta (m) and shock radius R_c (m).
     standoff: f64,
@@ -164,6 +163,17 @@ pub struct ShockLayer {
     /// [`ShockLayer::shock_x`] (two `tan` calls a gas sample otherwise).
     tan2: f64,
     cot2: f64,
+    /// n where the isentropic exponent gamma / (gamma - 1) is n / 2 (gamma = 1.4: n = 7,
+    /// gamma = 5/3: n = 5), for [`ShockLayer::isentropic`]; None for another gamma.
+    half_power: Option<i32>,
+    /// Constants of a sample: tan^2(beta) / R_c^2, R_c cot^2(beta), 1 / (2 c_p), 1 / T_0,
+    /// sqrt(gamma R), c_p / Pr.
+    tan2_rc2: f64,
+    rc_cot2: f64,
+    inv_2cp: f64,
+    inv_t0: f64,
+    sqrt_gamma_r: f64,
+    cp_pr: f64,
     table: Vec<RayState>,
 }
 
@@ -198,12 +208,21 @@ impl ShockLayer {
             gamma,
             r,
             pr,
-            cp,
             t0,
             standoff,
             rc,
             tan2: beta.tan().powi(2),
             cot2: 1.0 / beta.tan().powi(2),
+            half_power: {
+                let n = 2.0 * gamma / (gamma - 1.0);
+                ((n - n.round()).abs() < 1e-9 && n.round() < 64.0).then_some(n.round() as i32)
+            },
+            tan2_rc2: beta.tan().powi(2) / (rc * rc),
+            rc_cot2: rc / beta.tan().powi(2),
+            inv_2cp: 1.0 / (2.0 * cp),
+            inv_t0: 1.0 / t0,
+            sqrt_gamma_r: (gamma * r).sqrt(),
+            cp_pr: cp / pr,
             table: Vec::new(),
         };
         s.table = (0..TABLE)
@@ -274,8 +293,8 @@ impl ShockLayer {
     }
 
     fn lookup(&self, theta: f64) -> RayState {
-        let x = theta.clamp(0.0, 0.5 * std::f64::consts::PI) / (0.5 * std::f64::consts::PI)
-            * (TABLE - 1) as f64;
+        const SCALE: f64 = (TABLE - 1) as f64 / (0.5 * std::f64::consts::PI);
+        let x = theta.clamp(0.0, 0.5 * std::f64::consts::PI) * SCALE;
         let k = (x as usize).min(TABLE - 2);
         let f = x - k as f64;
         let (a, b) = (&self.table[k], &self.table[k + 1]);
@@ -287,23 +306,42 @@ impl ShockLayer {
         }
     }
 
+    /// x^(gamma / (gamma - 1)) for x in (0, 1]: x^(n/2) as x^(n div 2) (times sqrt(x)
+    /// for odd n) where the exponent is a half-integer n / 2 (within a few ulp of `powf`,
+    /// at a sixth of its cost), else `powf`.
+    #[inline]
+    fn isentropic(&self, x: f64) -> f64 {
+        match self.half_power {
+            // gamma = 1.4 and 5/3 spelt out (powi with a run-time power is a loop)
+            Some(7) => x * x * x * x.sqrt(),
+            Some(5) => x * x * x.sqrt(),
+            Some(n) if n % 2 == 1 => x.powi(n / 2) * x.sqrt(),
+            Some(n) => x.powi(n / 2),
+            None => x.powf(self.gamma / (self.gamma - 1.0)),
+        }
+    }
+
     /// The state at one point.
     pub fn at(&self, p: &Vec3) -> GasState {
         let d = p - self.center;
-        let y = (d.y * d.y + d.z * d.z).sqrt();
-        // upstream of the shock: free stream
-        if d.x < -self.shock_x(y).0 {
+        let y2 = d.y * d.y + d.z * d.z;
+        let y = y2.sqrt();
+        // upstream of the shock: free stream (shock_x without its slope)
+        let q = (1.0 + y2 * self.tan2_rc2).sqrt();
+        if d.x < -(self.radius + self.standoff - self.rc_cot2 * (q - 1.0)) {
             return self.free;
         }
-        let dist = d.norm();
+        let dist = (d.x * d.x + y2).sqrt();
+        let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
         let theta = if dist > 0.0 {
-            (-d.x / dist).clamp(-1.0, 1.0).acos()
+            (-d.x * inv).clamp(-1.0, 1.0).acos()
         } else {
             0.0
         };
         let ray = self.lookup(theta);
         let er = if y > 0.0 {
-            Vec3::new(0.0, d.y / y, d.z / y)
+            let iy = 1.0 / y;
+            Vec3::new(0.0, d.y * iy, d.z * iy)
         } else {
             Vec3::zeros()
         };
@@ -312,15 +350,26 @@ impl ShockLayer {
         } else {
             let xi = ((dist - self.radius) / (ray.rho_s - self.radius)).clamp(0.0, 1.0);
             let us = Vec3::new(ray.ux, 0.0, 0.0) + ray.ur * er;
-            let e = d / dist;
+            let e = d * inv;
             let ut = us - us.dot(&e) * e;
             xi * us + (1.0 - xi) * ut
         };
-        let t = (self.t0 - u.norm_squared() / (2.0 * self.cp)).max(1e-3 * self.t0);
-        let pres = ray.p0 * (t / self.t0).powf(self.gamma / (self.gamma - 1.0));
-        let mut s = air::perfect_gas(t, pres, u, self.gamma, self.r, self.pr, air::sutherland(t));
-        s.velocity = u;
-        s
+        let t = (self.t0 - u.norm_squared() * self.inv_2cp).max(1e-3 * self.t0);
+        let pres = ray.p0 * self.isentropic(t * self.inv_t0);
+        // air::perfect_gas with air::sutherland, sharing sqrt(T)
+        let st = t.sqrt();
+        let mu = 1.458e-6 * t * st / (t + 110.4);
+        GasState {
+            velocity: u,
+            density: pres / (self.r * t),
+            temperature: t,
+            pressure: pres,
+            viscosity: mu,
+            sound_speed: self.sqrt_gamma_r * st,
+            conductivity: mu * self.cp_pr,
+            gamma: self.gamma,
+            prandtl: self.pr,
+        }
     }
 }
 
@@ -343,6 +392,80 @@ mod tests {
     fn m6() -> ShockLayer {
         let (t, p) = air::isa(10_000.0).unwrap();
         ShockLayer::new(t, p, 6.0, 1.4, air::R_AIR, 0.72, 0.03, Vec3::zeros())
+    }
+
+    #[test]
+    fn the_isentropic_power_is_powf_within_a_few_ulp() {
+        for gamma in [1.4, 5.0 / 3.0, 1.3] {
+            let mut f = m6();
+            f.gamma = gamma;
+            let n = 2.0 * gamma / (gamma - 1.0);
+            f.half_power = ((n - n.round()).abs() < 1e-9).then_some(n.round() as i32);
+            assert_eq!(f.half_power.is_some(), gamma != 1.3);
+            for k in 1..=1000 {
+                let x = k as f64 / 1000.0;
+                // the half-integer itself within a few ulp; gamma / (gamma - 1) is it to
+                // rounding (1.4 / 0.4 = 3.4999999999999996): within 1e-13 from x = 1e-3
+                let e = f
+                    .half_power
+                    .map_or(gamma / (gamma - 1.0), |n| n as f64 / 2.0);
+                let want = x.powf(e);
+                assert!(
+                    (f.isentropic(x) - want).abs() <= 8.0 * f64::EPSILON * want,
+                    "{gamma} {x}"
+                );
+                let exact = x.powf(gamma / (gamma - 1.0));
+                assert!(
+                    (f.isentropic(x) - exact).abs() <= 1e-13 * exact,
+                    "{gamma} {x}"
+                );
+            }
+        }
+    }
+
+    /// The sample's arithmetic (reciprocals, one sqrt(T)) is the formulas of the module
+    /// docs within 1e-13: the shock from `shock_x`, the state from `air::perfect_gas`
+    /// and `air::sutherland`, over points in front of, inside and behind the layer.
+    #[test]
+    fn a_sample_is_the_perfect_gas_state_of_the_layer() {
+        let f = m6();
+        let mut inside = 0;
+        for i in 0..60 {
+            for j in 0..40 {
+                let p = Vec3::new(
+                    -0.04 + 0.001 * i as f64,
+                    0.001 * j as f64,
+                    0.0005 * j as f64,
+                );
+                let s = f.at(&p);
+                let y = p.y.hypot(p.z);
+                if p.x < -f.shock_x(y).0 {
+                    assert_eq!(s, f.free_stream());
+                    continue;
+                }
+                inside += 1;
+                let t = s.temperature;
+                let want = air::perfect_gas(
+                    t,
+                    s.pressure,
+                    s.velocity,
+                    1.4,
+                    air::R_AIR,
+                    0.72,
+                    air::sutherland(t),
+                );
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * b.abs();
+                assert!(close(s.density, want.density), "{p:?}");
+                assert!(close(s.viscosity, want.viscosity), "{p:?}");
+                assert!(close(s.sound_speed, want.sound_speed), "{p:?}");
+                assert!(close(s.conductivity, want.conductivity), "{p:?}");
+                assert!(t <= f.t0 * (1.0 + 1e-15) && t >= 1e-3 * f.t0);
+                // total enthalpy kept
+                let h = t + s.velocity.norm_squared() / (2.0 * 1.4 * air::R_AIR / 0.4);
+                assert!(close(h, f.t0) || t == 1e-3 * f.t0, "{p:?}");
+            }
+        }
+        assert!(inside > 500, "{inside}");
     }
 
     #[test]

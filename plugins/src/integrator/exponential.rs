@@ -140,8 +140,15 @@ pub fn phi2(z: f64) -> f64 {
 /// (phi1(z), phi2(z)) from one e^{-z} - 1, for z >= 0: the same values, bit for bit, as
 /// [`phi1`] and [`phi2`] each (one `exp_m1` a pair where there were two).
 #[inline]
+#[cfg(test)]
 fn phi12(z: f64) -> (f64, f64) {
     let em1 = if z == 0.0 { 0.0 } else { (-z).exp_m1() };
+    phi12_from(z, em1)
+}
+
+/// (phi1(z), phi2(z)) given em1 = e^{-z} - 1 (0 at z = 0).
+#[inline]
+fn phi12_from(z: f64, em1: f64) -> (f64, f64) {
     let p1 = if z == 0.0 { 1.0 } else { -em1 / z };
     let p2 = if z < 0.05 {
         phi2(z)
@@ -173,15 +180,18 @@ impl Default for Exponential {
 /// 50 KB).
 const BLOCK: usize = 256;
 
-/// The exact step for constant (u, k, g).
+/// The exact step for constant (u, k, g). e^{-z} is 1 + (e^{-z} - 1) from the same
+/// `exp_m1` as phi1 and phi2 (within an ulp of 1 of `exp`, which only matters where it
+/// multiplies the slip w0: an error below 2e-16 |w0|).
 #[inline]
 fn exp_step(x0: Vec3, v0: Vec3, u: Vec3, k: f64, g: Vec3, dt: f64) -> (Vec3, Vec3) {
     let z = k * dt;
-    let (p1, p2) = phi12(z);
+    let em1 = if z == 0.0 { 0.0 } else { (-z).exp_m1() };
+    let (p1, p2) = phi12_from(z, em1);
     let w0 = v0 - u;
     (
         x0 + dt * (u + p1 * w0 + dt * p2 * g),
-        u + (-z).exp() * w0 + dt * p1 * g,
+        u + (1.0 + em1) * w0 + dt * p1 * g,
     )
 }
 
@@ -216,7 +226,7 @@ struct Fixed<'a> {
 
 impl Exponential {
     /// (u, k) at a point and velocity, for one particle.
-    fn forcing(&self, env: &ForceEnv<'_>, fx: &Fixed<'_>, x: &Vec3, v: &Vec3) -> (GasState, f64) {
+    fn forcing(&self, env: &ForceEnv<'_>, fx: &Fixed<'_>, x: &Vec3, v: &Vec3) -> (Vec3, f64) {
         let mut s = [GasState::default()];
         env.sample_gas(std::slice::from_ref(x), &mut s);
         let mut f = [1.0];
@@ -224,7 +234,7 @@ impl Exponential {
             env.drag_correction(&[drag_input(&s[0], fx.sp, v, fx.tp)], &mut f);
         }
         let k = rate(&s[0], fx.sp, f[0]);
-        (s[0], k)
+        (s[0].velocity, k)
     }
 
     /// Predictor-corrector over `dt` from (x0, v0) with the start forcing (u0, k0), halving
@@ -234,12 +244,12 @@ impl Exponential {
         env: &ForceEnv<'_>,
         fx: &Fixed<'_>,
         (x0, v0): (Vec3, Vec3),
-        start: (GasState, f64),
+        start: (Vec3, f64),
         dt: f64,
         depth: u32,
     ) -> (Vec3, Vec3) {
-        let (s0, k0) = start;
-        let predicted = exp_step(x0, v0, s0.velocity, k0, fx.g, dt);
+        let (u0, k0) = start;
+        let predicted = exp_step(x0, v0, u0, k0, fx.g, dt);
         let end = self.forcing(env, fx, &predicted.0, &predicted.1);
         self.correct(env, fx, (x0, v0), start, predicted, end, dt, depth)
     }
@@ -254,22 +264,15 @@ impl Exponential {
         env: &ForceEnv<'_>,
         fx: &Fixed<'_>,
         (x0, v0): (Vec3, Vec3),
-        start: (GasState, f64),
+        start: (Vec3, f64),
         (_, v1p): (Vec3, Vec3),
-        (s1, k1): (GasState, f64),
+        (u1, k1): (Vec3, f64),
         dt: f64,
         depth: u32,
     ) -> (Vec3, Vec3) {
-        let (s0, k0) = start;
-        let (x1, v1) = exp_step(
-            x0,
-            v0,
-            0.5 * (s0.velocity + s1.velocity),
-            0.5 * (k0 + k1),
-            fx.g,
-            dt,
-        );
-        let slip = (v0 - s0.velocity).norm().max((v1 - s1.velocity).norm());
+        let (u0, k0) = start;
+        let (x1, v1) = exp_step(x0, v0, 0.5 * (u0 + u1), 0.5 * (k0 + k1), fx.g, dt);
+        let slip = (v0 - u0).norm().max((v1 - u1).norm());
         let err = (v1 - v1p).norm();
         if err <= self.tolerance * slip.max(1e-12) || depth >= self.max_depth {
             return (x1, v1);
@@ -327,7 +330,7 @@ impl ParticleIntegrator for Exponential {
             let mut one = [GasState::default()];
             env.sample_gas(&batch.pos[..1], &mut one);
         }
-        let state = |i: usize| -> GasState { uniform.unwrap_or_else(|| states[i]) };
+        let state = |i: usize| -> &GasState { uniform.as_ref().unwrap_or_else(|| &states[i]) };
         // Drag factors f = C_D Re / 24 at the start.
         let stokes = env.drag.is_none_or(|d| d.is_stokes());
         let mut f = vec![1.0; n];
@@ -335,7 +338,7 @@ impl ParticleIntegrator for Exponential {
             let inputs: Vec<DragInput> = (0..n)
                 .map(|i| {
                     drag_input(
-                        &state(i),
+                        state(i),
                         env.species.get(batch.species[i]),
                         &batch.vel[i],
                         tp(i),
@@ -359,7 +362,7 @@ impl ParticleIntegrator for Exponential {
             let inputs: Vec<HeatInput> = (0..n)
                 .map(|i| {
                     let d = drag_input(
-                        &state(i),
+                        state(i),
                         env.species.get(batch.species[i]),
                         &batch.vel[i],
                         tp(i),
@@ -404,8 +407,8 @@ impl ParticleIntegrator for Exponential {
                 let s = state(i);
                 let sp = env.species.get(batch.species[i]);
                 let v0 = batch.vel[i];
-                let g = accel(&s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
-                start[b] = (rate(&s, sp, f[i]), g);
+                let g = accel(s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
+                start[b] = (rate(s, sp, f[i]), g);
                 if !exact {
                     predicted[b] = exp_step(batch.pos[i], v0, s.velocity, start[b].0, g, dt);
                     at[b] = predicted[b].0;
@@ -429,14 +432,23 @@ impl ParticleIntegrator for Exponential {
                 let (x1, v1) = if exact {
                     exp_step(x0, v0, s.velocity, k, g, dt)
                 } else {
-                    let end = (ends[b], rate(&ends[b], sp, f1[b]));
+                    let end = (ends[b].velocity, rate(&ends[b], sp, f1[b]));
                     let fx = Fixed {
                         sp,
                         tp: tp(i),
                         stokes,
                         g,
                     };
-                    self.correct(env, &fx, (x0, v0), (s, k), predicted[b], end, dt, 0)
+                    self.correct(
+                        env,
+                        &fx,
+                        (x0, v0),
+                        (s.velocity, k),
+                        predicted[b],
+                        end,
+                        dt,
+                        0,
+                    )
                 };
                 batch.pos[i] = x1;
                 batch.vel[i] = v1;

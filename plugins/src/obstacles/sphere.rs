@@ -71,6 +71,13 @@ pub struct SphereObstacle {
 impl Obstacle for SphereObstacle {
     fn first_hit(&self, seg: &Segment, radius: f64, s_max: f64) -> Option<WallHit> {
         let a0 = seg.r0 - self.center;
+        // a path that stays farther than the contact distance: |r(s) - c| >= |a0| -
+        // |r1| s - |r2| s^2 over [0, s_max] (the triangle inequality), with a margin of
+        // 1e-9 of the distance for rounding; most particles of a step end here
+        let reach = seg.r1.norm() * s_max + seg.r2.norm() * s_max * s_max;
+        if a0.norm() - reach > (self.radius + radius) * (1.0 + 1e-9) {
+            return None;
+        }
         let v_eps = 1e-10 * seg.r1.norm();
         let s = contact_time(a0, seg.r1, seg.r2, self.radius + radius, s_max, v_eps)?;
         let center = seg.position(s);
