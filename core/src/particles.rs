@@ -164,6 +164,23 @@ impl Particles {
         self.len() - 1
     }
 
+    /// Appends a particle with the given id (no fresh id is taken) and returns its index:
+    /// for an image of a particle that stands in for it during a step (the DEM's rotated
+    /// images in a `sector`), removed before the step ends.
+    pub fn push_with_id(&mut self, s: ParticleState, id: u64) -> usize {
+        self.pos.push(s.pos);
+        self.vel.push(s.vel);
+        self.species.push(s.species);
+        self.id.push(id);
+        if self.track_rotation {
+            self.omega.push(s.omega);
+        }
+        if self.track_temperature {
+            self.temp.push(s.temp);
+        }
+        self.len() - 1
+    }
+
     /// The state of particle `i` (zero spin and temperature where not tracked).
     pub fn state(&self, i: usize) -> ParticleState {
         ParticleState {

@@ -112,6 +112,14 @@ pub trait Domain: Send + Sync + fmt::Debug {
         1.0
     }
 
+    /// The opening angle Phi (rad) of a domain that is periodic under rotation about the
+    /// x axis, its side planes at azimuth -Phi/2 and +Phi/2 (a `sector`): a particle that
+    /// leaves through one re-enters through the other rotated by -+Phi, and the DEM finds
+    /// pairs across the side planes through rotated images. None for every other domain.
+    fn rotational_period(&self) -> Option<f64> {
+        None
+    }
+
     /// The part of the box `cell` (m), one of a grid over the bounding box, that lies in
     /// the domain (collision cells). Default 1: a box domain's cells tile it.
     fn cell_fraction(&self, cell: &Aabb) -> f64 {

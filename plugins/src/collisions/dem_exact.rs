@@ -28,12 +28,17 @@ pub(crate) fn engine(
     tc: Time,
     max_events: Ratio,
 ) -> Result<Dem, ParamError> {
-    if ctx.scene.angular_fraction < 1.0 {
+    // in a sector, one rotated image of each particle near a side plane covers the pairs
+    // across the sides only for an opening angle up to 90 degrees
+    let angle = 360.0 * ctx.scene.angular_fraction;
+    if ctx.scene.angular_fraction < 1.0 && angle > 90.0 + 1e-9 {
         return Err(ctx.error(
             "type",
-            "the DEM needs a box domain: a `sector`'s rotationally periodic sides would need \
-             rotated images of the particles near them, which the DEM does not make; use \
-             dsmc_ntc, none or trajectories in a sector",
+            format!(
+                "the DEM in a `sector` needs an opening angle of at most 90 deg (one rotated \
+                 image of each particle near a side plane then covers the pairs across the \
+                 sides), got {angle} deg: take a narrower [domain] angle, or a box"
+            ),
         ));
     }
     let model = model.build(&ctx.child("model"))?;

@@ -198,6 +198,10 @@ impl Domain for Sector {
         }
     }
 
+    fn rotational_period(&self) -> Option<f64> {
+        Some(self.angle)
+    }
+
     /// Phi / (2 pi).
     fn angular_fraction(&self) -> f64 {
         self.angle / (2.0 * PI)
@@ -282,6 +286,47 @@ impl Domain for Sector {
 }
 
 impl Sector {
+    /// Specular reflection on the cylinder r = `r` of a particle found outside it at
+    /// (`p`, `v`): the straight path back to the cylinder, p_c = p - v s (the smaller
+    /// s > 0 with |p_c| = r in y-z), the velocity mirrored in the tangent plane there,
+    /// v' = v - 2 (v . n) n with n = p_c / r, and the particle carried on by the same s,
+    /// p' = p_c + v' s. Energy and the angular momentum about the axis are kept exactly
+    /// (the normal is radial); where no crossing is found (a particle moving inwards, or
+    /// one that started outside) the radius is mirrored about r and the outward radial
+    /// velocity reversed.
+    fn reflect_outer(r: f64, p: &mut Vec3, v: &mut Vec3) {
+        let (py, pz, vy, vz) = (p[1], p[2], v[1], v[2]);
+        let pv = py * vy + pz * vz;
+        let a = vy * vy + vz * vz;
+        let c = py * py + pz * pz - r * r;
+        let disc = pv * pv - a * c;
+        if pv > 0.0 && a > 0.0 && disc >= 0.0 {
+            let s = c / (pv + disc.sqrt());
+            let (cy, cz) = (py - vy * s, pz - vz * s);
+            let (ny, nz) = (cy / r, cz / r);
+            let vn = vy * ny + vz * nz;
+            let (wy, wz) = (vy - 2.0 * vn * ny, vz - 2.0 * vn * nz);
+            let (qy, qz) = (cy + wy * s, cz + wz * s);
+            if qy * qy + qz * qz < r * r {
+                p[1] = qy;
+                p[2] = qz;
+                v[1] = wy;
+                v[2] = wz;
+                return;
+            }
+        }
+        let rr = py.hypot(pz);
+        let (ey, ez) = (py / rr, pz / rr);
+        let scale = ((2.0 * r - rr) / rr).clamp(0.0, 1.0 - f64::EPSILON);
+        p[1] *= scale;
+        p[2] *= scale;
+        let vr = vy * ey + vz * ez;
+        if vr > 0.0 {
+            v[1] -= 2.0 * vr * ey;
+            v[2] -= 2.0 * vr * ez;
+        }
+    }
+
     /// The boundary conditions for one particle; false if it leaves.
     fn one(
         &self,
@@ -339,16 +384,7 @@ impl Sector {
         if rr >= r {
             match self.outer {
                 Boundary::Reflect => {
-                    // mirror the radius about R and reverse the outward radial velocity
-                    let (ey, ez) = (p[1] / rr, p[2] / rr);
-                    let scale = ((2.0 * r - rr) / rr).clamp(0.0, 1.0 - f64::EPSILON);
-                    p[1] *= scale;
-                    p[2] *= scale;
-                    let vr = v[1] * ey + v[2] * ez;
-                    if vr > 0.0 {
-                        v[1] -= 2.0 * vr * ey;
-                        v[2] -= 2.0 * vr * ez;
-                    }
+                    Self::reflect_outer(r, p, v);
                     t.reflected += 1;
                 }
                 _ => keep = false,

@@ -419,6 +419,8 @@ struct Meta {
     count: u32,
     /// Whether the particle is in the grid of big particles (its box did not fit a cell).
     big: bool,
+    /// Whether the particle is a rotated image of another ([`Dem::add_images`]).
+    ghost: bool,
 }
 
 /// The engine, with its working memory (reused from step to step).
@@ -466,6 +468,16 @@ pub struct Dem {
     rc_table: Vec<f64>,
     // TC model memory: id -> time of the last collision, for collisions within tc
     recent: HashMap<u64, f64>,
+    // rotated images in a `sector` ([`Dem::add_images`]): each particle's image or
+    // original ([`NONE`] for none; empty outside a sector), the particles before the
+    // images were appended, (sin, cos) of the opening angle, the margin (m) by which
+    // the grid's box exceeds the domain's in y and z, and whether the store has been
+    // reordered since the images were appended
+    link: Vec<u32>,
+    n_real: usize,
+    rot: (f64, f64),
+    image_margin: f64,
+    images_sorted: bool,
 }
 
 impl Dem {
@@ -567,6 +579,11 @@ impl Dem {
             advances: 0,
             rc_table: Vec::new(),
             recent: HashMap::new(),
+            link: Vec::new(),
+            n_real: 0,
+            rot: (0.0, 1.0),
+            image_margin: 0.0,
+            images_sorted: false,
         }
     }
 
@@ -590,6 +607,7 @@ impl Dem {
             + self.scratch.runs.capacity() * 8
             + self.scratch.cand.capacity() * size_of::<Cand>()
             + self.recent.capacity() * 24
+            + self.link.capacity() * 4
     }
 
     /// The most bytes of the last step's transient buffers: the reordering's (the rings,
@@ -605,8 +623,23 @@ impl Dem {
         contact_radius(&self.rc_table, p, i)
     }
 
-    /// One step of the DEM.
+    /// One step of the DEM. In a domain periodic under rotation (a `sector`) the rotated
+    /// images of the particles near its lower side plane are appended for the step and
+    /// removed at its end ([`Dem::add_images`]).
     pub fn step(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        self.add_images(ctx, p, paths);
+        let r = self.step_store(ctx, p, paths);
+        self.remove_images(p, paths);
+        r
+    }
+
+    /// One step over the store as it is (images included).
+    fn step_store(
         &mut self,
         ctx: &mut StepCtx<'_>,
         p: &mut Particles,
@@ -619,7 +652,15 @@ impl Dem {
         let clock = std::time::Instant::now();
         self.advances = 0;
         let dt = ctx.dt;
-        let bounds = ctx.domain.bounds();
+        let mut bounds = ctx.domain.bounds();
+        let imaged = !self.link.is_empty();
+        if imaged {
+            // the images lie beyond the upper side plane, partly outside the domain's box
+            for k in 1..3 {
+                bounds.min[k] -= self.image_margin;
+                bounds.max[k] += self.image_margin;
+            }
+        }
         let size = bounds.size();
         let periods = ctx.domain.periods();
         let geom = StepGeom {
@@ -629,8 +670,13 @@ impl Dem {
         };
         self.origin = bounds.min;
         self.top = bounds.max;
+        // reflecting faces are planes of the box: in a sector only its x faces (its
+        // outer cylinder reflects at the step end, in the domain)
         self.reflect = std::array::from_fn(|k| {
-            [false, true].map(|upper| ctx.domain.boundary(k, upper) == Boundary::Reflect)
+            [false, true].map(|upper| {
+                ctx.domain.boundary(k, upper) == Boundary::Reflect
+                    && (k == 0 || ctx.domain.rotational_period().is_none())
+            })
         });
 
         // 1. boxes of the paths and the cell size
@@ -744,12 +790,32 @@ impl Dem {
             .max(p.permute_local_bytes(window, side, chunks));
         let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
+        let n_real = self.n_real;
         self.meta.clear();
-        self.meta.extend(self.keys.iter().map(|&k| Meta {
-            t0: 0.0,
-            count: 0,
-            big: k as usize == cells,
-        }));
+        self.meta
+            .extend(self.keys.iter().zip(&self.order).map(|(&k, &o)| Meta {
+                t0: 0.0,
+                count: 0,
+                big: k as usize == cells,
+                ghost: imaged && o as usize >= n_real,
+            }));
+        if imaged {
+            // the links to the new indices
+            let mut inv = vec![0u32; n];
+            for (k, &o) in self.order.iter().enumerate() {
+                inv[o as usize] = k as u32;
+            }
+            let old = std::mem::take(&mut self.link);
+            self.link = self
+                .order
+                .iter()
+                .map(|&o| match old[o as usize] {
+                    NONE => NONE,
+                    l => inv[l as usize],
+                })
+                .collect();
+        }
+        self.images_sorted = true;
         self.home.clear();
         self.home.extend_from_slice(&self.keys);
         self.bigs = n - self.cell_start[cells] as usize;
@@ -838,6 +904,9 @@ impl Dem {
                 }
                 tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
                 self.predict_bounds(ctx, p, paths, i, ev.t);
+                if imaged {
+                    tests += self.sync_image(ctx, p, paths, &geom, i, ev.t, bounded);
+                }
                 continue;
             }
             let j = ev.j as usize;
@@ -851,6 +920,10 @@ impl Dem {
             if bounded {
                 self.predict_bounds(ctx, p, paths, i, ev.t);
                 self.predict_bounds(ctx, p, paths, j, ev.t);
+            }
+            if imaged {
+                tests += self.sync_image(ctx, p, paths, &geom, i, ev.t, bounded);
+                tests += self.sync_image(ctx, p, paths, &geom, j, ev.t, bounded);
             }
         }
         self.add_work(ctx, tests, popped);
@@ -1065,6 +1138,7 @@ impl Dem {
             Partners::AllBut(s) => (false, s),
         };
         let mut tests = 0;
+        let imaged = !self.link.is_empty();
         let ci = self.meta[i].count;
         let event = |s: f64, j: u32| Event {
             t: s,
@@ -1178,7 +1252,7 @@ impl Dem {
             }
             for c in &cand[..found_boxes] {
                 let (j, image) = (c.j as usize, c.image);
-                if self.meta[j].big {
+                if self.meta[j].big || (imaged && self.unpaired(i, j)) {
                     continue;
                 }
                 if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
@@ -1205,6 +1279,9 @@ impl Dem {
                             let j = next as usize;
                             next = self.big_next[j];
                             if j == i || j == skip || (half && j < i) {
+                                continue;
+                            }
+                            if imaged && self.unpaired(i, j) {
                                 continue;
                             }
                             tests += 1;
@@ -1282,6 +1359,10 @@ impl Dem {
         t: f64,
         found: &mut Vec<Event>,
     ) -> usize {
+        // an image meets the body and the faces through its original
+        if self.meta[i].ghost {
+            return 0;
+        }
         self.find_wall(ctx, p, paths, i, t, found) + self.find_faces(ctx, paths, i, t, found)
     }
 
@@ -1577,8 +1658,14 @@ impl Dem {
         paths.segments[i] = seg[0];
         self.meta[i].t0 = t;
         self.meta[i].count += 1;
+        self.rebox(p, i, &seg[0], rest);
+    }
+
+    /// The box of particle `i`'s new path `seg` over the `rest` of the step, keeping the
+    /// grids' invariants (a box that no longer fits its cell goes to the big grid).
+    fn rebox(&mut self, p: &Particles, i: usize, seg: &Segment, rest: f64) {
         let rc = self.rc(p, i);
-        let (lo, hi) = path_box(&seg[0], rest, rc);
+        let (lo, hi) = path_box(seg, rest, rc);
         let b = Box32::new(&lo, &hi, &self.origin);
         self.bx[i] = b;
         if self.meta[i].big {
@@ -1654,6 +1741,211 @@ impl Dem {
             ctx.time,
             list.join(", ")
         ))
+    }
+}
+
+/// `v` rotated about the x axis by the angle whose (sin, cos) is `r`.
+#[inline]
+fn rotate_x(v: Vec3, (s, c): (f64, f64)) -> Vec3 {
+    Vec3::new(v[0], c * v[1] - s * v[2], s * v[1] + c * v[2])
+}
+
+/// A path rotated about the x axis (each coefficient: rotation is linear).
+#[inline]
+fn rotate_segment(seg: &Segment, r: (f64, f64)) -> Segment {
+    Segment {
+        r0: rotate_x(seg.r0, r),
+        r1: rotate_x(seg.r1, r),
+        r2: rotate_x(seg.r2, r),
+    }
+}
+
+/// Removes the entries at the increasing indices `gone` of `v`, keeping the others' order.
+fn remove_sorted<T: Copy>(v: &mut Vec<T>, gone: &[u32]) {
+    if v.is_empty() || gone.is_empty() {
+        return;
+    }
+    let mut w = gone[0] as usize;
+    for (k, &g) in gone.iter().enumerate() {
+        let end = gone.get(k + 1).map_or(v.len(), |&x| x as usize);
+        for r in g as usize + 1..end {
+            v[w] = v[r];
+            w += 1;
+        }
+    }
+    v.truncate(w);
+}
+
+/// Rotated images in a domain periodic under rotation about x (a `sector` of opening
+/// angle Phi, side planes at azimuth -Phi/2 and +Phi/2).
+///
+/// A particle whose path may come within reach of the lower side plane gets an image,
+/// rotated by +Phi (position, velocity, spin, path), appended to the store with the
+/// same id. The images lie beyond the upper side plane, where the pair search meets them
+/// as it meets any particle: a pair (i, image of m) is the pair (i, m) across the side
+/// planes. So every pair relation of the periodic wedge within one turn of Phi is found
+/// exactly once: (a, b) directly, (a, R b) as a with b's image, and (a, R^-1 b) =
+/// R^-1 (R a, b) as b with a's image. Not paired: two images (their originals are a
+/// direct pair) and a particle with its own image. An event of one of the two (a
+/// collision, a hit on the body or a face) re-integrates it, and its twin takes its
+/// rotated state and path ([`Dem::sync_image`]) and its predictions anew; images never
+/// meet the body or the faces themselves (their originals do, and the body is
+/// symmetric about the axis). The images are removed at the step's end, where the
+/// domain wraps the particles that crossed a side plane; the crossing itself needs no
+/// event, since a particle's interactions beyond a side plane are its image's inside.
+///
+/// Reach: a pair can touch only where the boxes of the paths (grown by the contact
+/// radii) overlap; every box lies within sqrt(3) E_max of its path's start, inside the
+/// wedge, so the image of m can meet a box only if m's box comes within
+/// sqrt(3) (E_max + E_m) of the lower plane (E: the longest edge of a box).
+///
+/// Near the axis the wedge is narrower than a contact: within
+/// r < (r_i + r_j) / (2 sin(Phi / 2)) a particle could touch its own image and the
+/// images two turns of Phi away. Those are left out: in an axisymmetric flow the
+/// particles of the next wedges are other particles, not copies that move in step with
+/// this one (a particle would collide with its own image head-on at each approach to
+/// the axis), and the cylinder holds a fraction of order (d / r)^2 of the particles
+/// (about 1e-6 of those in the sphere scene's wedge). The DEM in a sector needs
+/// Phi <= 90 degrees, so that one image of each particle covers the turns of +-Phi.
+impl Dem {
+    /// Appends the images of the step (see above); clears the links outside a sector.
+    fn add_images(&mut self, ctx: &StepCtx<'_>, p: &mut Particles, paths: &mut StepPaths) {
+        self.link.clear();
+        self.images_sorted = false;
+        let n = p.len();
+        self.n_real = n;
+        let Some(angle) = ctx.domain.rotational_period() else {
+            return;
+        };
+        if n == 0 {
+            return;
+        }
+        let scale = self.params.factor.sqrt();
+        let rc: Vec<f64> = ctx.env.species.iter().map(|s| s.radius * scale).collect();
+        let (sh, ch) = (0.5 * angle).sin_cos();
+        // each box's lowest distance to the lower plane, s = y sin(Phi/2) + z cos(Phi/2)
+        // (both factors >= 0: the box corner of least y and z), and its longest edge
+        let mut low = Vec::with_capacity(n);
+        let mut e_max = 0.0f64;
+        for (i, seg) in paths.segments.iter().enumerate() {
+            let (lo, hi) = path_box(seg, ctx.dt, rc[p.species[i] as usize]);
+            let e = (hi - lo).max();
+            e_max = e_max.max(e);
+            low.push((sh * lo[1] + ch * lo[2], e));
+        }
+        let root3 = 3f64.sqrt() * (1.0 + 1e-9);
+        self.rot = angle.sin_cos();
+        self.image_margin = self.image_margin.max(4.0 * e_max);
+        self.link.resize(n, NONE);
+        for (i, &(s, e)) in low.iter().enumerate() {
+            if s > root3 * (e_max + e) {
+                continue;
+            }
+            let r = self.rot;
+            let st = p.state(i);
+            let id = p.id.get(i);
+            let k = p.push_with_id(
+                ParticleState {
+                    pos: rotate_x(st.pos, r),
+                    vel: rotate_x(st.vel, r),
+                    omega: rotate_x(st.omega, r),
+                    temp: st.temp,
+                    species: st.species,
+                },
+                id,
+            );
+            let seg = rotate_segment(&paths.segments[i], r);
+            paths.segments.push(seg);
+            if !paths.omega0.is_empty() {
+                let w = rotate_x(paths.omega0[i], r);
+                paths.omega0.push(w);
+            }
+            if !paths.temp0.is_empty() {
+                let t = paths.temp0[i];
+                paths.temp0.push(t);
+            }
+            self.link[i] = k as u32;
+            self.link.push(i as u32);
+        }
+        if self.link.len() == n {
+            // no particle near the plane: nothing to pair
+            self.link.clear();
+        }
+    }
+
+    /// Removes the images of the step (wherever the reordering put them).
+    fn remove_images(&mut self, p: &mut Particles, paths: &mut StepPaths) {
+        if self.link.is_empty() {
+            return;
+        }
+        let gone: Vec<u32> = if self.images_sorted {
+            (0..p.len())
+                .filter(|&k| self.meta[k].ghost)
+                .map(|k| k as u32)
+                .collect()
+        } else {
+            (self.n_real..p.len()).map(|k| k as u32).collect()
+        };
+        p.remove_sorted(&gone);
+        remove_sorted(&mut paths.segments, &gone);
+        remove_sorted(&mut paths.omega0, &gone);
+        remove_sorted(&mut paths.temp0, &gone);
+        self.link.clear();
+    }
+
+    /// Whether `i` and `j` are not a pair: two images, or a particle and its image.
+    #[inline]
+    fn unpaired(&self, i: usize, j: usize) -> bool {
+        (self.meta[i].ghost && self.meta[j].ghost) || self.link[i] == j as u32
+    }
+
+    /// After an event of `i` at step time `t`: its twin (image or original), if any,
+    /// takes its state and path rotated, a new count, box and predictions (its hits on the
+    /// body and faces too, for an original, where `bounded`). Returns the pairs tested.
+    #[allow(clippy::too_many_arguments)]
+    fn sync_image(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        g: &StepGeom,
+        i: usize,
+        t: f64,
+        bounded: bool,
+    ) -> usize {
+        let k = self.link[i];
+        if k == NONE {
+            return 0;
+        }
+        let k = k as usize;
+        let r = if self.meta[i].ghost {
+            (-self.rot.0, self.rot.1)
+        } else {
+            self.rot
+        };
+        p.pos[k] = rotate_x(p.pos[i], r);
+        p.vel[k] = rotate_x(p.vel[i], r);
+        if !p.omega.is_empty() {
+            p.omega[k] = rotate_x(p.omega[i], r);
+            paths.omega0[k] = rotate_x(paths.omega0[i], r);
+        }
+        if !p.temp.is_empty() {
+            p.temp[k] = p.temp[i];
+            paths.temp0[k] = paths.temp0[i];
+        }
+        let seg = rotate_segment(&paths.segments[i], r);
+        paths.segments[k] = seg;
+        self.meta[k].t0 = self.meta[i].t0;
+        self.meta[k].count += 1;
+        if self.params.tc > 0.0 {
+            self.last[k] = self.last[i];
+        }
+        self.rebox(p, k, &seg, ctx.dt - self.meta[k].t0);
+        let tests = self.predict(p, paths, g, k, t, Partners::AllBut(i));
+        if bounded && !self.meta[k].ghost {
+            self.predict_bounds(ctx, p, paths, k, t);
+        }
+        tests
     }
 }
 
