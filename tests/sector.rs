@@ -1,7 +1,9 @@
 //! The `sector` domain (a wedge about the x axis with rotationally periodic sides): the
 //! ballistic impact statistics of the whole sphere from a 30 degree wedge, DSMC at the
 //! kinetic-theory frequency in a wedge whose side cells it cuts, and the DEM there
-//! against a brute-force reference over the rotated images.
+//! (rotated images across the side planes): against a brute-force reference over the
+//! rotated images, its conservation laws for e = 1, its kinetic-theory rate and its
+//! thread independence.
 
 mod common;
 use common::{scratch, simulation, write_case};
@@ -479,4 +481,81 @@ fn elastic_dem_in_a_wedge_keeps_energy_and_angular_momentum_about_the_axis() {
     assert!(c > 1500, "{c}");
     assert!((e1 / e0 - 1.0).abs() < 1e-12, "{e0} -> {e1}");
     assert!((l1 - l0).abs() < 1e-12 * scale, "{l0} -> {l1}");
+}
+
+/// Full-scale DEM in a wedge of 30 degrees (x periodic, outer cylinder reflecting), a
+/// dilute gas at volume fraction 1e-3 of particles at one speed v in isotropic
+/// directions: each particle collides at the kinetic-theory rate n pi d^2 (4/3) v
+/// (within 2 %; measured +0.19 %, and -0.14 % and +0.08 % at 60 and 90 degrees), the
+/// images across the side planes included; and the run is the same bits on one thread
+/// and on two (54000 particles: the parallel first pass, images among them).
+#[test]
+fn dem_in_a_wedge_collides_at_the_kinetic_theory_rate_on_any_thread_count() {
+    let (d, v, phi, len, radius, angle): (f64, f64, f64, f64, f64, f64) =
+        (1e-5, 100.0, 1e-3, 3e-3, 6e-3, PI / 6.0);
+    let n = phi * 6.0 / (PI * d * d * d);
+    let nu = n * PI * d * d * 4.0 * v / 3.0;
+    let dt = 0.5 * d / v;
+    let steps = (0.5 / nu / dt).round() as u64;
+    let text = format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+seed = 1
+
+[domain]
+type = "sector"
+angle = "30 deg"
+x = [0, {len:e}]
+radius = {radius:e}
+faces = {{ x_min = "periodic", x_max = "periodic", outer = "reflect" }}
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
+
+[collisions]
+type = "dem_exact"
+model = {{ type = "hard_sphere", restitution = 1.0 }}
+
+[output]
+every = {steps}
+"#
+    );
+    let dir = scratch("sector_dem_rate");
+    let path = write_case(&dir, "case.toml", &text);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = simulation(&path, &dir.join("out"));
+            while !sim.done() {
+                sim.step().unwrap();
+            }
+            sim
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.particles.pos, b.particles.pos);
+    assert_eq!(a.particles.vel, b.particles.vel);
+    assert_eq!(a.counts, b.counts);
+    let count = a.particles.len();
+    let t = steps as f64 * dt;
+    let c = a.counts.pair_collisions;
+    let volume = 0.5 * angle * radius * radius * len;
+    let measured = 2.0 * c as f64 / count as f64 / t;
+    let theory = count as f64 / volume * PI * d * d * 4.0 * v / 3.0;
+    println!(
+        "{count} particles, {c} collisions: {measured:.1} /s against {theory:.1} /s ({:+.2} %)",
+        100.0 * (measured / theory - 1.0)
+    );
+    assert!(count > 50_000 && c > 10_000, "{count} {c}");
+    assert!(
+        (measured / theory - 1.0).abs() < 0.02,
+        "{measured} vs {theory}"
+    );
 }
