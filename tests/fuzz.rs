@@ -197,7 +197,8 @@ fn case_files() {
 /// Small cases run to their end (at most 40 steps, 20000 particles): the ready-made box
 /// cases in a box of 0.3 mm (256 particles where they had 32000), and the sphere cases in a
 /// slab of 6 mm by 2 cm by 2 cm before the body (14 particles a step at F = 1000, at the
-/// body after about 11 steps) and 20 x 20 discrete trajectories; every collision method,
+/// body after about 11 steps), the wedges 6 mm long and 5 mm about the axis, and 20 x 20
+/// discrete trajectories; every collision method,
 /// wall, force and diagnostic they name is stepped with mutated parameters. The Euler
 /// cases are left out (their gas solve takes seconds), and the sweeps (not run cases).
 /// The stress scenes of `cases/stress` join them as they are.
@@ -225,8 +226,14 @@ fn runs() {
                 "max = [\"2 cm\", \"4 cm\", \"4 cm\"]",
                 "max = [\"-2.6 cm\", \"1 cm\", \"1 cm\"]",
             )
+            // the wedges likewise: 6 mm before the body, 5 mm from the axis
+            .replace(
+                "x = [\"-4 cm\", \"2 cm\"]",
+                "x = [\"-3.2 cm\", \"-2.6 cm\"]",
+            )
+            .replace("radius = \"4 cm\"", "radius = \"0.5 cm\"")
             .replace("grid = [200, 200]", "grid = [20, 20]")
-            .replace("start = \"30 us\"", "start = \"1 us\"")
+            .replace("start = \"110 us\"", "start = \"1 us\"")
         };
         if small != text {
             seeds.push(small.into_bytes());

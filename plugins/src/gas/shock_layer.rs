@@ -24,8 +24,9 @@
 //! Limits: no boundary layer, no entropy layer, no wake. Points downstream of the sphere's
 //! equatorial plane take the state of the equatorial ray at their distance from the
 //! centre (a rough continuation); points inside the body take the stagnation state.
-//! The post-shock states are tabulated over 2049 ray angles from 0 to 90 degrees and
-//! interpolated linearly.
+//! The post-shock states are tabulated over 4097 rays, equally spaced in tan(theta / 2)
+//! from 0 to 1 (theta from 0 to 90 degrees, at most 0.028 degrees apart; a sample then
+//! needs no `acos`), and interpolated linearly in tan(theta / 2).
 
 use dusty_core::Vec3;
 use dusty_core::air;
@@ -177,7 +178,7 @@ pub struct ShockLayer {
     table: Vec<RayState>,
 }
 
-const TABLE: usize = 2049;
+const TABLE: usize = 4097;
 
 impl ShockLayer {
     /// The field for a free stream at `t` (K), `p` (Pa), Mach `mach` along +x, perfect gas
@@ -226,7 +227,7 @@ impl ShockLayer {
             table: Vec::new(),
         };
         s.table = (0..TABLE)
-            .map(|k| s.ray(0.5 * std::f64::consts::PI * k as f64 / (TABLE - 1) as f64))
+            .map(|k| s.ray(2.0 * (k as f64 / (TABLE - 1) as f64).atan()))
             .collect();
         s
     }
@@ -292,9 +293,11 @@ impl ShockLayer {
         RayState { rho_s, ux, ur, p0 }
     }
 
-    fn lookup(&self, theta: f64) -> RayState {
-        const SCALE: f64 = (TABLE - 1) as f64 / (0.5 * std::f64::consts::PI);
-        let x = theta.clamp(0.0, 0.5 * std::f64::consts::PI) * SCALE;
+    /// The post-shock state of the ray at tan(theta / 2) = `half_tan` (clamped to [0, 1]),
+    /// linear between the two rays about it.
+    fn lookup(&self, half_tan: f64) -> RayState {
+        const SCALE: f64 = (TABLE - 1) as f64;
+        let x = half_tan.clamp(0.0, 1.0) * SCALE;
         let k = (x as usize).min(TABLE - 2);
         let f = x - k as f64;
         let (a, b) = (&self.table[k], &self.table[k + 1]);
@@ -333,12 +336,16 @@ impl ShockLayer {
         }
         let dist = (d.x * d.x + y2).sqrt();
         let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
-        let theta = if dist > 0.0 {
-            (-d.x * inv).clamp(-1.0, 1.0).acos()
+        // tan(theta / 2) = sin(theta) / (1 + cos(theta)) = y / (|d| - d_x), 1 from the
+        // equator on (theta >= 90 degrees takes the equatorial ray)
+        let half_tan = if d.x < 0.0 {
+            y / (dist - d.x)
+        } else if dist > 0.0 {
+            1.0
         } else {
             0.0
         };
-        let ray = self.lookup(theta);
+        let ray = self.lookup(half_tan);
         let er = if y > 0.0 {
             let iy = 1.0 / y;
             Vec3::new(0.0, d.y * iy, d.z * iy)
@@ -466,6 +473,25 @@ mod tests {
             }
         }
         assert!(inside > 500, "{inside}");
+    }
+
+    /// Between two rays of the table (equally spaced in tan(theta / 2)) the interpolated
+    /// post-shock state is the ray's own within 1e-6 of each quantity's scale.
+    #[test]
+    fn the_ray_table_interpolates_the_rays_within_1e_6() {
+        let f = m6();
+        let v = f.free.velocity.x;
+        let p_max = f.table.iter().map(|r| r.p0).fold(0.0, f64::max);
+        for k in (0..TABLE - 1).step_by(7) {
+            let t = (k as f64 + 0.5) / (TABLE - 1) as f64;
+            let (a, b) = (f.lookup(t), f.ray(2.0 * t.atan()));
+            assert!((a.rho_s - b.rho_s).abs() < 1e-6 * f.radius, "{k}");
+            assert!(
+                (a.ux - b.ux).abs() < 1e-6 * v && (a.ur - b.ur).abs() < 1e-6 * v,
+                "{k}"
+            );
+            assert!((a.p0 - b.p0).abs() < 1e-6 * p_max, "{k}");
+        }
     }
 
     #[test]

@@ -72,10 +72,13 @@ impl Obstacle for SphereObstacle {
     fn first_hit(&self, seg: &Segment, radius: f64, s_max: f64) -> Option<WallHit> {
         let a0 = seg.r0 - self.center;
         // a path that stays farther than the contact distance: |r(s) - c| >= |a0| -
-        // |r1| s - |r2| s^2 over [0, s_max] (the triangle inequality), with a margin of
+        // |r1| s - |r2| s^2 over [0, s_max] (the triangle inequality; the L1 norms of r1
+        // and r2 bound theirs, and the test is squared: no square root), with a margin of
         // 1e-9 of the distance for rounding; most particles of a step end here
-        let reach = seg.r1.norm() * s_max + seg.r2.norm() * s_max * s_max;
-        if a0.norm() - reach > (self.radius + radius) * (1.0 + 1e-9) {
+        let l1 = |v: &Vec3| v[0].abs() + v[1].abs() + v[2].abs();
+        let reach = l1(&seg.r1) * s_max + l1(&seg.r2) * s_max * s_max;
+        let near = (self.radius + radius) * (1.0 + 1e-9) + reach;
+        if a0.norm_squared() > near * near {
             return None;
         }
         let v_eps = 1e-10 * seg.r1.norm();
