@@ -11,6 +11,7 @@
 //!
 //! [reference]                       # default: the case's own [collisions]
 //! name = "dem_exact"
+//! # from = ["../out/run_s1", "../out/run_s2"]   # or: finished runs of the case, read
 //!
 //! [[runs]]
 //! name = "dem_probe"
@@ -36,6 +37,12 @@
 //!   relative differences |a - a_ref| / |a_ref| of the dissipated energy (pairs and walls),
 //!   the real pair collisions, and those near and away from the surface (a steady run,
 //!   `trajectories`, has no dissipated energy to compare: its weights are rates);
+//! - a reference given `from` finished run folders (relative to the sweep file) is read,
+//!   not run: each folder must hold a finished run (`summary.json` without `interrupted`
+//!   or `failed`) of the sweep's case (its `case.toml` equal to the case after `set`, but
+//!   for `[output]` and the seed); its seed, wall time and outputs are the folder's (no
+//!   CPU time or peak memory), and its CSV, JSON and TOML files are copied under `runs/`;
+//!   for a reference that takes hours, such as full-scale DEM;
 //! - a reference run is compared with the mean of the other reference runs, and the
 //!   `noise_floor` row is the mean of those errors: what seed-to-seed scatter alone gives
 //!   (slightly above what a run against the mean of all would see: the leave-one-out mean
@@ -64,6 +71,8 @@ struct Entry {
     collisions: Option<Table>,
     vary: Vec<(String, Vec<Value>)>,
     seeds: Vec<u64>,
+    /// Finished run folders to read the reference from (the reference only).
+    from: Vec<PathBuf>,
 }
 
 /// One run to make.
@@ -76,6 +85,8 @@ struct Job {
     collisions: Option<Table>,
     parameters: String,
     seed: u64,
+    /// The finished run folder it is read from, instead of running it.
+    from: Option<PathBuf>,
 }
 
 /// What a run gave.
@@ -139,12 +150,51 @@ fn seeds_of(file: &Path, key: &str, v: Option<&Value>) -> Result<Option<Vec<u64>
 }
 
 fn entry(file: &Path, key: &str, t: &Table, seeds: &[u64]) -> Result<Entry, Error> {
+    let known: &[&str] = if key == "reference" {
+        &["name", "collisions", "vary", "seeds", "from"]
+    } else {
+        &["name", "collisions", "vary", "seeds"]
+    };
     for k in t.keys() {
-        if !["name", "collisions", "vary", "seeds"].contains(&k.as_str()) {
+        if !known.contains(&k.as_str()) {
             return Err(bad(
                 file,
                 &format!("{key}.{k}"),
-                "unknown key; known: name, collisions, vary, seeds",
+                format!("unknown key; known: {}", known.join(", ")),
+            ));
+        }
+    }
+    let dir = file
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let from: Vec<PathBuf> = match t.get("from") {
+        None => Vec::new(),
+        Some(Value::String(s)) => vec![dir.join(s)],
+        Some(Value::Array(a)) if !a.is_empty() && a.iter().all(Value::is_str) => a
+            .iter()
+            .filter_map(Value::as_str)
+            .map(|s| dir.join(s))
+            .collect(),
+        Some(_) => {
+            return Err(bad(
+                file,
+                &format!("{key}.from"),
+                "must be a folder of a finished run, or a non-empty list of them (relative to \
+                 the sweep file)",
+            ));
+        }
+    };
+    if !from.is_empty() {
+        if let Some(k) = ["collisions", "vary", "seeds"]
+            .iter()
+            .find(|k| t.contains_key(**k))
+        {
+            return Err(bad(
+                file,
+                &format!("{key}.{k}"),
+                "a reference read `from` finished runs is the case's own method with the \
+                 runs' seeds: no `collisions`, `vary` or `seeds` beside it",
             ));
         }
     }
@@ -201,11 +251,29 @@ fn entry(file: &Path, key: &str, t: &Table, seeds: &[u64]) -> Result<Entry, Erro
         collisions,
         vary,
         seeds,
+        from,
     })
 }
 
 /// The jobs of an entry: the product of its `vary` lists, times its seeds.
 fn expand(e: &Entry, reference: bool) -> Vec<Job> {
+    if !e.from.is_empty() {
+        // the seeds are the runs' own (read when the folders are checked)
+        return e
+            .from
+            .iter()
+            .enumerate()
+            .map(|(k, d)| Job {
+                reference,
+                key: format!("{}.from[{k}]", e.key),
+                name: e.name.clone(),
+                collisions: None,
+                parameters: String::new(),
+                seed: 0,
+                from: Some(d.clone()),
+            })
+            .collect();
+    }
     let mut combos: Vec<(Table, Vec<String>)> =
         vec![(e.collisions.clone().unwrap_or_default(), Vec::new())];
     for (k, vals) in &e.vary {
@@ -235,6 +303,7 @@ fn expand(e: &Entry, reference: bool) -> Vec<Job> {
                 collisions: e.collisions.as_ref().map(|_| t.clone()),
                 parameters: p.join(" "),
                 seed,
+                from: None,
             });
         }
     }
@@ -394,6 +463,126 @@ fn errors(m: &Measures, r: &Measures) -> [f64; ERRORS] {
 }
 
 /// A CSV field: quoted when it holds a comma or a quote; NaN written empty.
+/// The case table without what may differ between runs of one scene: `[output]` and
+/// `run.seed`.
+fn scene_of(t: &Table) -> Table {
+    let mut t = t.clone();
+    t.remove("output");
+    if let Some(Value::Table(run)) = t.get_mut("run") {
+        run.remove("seed");
+    }
+    t
+}
+
+/// Checks that `dir` holds a finished run of the sweep's case (`base`: after `set`,
+/// resolved as a run folder keeps it; `[output]` and the seed aside) and returns its seed. `file` and `key` name the sweep
+/// entry in errors.
+fn finished_run(
+    file: &Path,
+    key: &str,
+    dir: &Path,
+    base: &Table,
+    case_path: &Path,
+) -> Result<u64, Error> {
+    let shown = dir.display();
+    let summary = dir.join("summary.json");
+    let text = std::fs::read_to_string(&summary).map_err(|e| {
+        bad(
+            file,
+            key,
+            format!(
+                "cannot read {}: {e}; run the reference first (`dusty run {} --out {shown}`)",
+                summary.display(),
+                case_path.display()
+            ),
+        )
+    })?;
+    let s: Json = serde_json::from_str(&text)
+        .map_err(|e| bad(file, key, format!("{} is not JSON: {e}", summary.display())))?;
+    for k in ["interrupted", "failed"] {
+        if s.get(k).is_some() {
+            return Err(bad(
+                file,
+                key,
+                format!(
+                    "the run in {shown} did not finish ({k}): resume it with `dusty run --resume {shown}`"
+                ),
+            ));
+        }
+    }
+    let case_text = std::fs::read_to_string(dir.join("case.toml"))
+        .map_err(|e| bad(file, key, format!("cannot read {shown}/case.toml: {e}")))?;
+    let theirs: Table = case_text.parse().map_err(|e: toml::de::Error| {
+        bad(
+            file,
+            key,
+            format!("{shown}/case.toml is not TOML: {}", e.message()),
+        )
+    })?;
+    let (a, b) = (scene_of(&theirs), scene_of(base));
+    if a != b {
+        let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+        keys.sort();
+        keys.dedup();
+        let differ: Vec<&str> = keys
+            .into_iter()
+            .filter(|k| a.get(*k) != b.get(*k))
+            .map(|k| k.as_str())
+            .collect();
+        return Err(bad(
+            file,
+            key,
+            format!(
+                "{shown} holds a run of another scene: its case.toml differs from {} (with the \
+                 sweep's `set`) in [{}]",
+                case_path.display(),
+                differ.join("], [")
+            ),
+        ));
+    }
+    s.get("seed")
+        .and_then(Json::as_u64)
+        .ok_or_else(|| bad(file, key, format!("{} has no `seed`", summary.display())))
+}
+
+/// The outcome of a finished run in `dir`, read: its measures, wall time, particles and
+/// collisions from its outputs (no CPU time or peak memory: NaN); its CSV, JSON and TOML
+/// files copied into `copy` (the sweep's run folder), for the figures.
+fn read_run(dir: &Path, copy: &Path, base: &Table, job: Job) -> Result<Outcome, Error> {
+    let io = |e: std::io::Error| RunError::new(format!("cannot copy {}: {e}", dir.display()));
+    let text = std::fs::read_to_string(dir.join("summary.json")).map_err(io)?;
+    let s: Json = serde_json::from_str(&text)
+        .map_err(|e| RunError::new(format!("{}/summary.json: {e}", dir.display())))?;
+    std::fs::create_dir_all(copy).map_err(io)?;
+    for e in std::fs::read_dir(dir).map_err(io)? {
+        let p = e.map_err(io)?.path();
+        let small = p
+            .extension()
+            .and_then(|x| x.to_str())
+            .is_some_and(|x| ["csv", "json", "toml"].contains(&x));
+        if small && p.is_file() {
+            std::fs::copy(&p, copy.join(p.file_name().unwrap_or_default())).map_err(io)?;
+        }
+    }
+    let get = |k: &str| s.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
+    let detector = base
+        .get("collisions")
+        .and_then(|c| c.get("type"))
+        .and_then(Value::as_str)
+        .unwrap_or("none")
+        .to_string();
+    Ok(Outcome {
+        job,
+        detector,
+        wall_s: get("wall_time_s"),
+        cpu_s: f64::NAN,
+        peak_mem: f64::NAN,
+        particles: get("particles"),
+        collisions: get("pair_collisions"),
+        m: measures(dir, &s),
+    })
+}
+
 fn field(s: &str) -> String {
     if s.contains(',') || s.contains('"') {
         format!("\"{}\"", s.replace('"', "\"\""))
@@ -505,6 +694,7 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
             collisions: None,
             vary: Vec::new(),
             seeds: seeds.clone(),
+            from: Vec::new(),
         },
     };
     if !reference.vary.is_empty() {
@@ -543,7 +733,34 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
         })
     };
     let mut cases = Vec::new();
-    for (i, job) in jobs.iter().enumerate() {
+    for (i, job) in jobs.iter_mut().enumerate() {
+        if let Some(d) = &job.from {
+            // the run folder keeps the case resolved (every default filled in): compare
+            // with the sweep's case resolved alike
+            let text = toml::to_string(&base)
+                .map_err(|e| RunError::new(format!("cannot write a case: {e}")))?;
+            let opts = RunOptions {
+                out: Some(d.clone()),
+                seed: None,
+            };
+            let prepared =
+                runner::prepare(load(&text, &case_path.display().to_string())?, &opts, true)?;
+            let resolved: Table = prepared
+                .resolved_toml
+                .parse()
+                .map_err(|e: toml::de::Error| RunError::new(format!("the resolved case: {e}")))?;
+            job.seed = finished_run(path, &job.key, d, &resolved, &case_path)?;
+            let opts = RunOptions {
+                out: Some(d.clone()),
+                seed: Some(job.seed),
+            };
+            let run_dir =
+                out_dir
+                    .join("runs")
+                    .join(format!("{i:03}_{}_s{}", slug(&job.name), job.seed));
+            cases.push((String::new(), String::new(), opts, run_dir));
+            continue;
+        }
         let mut t = base.clone();
         if let Some(c) = &job.collisions {
             t.insert("collisions".into(), Value::Table(c.clone()));
@@ -602,6 +819,20 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
         .map_err(|e| RunError::new(format!("cannot create {}: {e}", out_dir.display())))?;
     let mut outcomes = Vec::new();
     for (k, (job, (text, label, opts, run_dir))) in jobs.into_iter().zip(cases).enumerate() {
+        if let Some(d) = &job.from {
+            // read, not run: its small outputs copied into the sweep's folder, for the
+            // figures
+            let o = read_run(d, &run_dir, &base, job.clone())?;
+            eprintln!(
+                "sweep {}/{n}: {} seed {}: read from {}",
+                k + 1,
+                job.name,
+                job.seed,
+                d.display()
+            );
+            outcomes.push(o);
+            continue;
+        }
         let loaded = load(&text, &label)?;
         let detector = loaded
             .case

@@ -244,3 +244,119 @@ fn bad_sweep_files_are_clear_errors() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// A reference read `from` finished runs of the case (one that takes hours, as
+/// full-scale DEM, is run once): the sweep gives the same errors as the sweep that runs
+/// the same reference runs itself, the runs' seeds, and copies their small outputs under
+/// `runs/`; a folder that is missing, of another scene or not finished is an error
+/// naming it and the step to take.
+#[test]
+fn a_reference_read_from_finished_runs_gives_the_errors_of_running_it() {
+    let dir = scratch("sweep_from");
+    let case = write_case(&dir, "box.toml", &BOX.replace("steps = 150", "steps = 60"));
+    for seed in ["1", "2"] {
+        let o = dusty_out(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            dir.join(format!("ref{seed}")).to_str().unwrap(),
+            "--seed",
+            seed,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let runs = "[[runs]]\nname = \"probe\"\ncollisions = { type = \"dem_probe\", factor = 4, model = { type = \"hard_sphere\", restitution = 0.5 } }\nseeds = [1]\n";
+    let ran = write_case(
+        &dir,
+        "ran.toml",
+        &format!("case = \"box.toml\"\nseeds = [1, 2]\n[reference]\nname = \"dem_exact\"\n{runs}"),
+    );
+    let read = write_case(
+        &dir,
+        "read.toml",
+        &format!(
+            "case = \"box.toml\"\n[reference]\nname = \"dem_exact\"\nfrom = [\"ref1\", \"ref2\"]\n{runs}"
+        ),
+    );
+    let a = dusty::sweep::sweep(&ran, Some(&dir.join("out_ran"))).unwrap();
+    let b = dusty::sweep::sweep(&read, Some(&dir.join("out_read"))).unwrap();
+    let (ra, rb) = (rows(&a.csv), rows(&b.csv));
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(&rb) {
+        for k in [
+            "role",
+            "method",
+            "detector",
+            "seed",
+            "particles",
+            "collisions",
+            "collisions_real",
+        ] {
+            assert_eq!(x[k], y[k], "{k}: {x:?} vs {y:?}");
+        }
+        for k in x.keys().filter(|k| k.starts_with("err_")) {
+            assert_eq!(x[k], y[k], "{k}: {x:?} vs {y:?}");
+        }
+    }
+    // the read rows: the folders' wall time, no CPU time or peak memory
+    assert_eq!(rb[0]["role"], "reference");
+    assert!(
+        f(&rb[0], "wall_s") > 0.0
+            && rb[0]["cpu_s"].is_empty()
+            && rb[0]["peak_mem_bytes"].is_empty(),
+        "{:?}",
+        rb[0]
+    );
+    let copied = std::fs::read_dir(dir.join("out_read/runs"))
+        .unwrap()
+        .count();
+    assert_eq!(copied, 3);
+    assert!(
+        dir.join("out_read/runs/000_dem_exact_s1/summary.json")
+            .is_file()
+    );
+    assert!(
+        dir.join("out_read/runs/001_dem_exact_s2/energy.csv")
+            .is_file()
+    );
+
+    let check = |sweep: &str| {
+        let p = write_case(&dir, "bad.toml", sweep);
+        let o = dusty_out(&["check", p.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let err = check("case = \"box.toml\"\n[reference]\nname = \"x\"\nfrom = \"nowhere\"\n");
+    assert!(
+        err.contains("nowhere/summary.json") && err.contains("run the reference first"),
+        "{err}"
+    );
+    assert!(err.contains("(key `reference.from[0]`)"), "{err}");
+    // another scene: the case's steps changed since
+    write_case(&dir, "box2.toml", BOX);
+    let err = check("case = \"box2.toml\"\n[reference]\nname = \"x\"\nfrom = [\"ref1\"]\n");
+    assert!(
+        err.contains("holds a run of another scene") && err.contains("in [run]"),
+        "{err}"
+    );
+    let err =
+        check("case = \"box.toml\"\n[reference]\nname = \"x\"\nfrom = [\"ref1\"]\nseeds = [3]\n");
+    assert!(
+        err.contains("no `collisions`, `vary` or `seeds` beside it"),
+        "{err}"
+    );
+    let err = check(&format!("case = \"box.toml\"\n{runs}from = [\"ref1\"]\n"));
+    assert!(
+        err.contains("(key `runs[0].from`); known: name, collisions, vary, seeds"),
+        "{err}"
+    );
+    // an unfinished run
+    let s = dir.join("ref2/summary.json");
+    let text = std::fs::read_to_string(&s).unwrap();
+    std::fs::write(&s, text.replacen('{', "{\"interrupted\": true, ", 1)).unwrap();
+    let err = check("case = \"box.toml\"\n[reference]\nname = \"x\"\nfrom = [\"ref2\"]\n");
+    assert!(
+        err.contains("did not finish (interrupted)") && err.contains("--resume"),
+        "{err}"
+    );
+}
