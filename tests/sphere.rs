@@ -430,7 +430,10 @@ fn a_sampling_window_in_the_transient_is_a_warning_with_the_step_to_take() {
     let err = String::from_utf8_lossy(&o.stderr);
     let want = "warning: surface: the second half of the sampling window (15 us to 30 us) differs from the first (0 us to 15 us) beyond its noise";
     assert!(err.contains(want), "{err}");
-    assert!(err.contains("all impacts +"), "{err}");
+    assert!(
+        err.contains("impacts at ") && !err.contains("inf %"),
+        "{err}"
+    );
     assert!(
         err.contains("sample later, from start = \"15 us\"") && err.contains("[run] steps = 450"),
         "{err}"

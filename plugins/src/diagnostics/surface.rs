@@ -118,8 +118,8 @@ impl DiagnosticConfig for SurfaceConfig {
                 near_count: [0, 0],
                 near_real: [0.0, 0.0],
                 hit: Vec::new(),
-                halves: [vec![0; self.bands as usize], vec![0; self.bands as usize]],
-                near_halves: [[0; 2]; 2],
+                blocks: vec![vec![0; self.bands as usize]; BLOCKS],
+                near_blocks: vec![[0; 2]; BLOCKS],
             },
             hit: HashSet::new(),
             end: ctx.scene.dt * ctx.scene.steps as f64,
@@ -159,10 +159,10 @@ struct SurfaceSums {
     near_count: [u64; 2],
     near_real: [f64; 2],
     hit: Vec<u64>,
-    /// Impacts per band in the first and second halves of the window.
-    halves: [Vec<u64>; 2],
-    /// Pair collisions near the surface and away from it in each half.
-    near_halves: [[u64; 2]; 2],
+    /// Impacts per band in each of the [`BLOCKS`] equal parts of the window.
+    blocks: Vec<Vec<u64>>,
+    /// Pair collisions near the surface and away from it in each part.
+    near_blocks: Vec<[u64; 2]>,
 }
 
 /// Per-band sums over one class of impacts: count, real impacts, weighted normal speed
@@ -217,9 +217,13 @@ pub struct Surface {
     finished: bool,
 }
 
-/// The standard errors by which two Poisson counts' rates differ, beyond which the halves
-/// of the sampling window are reported as different.
+/// The standard errors by which the rates of the two halves of the sampling window
+/// differ, beyond which they are reported as different.
 pub const HALVES_Z: f64 = 4.0;
+
+/// The equal parts of the sampling window counted apart (half of them a half), whose
+/// scatter measures the noise of correlated counts.
+pub const BLOCKS: usize = 16;
 
 impl Surface {
     /// The midpoint of the sampling window (s).
@@ -231,9 +235,12 @@ impl Surface {
     /// that reached their end): the impacts of each band with at least 20 in the window,
     /// all impacts, and the pair collisions near and away from the surface, as rates
     /// c / T of each half. Rates a = c_a / T_a and b = c_b / T_b differ by
-    /// z = (b - a) / sqrt(c_a / T_a^2 + c_b / T_b^2) standard errors (Poisson counts); a
-    /// warning names the (at most three) largest |z| above [`HALVES_Z`] and the step to
-    /// take. None if the halves agree.
+    /// z = (b - a) / sqrt(V_a / T_a^2 + V_b / T_b^2) standard errors, where the variance
+    /// V of a half's count is the larger of the Poisson one (c) and the one its
+    /// [`BLOCKS`] / 2 parts show, (B/2) s^2 with s^2 their sample variance (pair
+    /// collisions come in chains, and repeat impacts with their particle, so that their
+    /// counts scatter more than Poisson ones). A warning names the (at most three)
+    /// largest |z| above [`HALVES_Z`] and the step to take. None if the halves agree.
     pub fn halves_warning(&self) -> Option<String> {
         if self.steady || !self.finished {
             return None;
@@ -243,38 +250,52 @@ impl Surface {
         if ta <= 0.0 || tb <= 0.0 {
             return None;
         }
-        let h = &self.sums.halves;
-        let nb = h[0].len();
+        let nb = self.sums.count.len();
         let deg = self.max.to_degrees();
+        let half = BLOCKS / 2;
         let mut found: Vec<(f64, f64, String)> = Vec::new();
-        let mut test = |a: u64, b: u64, what: String| {
-            if a + b < 20 {
+        // a half's count and its variance, from the counts of its parts
+        let stats = |parts: &[u64]| -> (f64, f64) {
+            let c: f64 = parts.iter().map(|&x| x as f64).sum();
+            let m = c / parts.len() as f64;
+            let s2 = parts.iter().map(|&x| (x as f64 - m).powi(2)).sum::<f64>()
+                / (parts.len() - 1) as f64;
+            (c, c.max(parts.len() as f64 * s2))
+        };
+        let mut test = |parts: Vec<u64>, what: String| {
+            let (a, va) = stats(&parts[..half]);
+            let (b, vb) = stats(&parts[half..]);
+            if a + b < 20.0 {
                 return;
             }
-            let (ra, rb) = (a as f64 / ta, b as f64 / tb);
-            let var = a as f64 / (ta * ta) + b as f64 / (tb * tb);
-            let z = (rb - ra) / var.sqrt();
+            let (ra, rb) = (a / ta, b / tb);
+            let z = (rb - ra) / (va / (ta * ta) + vb / (tb * tb)).sqrt();
             if z.abs() > HALVES_Z {
                 found.push((z, rb / ra - 1.0, what));
             }
         };
-        for (b, (&a, &c)) in h[0].iter().zip(&h[1]).enumerate() {
+        let blocks = &self.sums.blocks;
+        for b in 0..nb {
             let lo = deg * b as f64 / nb as f64;
             let hi = deg * (b + 1) as f64 / nb as f64;
-            test(a, c, format!("impacts at {lo:.3}-{hi:.3} deg"));
+            test(
+                blocks.iter().map(|x| x[b]).collect(),
+                format!("impacts at {lo:.3}-{hi:.3} deg"),
+            );
         }
         test(
-            h[0].iter().sum(),
-            h[1].iter().sum(),
+            blocks.iter().map(|x| x.iter().sum()).collect(),
             "all impacts".to_string(),
         );
-        let n = &self.sums.near_halves;
+        let near = &self.sums.near_blocks;
         test(
-            n[0][0],
-            n[1][0],
+            near.iter().map(|x| x[0]).collect(),
             "pair collisions near the surface".to_string(),
         );
-        test(n[0][1], n[1][1], "pair collisions away from it".to_string());
+        test(
+            near.iter().map(|x| x[1]).collect(),
+            "pair collisions away from it".to_string(),
+        );
         if found.is_empty() {
             return None;
         }
@@ -283,7 +304,13 @@ impl Surface {
         let what: Vec<String> = found
             .iter()
             .take(3)
-            .map(|(z, rel, what)| format!("{what} {:+.1} % ({z:+.1} standard errors)", 100.0 * rel))
+            .map(|(z, rel, what)| {
+                if rel.is_finite() {
+                    format!("{what} {:+.1} % ({z:+.1} standard errors)", 100.0 * rel)
+                } else {
+                    format!("{what} from none ({z:+.1} standard errors)")
+                }
+            })
             .collect();
         let steps = self.steps + ((mid - self.start) / self.dt).ceil() as u64;
         Some(format!(
@@ -335,14 +362,20 @@ impl Diagnostic for Surface {
             ("repeat.weight", sums.repeat.weight.len()),
             ("repeat.vn", sums.repeat.vn.len()),
             ("repeat.energy", sums.repeat.energy.len()),
-            ("halves[0]", sums.halves[0].len()),
-            ("halves[1]", sums.halves[1].len()),
         ] {
             if len != n {
                 return Err(format!(
                     "bad surface state: {name} has {len} bands, the case {n}"
                 ));
             }
+        }
+        if sums.blocks.len() != BLOCKS
+            || sums.near_blocks.len() != BLOCKS
+            || sums.blocks.iter().any(|b| b.len() != n)
+        {
+            return Err(format!(
+                "bad surface state: the window's parts are not {BLOCKS} of {n} bands"
+            ));
         }
         self.hit = sums.hit.iter().copied().collect();
         self.sums = sums;
@@ -388,7 +421,10 @@ impl Diagnostic for Surface {
             return;
         }
         self.finished = frame.step >= self.steps;
-        let mid = self.mid();
+        let part = |t: f64| -> usize {
+            let f = (t - self.start) / (self.end - self.start);
+            ((f * BLOCKS as f64) as usize).min(BLOCKS - 1)
+        };
         let t1 = frame.time;
         let t0 = t1 - frame.dt;
         self.sums.sampled += (t1 - t0.max(self.start)).max(0.0);
@@ -405,7 +441,9 @@ impl Diagnostic for Surface {
             let b = ((th / self.max * nb as f64) as usize).min(nb - 1);
             let energy = e.weight * 0.5 * e.mass * e.speed * e.speed;
             self.sums.count[b] += 1;
-            self.sums.halves[usize::from(e.time >= mid)][b] += 1;
+            if !self.steady {
+                self.sums.blocks[part(e.time)][b] += 1;
+            }
             self.sums.weight[b] += e.weight;
             self.sums.vn[b] += e.weight * e.normal_speed;
             self.sums.energy[b] += energy;
@@ -430,7 +468,7 @@ impl Diagnostic for Surface {
             }
             let k = usize::from(ob.signed_distance(&e.position) > limit);
             self.sums.near_count[k] += 1;
-            self.sums.near_halves[usize::from(e.time >= mid)][k] += 1;
+            self.sums.near_blocks[part(e.time)][k] += 1;
             self.sums.near_real[k] += frame.particles.weight;
         }
     }
@@ -593,8 +631,8 @@ mod tests {
             near_count: [0, 0],
             near_real: [0.0, 0.0],
             hit: Vec::new(),
-            halves: [vec![0; 2], vec![0; 2]],
-            near_halves: [[0; 2]; 2],
+            blocks: vec![vec![0; 2]; BLOCKS],
+            near_blocks: vec![[0; 2]; BLOCKS],
         };
         Surface {
             max: std::f64::consts::FRAC_PI_2,
@@ -697,22 +735,36 @@ mod tests {
     }
 
     #[test]
-    fn the_halves_of_the_window_are_compared_against_their_poisson_noise() {
-        // window [0, 4]: halves [0, 2) and [2, 4]; 400 impacts in band 0 in each half
-        // (steady), then a second half with 500 (z = 100 / sqrt(900) / 1 = 3.3: within
-        // the noise), then 600 (z = 200 / sqrt(1000) = 6.3: reported)
-        for (second, warned) in [(400u64, false), (500, false), (600, true)] {
+    fn the_halves_of_the_window_are_compared_against_their_noise() {
+        // window [0, 4]: halves [0, 2) and [2, 4]; 400 impacts in band 0 in the first
+        // half, spread over its parts; then 400 in the second (steady), 500 (z = 100 /
+        // sqrt(900) = 3.3: within the noise), 600 (z = 200 / sqrt(1000) = 6.3: reported),
+        // and 600 all in one part of the second half (their parts scatter: within it)
+        let spread = |n: u64, t0: f64, id0: u64| -> Vec<WallEvent> {
+            (0..n)
+                .map(|k| hit(id0 + k, t0 + 2.0 * (k as f64 + 0.5) / n as f64, 0, 10.0))
+                .collect()
+        };
+        for (second, bunched, warned) in [
+            (400u64, false, false),
+            (500, false, false),
+            (600, false, true),
+            (600, true, false),
+        ] {
             let mut s = surface(0.0);
             record(&mut s, 0, vec![]);
-            let a: Vec<WallEvent> = (0..400).map(|k| hit(k, 1.0, 0, 10.0)).collect();
-            record(&mut s, 2, a);
-            let b: Vec<WallEvent> = (0..second).map(|k| hit(1000 + k, 3.0, 0, 10.0)).collect();
+            record(&mut s, 2, spread(400, 0.0, 0));
+            let b = if bunched {
+                (0..second).map(|k| hit(1000 + k, 3.1, 0, 10.0)).collect()
+            } else {
+                spread(second, 2.0, 1000)
+            };
             record(&mut s, 3, b);
             // not before the run's end
             assert_eq!(s.halves_warning(), None);
             record(&mut s, 4, vec![]);
             let w = s.halves_warning();
-            assert_eq!(w.is_some(), warned, "{second}: {w:?}");
+            assert_eq!(w.is_some(), warned, "{second} {bunched}: {w:?}");
             if let Some(w) = w {
                 assert!(w.contains("impacts at 0.000-45.000 deg +50.0 %"), "{w}");
                 assert!(w.contains("all impacts +50.0 %"), "{w}");
