@@ -37,6 +37,23 @@ pub struct ParticleState {
     pub species: u16,
 }
 
+/// Removes the entries at the increasing indices `gone` (no repeats) of `v`, keeping the
+/// order of the others (an empty `v` stays empty): for arrays kept beside the store.
+pub fn remove_sorted<T: Copy>(v: &mut Vec<T>, gone: &[u32]) {
+    if v.is_empty() || gone.is_empty() {
+        return;
+    }
+    let mut w = gone[0] as usize;
+    for (k, &g) in gone.iter().enumerate() {
+        let end = gone.get(k + 1).map_or(v.len(), |&x| x as usize);
+        for r in g as usize + 1..end {
+            v[w] = v[r];
+            w += 1;
+        }
+    }
+    v.truncate(w);
+}
+
 /// Structure-of-arrays particle storage. See the module docs for the fields.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Particles {
@@ -260,26 +277,12 @@ impl Particles {
         if gone.is_empty() {
             return;
         }
-        fn compact<T: Copy>(v: &mut Vec<T>, gone: &[u32]) {
-            if v.is_empty() {
-                return;
-            }
-            let mut w = gone[0] as usize;
-            for (k, &g) in gone.iter().enumerate() {
-                let end = gone.get(k + 1).map_or(v.len(), |&x| x as usize);
-                for r in g as usize + 1..end {
-                    v[w] = v[r];
-                    w += 1;
-                }
-            }
-            v.truncate(w);
-        }
-        compact(&mut self.pos, gone);
-        compact(&mut self.vel, gone);
-        compact(&mut self.omega, gone);
-        compact(&mut self.temp, gone);
-        compact(&mut self.species, gone);
-        on_ids!(&mut self.id, v => compact(v, gone));
+        remove_sorted(&mut self.pos, gone);
+        remove_sorted(&mut self.vel, gone);
+        remove_sorted(&mut self.omega, gone);
+        remove_sorted(&mut self.temp, gone);
+        remove_sorted(&mut self.species, gone);
+        on_ids!(&mut self.id, v => remove_sorted(v, gone));
     }
 
     /// Reorders the store in place as [`Particles::permute`] does, moving every field of a

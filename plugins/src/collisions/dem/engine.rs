@@ -67,7 +67,7 @@ use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
 use dusty_core::particles::{
     BatchMut, ParticleState, Particles, RingReads, local_window, permute_ring_bytes,
-    permute_ring_with,
+    permute_ring_with, remove_sorted,
 };
 use dusty_core::plugin::{Boundary, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
 use dusty_core::walls;
@@ -1758,22 +1758,6 @@ fn rotate_segment(seg: &Segment, r: (f64, f64)) -> Segment {
         r1: rotate_x(seg.r1, r),
         r2: rotate_x(seg.r2, r),
     }
-}
-
-/// Removes the entries at the increasing indices `gone` of `v`, keeping the others' order.
-fn remove_sorted<T: Copy>(v: &mut Vec<T>, gone: &[u32]) {
-    if v.is_empty() || gone.is_empty() {
-        return;
-    }
-    let mut w = gone[0] as usize;
-    for (k, &g) in gone.iter().enumerate() {
-        let end = gone.get(k + 1).map_or(v.len(), |&x| x as usize);
-        for r in g as usize + 1..end {
-            v[w] = v[r];
-            w += 1;
-        }
-    }
-    v.truncate(w);
 }
 
 /// Rotated images in a domain periodic under rotation about x (a `sector` of opening
