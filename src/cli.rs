@@ -71,6 +71,11 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Keep the runs that already finished in the sweep's folder with the same resolved
+        /// case (a sweep stopped part way or given new entries goes on); without it every
+        /// run is made again.
+        #[arg(long)]
+        resume: bool,
     },
     /// Draw the figures (PNG and SVG) of a run or sweep folder from its CSVs.
     Plot {
@@ -112,7 +117,8 @@ pub fn main() -> ExitCode {
             sweep,
             out,
             threads,
-        } => sweep_cmd(sweep, out, threads),
+            resume,
+        } => sweep_cmd(sweep, out, threads, resume),
         Command::Plot { dir } => match dusty::plot::plot(&dir) {
             Ok(files) => {
                 println!(
@@ -217,9 +223,10 @@ fn sweep_cmd(
     file: PathBuf,
     out: Option<PathBuf>,
     threads: Option<usize>,
+    resume: bool,
 ) -> Result<(), dusty::error::Error> {
     pool(threads)?.install(|| {
-        let r = dusty::sweep::sweep(&file, out.as_deref())?;
+        let r = dusty::sweep::sweep(&file, out.as_deref(), resume)?;
         println!(
             "{}: {} runs; {}",
             file.display(),

@@ -617,15 +617,55 @@ pub struct SweepReport {
 }
 
 /// Runs the sweep in `path`, into `out` (default `out/sweep_<file stem>`), printing one
-/// line per run; `progress` gets (run, runs) after each.
-pub fn sweep(path: &Path, out: Option<&Path>) -> Result<SweepReport, Error> {
-    sweep_or_check(path, out, false)
+/// line per run. With `resume`, a run whose folder already holds a finished run of the
+/// same resolved case (its `case.toml` equal, byte for byte, to this run's), with the cost
+/// the sweep recorded beside it (`sweep_run.json`), is kept instead of run again: a sweep
+/// stopped part way, or extended by new entries, goes on where it was.
+pub fn sweep(path: &Path, out: Option<&Path>, resume: bool) -> Result<SweepReport, Error> {
+    sweep_or_check(path, out, Mode::Run { resume })
+}
+
+/// What [`sweep_or_check`] does.
+#[derive(Clone, Copy, Debug)]
+enum Mode {
+    /// Resolve and check every run, run none.
+    Check,
+    /// Run the sweep; keep finished runs of the same case with `resume`.
+    Run { resume: bool },
+}
+
+/// The file beside each run's outputs in which the sweep keeps what it measured of the run.
+const COST_FILE: &str = "sweep_run.json";
+
+/// The outcome of a run the sweep made earlier in `dir`, when that folder holds a finished
+/// run of exactly `case_toml` and its cost file; `None` otherwise (the run is made again).
+fn kept_run(dir: &Path, case_toml: &str, job: &Job, detector: &str) -> Option<Outcome> {
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).ok();
+    if read("case.toml")? != case_toml {
+        return None;
+    }
+    let s: Json = serde_json::from_str(&read("summary.json")?).ok()?;
+    if s.get("interrupted").is_some() || s.get("failed").is_some() {
+        return None;
+    }
+    let cost: Json = serde_json::from_str(&read(COST_FILE)?).ok()?;
+    let f = |v: &Json, k: &str| v.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
+    Some(Outcome {
+        job: job.clone(),
+        detector: detector.to_string(),
+        wall_s: f(&cost, "wall_s"),
+        cpu_s: f(&cost, "cpu_s"),
+        peak_mem: f(&cost, "peak_mem_bytes"),
+        particles: f(&s, "particles"),
+        collisions: f(&s, "pair_collisions"),
+        m: measures(dir, &s),
+    })
 }
 
 /// Reads a sweep file and checks every run of it without running any (what `dusty check`
 /// does with a sweep file); the number of runs.
 pub fn check(path: &Path) -> Result<usize, Error> {
-    Ok(sweep_or_check(path, None, true)?.runs)
+    Ok(sweep_or_check(path, None, Mode::Check)?.runs)
 }
 
 /// Whether a TOML file is a sweep file: it has a top-level `case` key.
@@ -636,7 +676,7 @@ pub fn is_sweep_file(path: &Path) -> bool {
         .is_some_and(|t| t.contains_key("case") && !t.contains_key("run"))
 }
 
-fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<SweepReport, Error> {
+fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {
     dusty::init();
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(path, "", format!("cannot read the sweep file: {e}")))?;
@@ -758,7 +798,7 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
                 out_dir
                     .join("runs")
                     .join(format!("{i:03}_{}_s{}", slug(&job.name), job.seed));
-            cases.push((String::new(), String::new(), opts, run_dir));
+            cases.push((String::new(), String::new(), String::new(), opts, run_dir));
             continue;
         }
         let mut t = base.clone();
@@ -803,22 +843,26 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
             out: Some(run_dir.clone()),
             seed: Some(job.seed),
         };
-        runner::prepare(load(&text, &label).map_err(relabel)?, &opts, true).map_err(relabel)?;
-        cases.push((text, label, opts, run_dir));
+        let resolved = runner::prepare(load(&text, &label).map_err(relabel)?, &opts, true)
+            .map_err(relabel)?
+            .resolved_toml;
+        cases.push((text, label, resolved, opts, run_dir));
     }
 
     let n = jobs.len();
-    if check_only {
+    let Mode::Run { resume } = mode else {
         return Ok(SweepReport {
             out_dir,
             runs: n,
             csv: String::new(),
         });
-    }
+    };
     std::fs::create_dir_all(out_dir.join("runs"))
         .map_err(|e| RunError::new(format!("cannot create {}: {e}", out_dir.display())))?;
     let mut outcomes = Vec::new();
-    for (k, (job, (text, label, opts, run_dir))) in jobs.into_iter().zip(cases).enumerate() {
+    for (k, (job, (text, label, resolved, opts, run_dir))) in
+        jobs.into_iter().zip(cases).enumerate()
+    {
         if let Some(d) = &job.from {
             // read, not run: its small outputs copied into the sweep's folder, for the
             // figures
@@ -839,6 +883,20 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
             .collisions
             .as_ref()
             .map_or("none".to_string(), |c| c.typetag_name().to_string());
+        if resume {
+            if let Some(o) = kept_run(&run_dir, &resolved, &job, &detector) {
+                eprintln!(
+                    "sweep {}/{n}: {} {} seed {}: kept (finished in {})",
+                    k + 1,
+                    job.name,
+                    job.parameters,
+                    job.seed,
+                    run_dir.display()
+                );
+                outcomes.push(o);
+                continue;
+            }
+        }
         let prepared = runner::prepare(loaded, &opts, false)?;
         let peak_ok = reset_peak_memory();
         let cpu0 = cpu_seconds();
@@ -855,6 +913,17 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, check_only: bool) -> Result<S
         }
         let cpu_s = cpu_seconds() - cpu0;
         let peak_mem = if peak_ok { peak_memory() } else { f64::NAN };
+        let cost = serde_json::json!({
+            "wall_s": wall_s,
+            "cpu_s": if cpu_s.is_finite() { Json::from(cpu_s) } else { Json::Null },
+            "peak_mem_bytes": if peak_mem.is_finite() { Json::from(peak_mem) } else { Json::Null },
+        });
+        std::fs::write(run_dir.join(COST_FILE), format!("{cost:#}\n")).map_err(|e| {
+            RunError::new(format!(
+                "cannot write {}: {e}",
+                run_dir.join(COST_FILE).display()
+            ))
+        })?;
         let s = &report.summary;
         let m = measures(&run_dir, s);
         let collisions = s

@@ -45,6 +45,18 @@ fn good_inputs_and_every_case_pass_check() {
     assert!(files.len() >= 6, "{files:?}");
     for f in files {
         let out = dusty_out(&["check", &f]);
+        // a sweep whose reference is read `from` finished runs (hours of full-scale DEM)
+        // checks when they are there, and says which run to make when they are not
+        let text = std::fs::read_to_string(root(&f)).unwrap();
+        if text.contains("\nfrom = ") && !out.status.success() {
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                err.contains("run the reference first (`dusty run")
+                    && err.contains("reference.from["),
+                "{f}: {err}"
+            );
+            continue;
+        }
         assert!(
             out.status.success(),
             "{f}: {}",

@@ -80,7 +80,7 @@ fn a_box_sweep_has_every_column_and_errors_measured_against_the_noise_floor() {
     write_case(&dir, "box.toml", BOX);
     let path = write_case(&dir, "sweep.toml", SWEEP);
     let out = dir.join("out");
-    let r = dusty::sweep::sweep(&path, Some(&out)).unwrap();
+    let r = dusty::sweep::sweep(&path, Some(&out), false).unwrap();
     assert_eq!(r.runs, 3 + 2 + 2 + 2 + 1);
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(csv, r.csv);
@@ -278,8 +278,8 @@ fn a_reference_read_from_finished_runs_gives_the_errors_of_running_it() {
             "case = \"box.toml\"\n[reference]\nname = \"dem_exact\"\nfrom = [\"ref1\", \"ref2\"]\n{runs}"
         ),
     );
-    let a = dusty::sweep::sweep(&ran, Some(&dir.join("out_ran"))).unwrap();
-    let b = dusty::sweep::sweep(&read, Some(&dir.join("out_read"))).unwrap();
+    let a = dusty::sweep::sweep(&ran, Some(&dir.join("out_ran")), false).unwrap();
+    let b = dusty::sweep::sweep(&read, Some(&dir.join("out_read")), false).unwrap();
     let (ra, rb) = (rows(&a.csv), rows(&b.csv));
     assert_eq!(ra.len(), rb.len());
     for (x, y) in ra.iter().zip(&rb) {
@@ -359,4 +359,75 @@ fn a_reference_read_from_finished_runs_gives_the_errors_of_running_it() {
         err.contains("did not finish (interrupted)") && err.contains("--resume"),
         "{err}"
     );
+}
+
+/// `resume`: a sweep made again keeps the runs that finished with the same resolved case
+/// (their rows, wall times included, are the first sweep's, and their folders are not
+/// cleared), makes a new entry's runs and those whose case changed; without `resume`
+/// every run is made again.
+#[test]
+fn a_resumed_sweep_keeps_its_finished_runs_and_makes_the_new_and_the_changed_ones() {
+    let dir = scratch("sweep_resume");
+    write_case(&dir, "box.toml", &BOX.replace("steps = 150", "steps = 40"));
+    let probe = |factor: u32, name: &str| {
+        format!(
+            "[[runs]]\nname = \"{name}\"\ncollisions = {{ type = \"dem_probe\", factor = {factor}, model = {{ type = \"hard_sphere\", restitution = 0.5 }} }}\n"
+        )
+    };
+    let head = "case = \"box.toml\"\nseeds = [1]\n[reference]\nname = \"dem_exact\"\n";
+    let path = dir.join("s.toml");
+    let out = dir.join("out");
+    let sweep = |text: &str, resume: bool| {
+        std::fs::write(&path, text).unwrap();
+        let r = dusty::sweep::sweep(&path, Some(&out), resume).unwrap();
+        rows(&r.csv)
+    };
+    let runs = out.join("runs");
+    let mark = || {
+        for e in std::fs::read_dir(&runs).unwrap() {
+            std::fs::write(e.unwrap().path().join("marker"), "kept").unwrap();
+        }
+    };
+    let marked = |run: &str| runs.join(run).join("marker").exists();
+    let a = sweep(&format!("{head}{}", probe(4, "probe")), false);
+    assert_eq!(a.len(), 2 + 1);
+    mark();
+    // a new entry: the two runs kept, bit for bit, the new one made
+    let b = sweep(
+        &format!("{head}{}{}", probe(4, "probe"), probe(8, "coarse")),
+        true,
+    );
+    assert_eq!(b.len(), 3 + 1);
+    for (x, y) in a[..2].iter().zip(&b[..2]) {
+        assert_eq!(x, y);
+    }
+    assert!(marked("000_dem_exact_s1") && marked("001_probe_s1"));
+    assert!(!marked("002_coarse_s1") && runs.join("002_coarse_s1/summary.json").exists());
+    assert!(f(&b[2], "particles") > 0.0 && f(&b[2], "wall_s") > 0.0);
+    // a changed entry is made again, the rest kept
+    mark();
+    let c = sweep(
+        &format!("{head}{}{}", probe(5, "probe"), probe(8, "coarse")),
+        true,
+    );
+    assert!(marked("000_dem_exact_s1") && marked("002_coarse_s1"));
+    assert!(!marked("001_probe_s1"));
+    assert_eq!(c[0], b[0]);
+    assert_eq!(c[2], b[2]);
+    assert_ne!(c[1]["collisions"], b[1]["collisions"]);
+    // an unfinished run is made again
+    let summary = runs.join("002_coarse_s1/summary.json");
+    let text = std::fs::read_to_string(&summary).unwrap();
+    std::fs::write(&summary, text.replacen('{', "{\"interrupted\": true, ", 1)).unwrap();
+    sweep(
+        &format!("{head}{}{}", probe(5, "probe"), probe(8, "coarse")),
+        true,
+    );
+    assert!(marked("000_dem_exact_s1") && !marked("002_coarse_s1"));
+    // without resume, every run is made again
+    sweep(
+        &format!("{head}{}{}", probe(5, "probe"), probe(8, "coarse")),
+        false,
+    );
+    assert!(!marked("000_dem_exact_s1") && !marked("001_probe_s1"));
 }
