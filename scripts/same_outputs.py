@@ -5,8 +5,8 @@ byte: the check that a change of structure changed no result.
     scripts/same_outputs.py BEFORE AFTER [--steps N] [--threads T] [--only NAME ...]
 
 BEFORE and AFTER are dusty executables (copy the binary of the commit before the change
-somewhere first, e.g. `cp target/release/dusty /tmp/dusty_before`). Each case of cases/
-(sweeps aside) runs shortened to N steps (default 300; 0: as it is), its sampling windows
+somewhere first, e.g. `cp target/release/dusty /tmp/dusty_before`). Each case of cases/ and
+cases/stress/ (sweeps aside) runs shortened to N steps (default 300; 0: as it is), its sampling windows
 moved to start after a tenth of the run, once with each binary and T threads (default 2),
 into a scratch folder. Every output file must be equal byte for byte, but for the fields of
 summary.json that measure the machine (wall time). Exit status 1 when any differs, with the
@@ -81,6 +81,10 @@ def main():
         f
         for f in os.listdir(os.path.join(ROOT, "cases"))
         if f.endswith(".toml") and not f.startswith("sweep")
+    ) + sorted(
+        "stress/" + f
+        for f in os.listdir(os.path.join(ROOT, "cases", "stress"))
+        if f.endswith(".toml")
     )
     if a.only:
         cases = [c for c in cases if any(o in c for o in a.only)]
@@ -89,13 +93,14 @@ def main():
     for c in cases:
         text = open(os.path.join(ROOT, "cases", c)).read()
         # the shortened case beside the originals (paths in it are relative to cases/)
-        tmp = os.path.join(ROOT, "cases", f".same_{c}")
+        folder, name = os.path.split(c)
+        tmp = os.path.join(ROOT, "cases", folder, f".same_{name}")
         with open(tmp, "w") as f:
             f.write(shortened(text, a.steps))
         outs = []
         try:
             # both into the same folder (its path is in case.toml), the first moved aside
-            out = os.path.join(scratch, c[:-5])
+            out = os.path.join(scratch, c[:-5].replace("/", "_"))
             for k, binary in enumerate([a.before, a.after]):
                 rc, err = run(os.path.abspath(binary), tmp, out, a.threads)
                 kept = f"{out}.{k}"

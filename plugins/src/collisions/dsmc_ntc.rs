@@ -13,11 +13,11 @@ use dusty_core::registry::Plugin;
 use dusty_core::units::{Length, Ratio};
 use serde::{Deserialize, Serialize};
 
-fn one() -> Ratio {
+fn default_factor() -> Ratio {
     Ratio::new(1.0)
 }
 
-fn eight() -> u32 {
+fn default_sort_every() -> u32 {
     8
 }
 
@@ -51,18 +51,18 @@ pub struct DsmcNtcConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cells: Option<[u32; 3]>,
     /// F >= 1.
-    #[serde(default = "one")]
+    #[serde(default = "default_factor")]
     pub factor: Ratio,
     /// What to do with the fractional attempt count.
     #[serde(default)]
     pub remainder: Remainder,
     /// Steps between reorderings of the store by cell, at most (sooner where the
     /// reordering would take more than `reorder_memory`); 0 never reorders.
-    #[serde(default = "eight")]
+    #[serde(default = "default_sort_every")]
     pub sort_every: u32,
     /// The most working memory of a reordering of the store (bytes a particle, >= 0;
     /// default 5, which keeps a one-species store at 64 bytes a particle at its peak).
-    #[serde(default = "five")]
+    #[serde(default = "default_reorder_memory")]
     pub reorder_memory: f64,
     /// The most collision attempts a cell may draw in one step, per particle in it
     /// (> 0; default 1000): more means a step far too long for the collision rate, and
@@ -75,7 +75,7 @@ fn max_attempts() -> Ratio {
     Ratio::new(crate::collisions::dsmc::MAX_ATTEMPTS)
 }
 
-fn five() -> f64 {
+fn default_reorder_memory() -> f64 {
     crate::collisions::dsmc::REORDER_BYTES
 }
 

@@ -8,7 +8,7 @@ use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, StepCtx, St
 use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
-fn one() -> Ratio {
+fn default_factor() -> Ratio {
     Ratio::new(1.0)
 }
 
@@ -23,7 +23,7 @@ fn one() -> Ratio {
 #[serde(deny_unknown_fields)]
 pub struct NoCollisionsConfig {
     /// Real particles per computational particle, F >= 1.
-    #[serde(default = "one")]
+    #[serde(default = "default_factor")]
     pub factor: Ratio,
 }
 

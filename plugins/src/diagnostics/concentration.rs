@@ -30,7 +30,7 @@ use dusty_core::units::{Length, Time};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-fn zero() -> Time {
+fn default_start() -> Time {
     Time::new(0.0)
 }
 
@@ -65,7 +65,7 @@ pub struct ConcentrationConfig {
     /// Cells along each axis: `[nx, ny, nz]`, or `[nx, nr]` when axisymmetric.
     pub cells: Vec<u32>,
     /// Start of sampling (s).
-    #[serde(default = "zero")]
+    #[serde(default = "default_start")]
     pub start: Time,
     /// 3-D: lower corner of the grid (m); default the domain's.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -48,7 +48,7 @@ fn bands() -> u32 {
 fn ninety() -> Angle {
     Angle::new(std::f64::consts::FRAC_PI_2)
 }
-fn zero() -> Time {
+fn default_start() -> Time {
     Time::new(0.0)
 }
 fn near() -> Ratio {
@@ -75,7 +75,7 @@ pub struct SurfaceConfig {
     #[serde(default = "ninety")]
     pub max_angle: Angle,
     /// Start of sampling (s).
-    #[serde(default = "zero")]
+    #[serde(default = "default_start")]
     pub start: Time,
     /// Distance from the surface, in reference lengths, below which a pair collision is
     /// "near the surface".

@@ -192,15 +192,7 @@ impl GasFieldConfig for EulerHllConfig {
                 ),
             ));
         }
-        let (t, p) = air::isa(self.altitude.si()).ok_or_else(|| {
-            ctx.error(
-                "altitude",
-                format!(
-                    "must lie in the standard atmosphere, -610 m to {} m",
-                    air::ISA_TOP
-                ),
-            )
-        })?;
+        let (t, p) = super::isa(ctx, self.altitude)?;
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         // the body: a sphere of `radius`, or the obstacle; its front and largest radius
         let obstacle = ctx.scene.obstacle.as_ref();

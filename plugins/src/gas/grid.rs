@@ -21,22 +21,13 @@
 //! in 3-D, (x_min, r_max) when axisymmetric.
 
 use super::grid_io::{Geometry, GridData, read_grid};
+use super::{default_gamma, default_gas_constant, default_prandtl};
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::plugin::{GasField, GasFieldConfig, GasState};
 use dusty_core::units::{Length, Ratio, SpecificHeat, Viscosity};
 use serde::{Deserialize, Serialize};
-
-fn gamma() -> Ratio {
-    Ratio::new(air::GAMMA)
-}
-fn r_air() -> SpecificHeat {
-    SpecificHeat::new(air::R_AIR)
-}
-fn prandtl() -> Ratio {
-    Ratio::new(air::PRANDTL)
-}
 
 /// The `geometry` key of `grid`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,13 +68,13 @@ pub struct GridGasConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity: Option<Viscosity>,
     /// Ratio of specific heats.
-    #[serde(default = "gamma")]
+    #[serde(default = "default_gamma")]
     pub gamma: Ratio,
     /// Specific gas constant (J/(kg K)).
-    #[serde(default = "r_air")]
+    #[serde(default = "default_gas_constant")]
     pub gas_constant: SpecificHeat,
     /// Prandtl number.
-    #[serde(default = "prandtl")]
+    #[serde(default = "default_prandtl")]
     pub prandtl: Ratio,
 }
 

@@ -15,3 +15,81 @@ pub use grid::{GridGas, GridGasConfig, GridGeometry};
 pub use none::NoGasConfig;
 pub use shock_layer::{ShockLayer, ShockLayerConfig};
 pub use uniform::{UniformGas, UniformGasConfig};
+
+use dusty_core::air;
+use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::units::{Density, Length, Pressure, Ratio, SpecificHeat, Temperature};
+
+/// Default ratio of specific heats: air's, 1.4.
+pub(crate) fn default_gamma() -> Ratio {
+    Ratio::new(air::GAMMA)
+}
+
+/// Default specific gas constant: air's, 287.05 J/(kg K).
+pub(crate) fn default_gas_constant() -> SpecificHeat {
+    SpecificHeat::new(air::R_AIR)
+}
+
+/// Default Prandtl number: air's, 0.72.
+pub(crate) fn default_prandtl() -> Ratio {
+    Ratio::new(air::PRANDTL)
+}
+
+/// The keys that give a free stream's thermodynamic state: the International Standard
+/// Atmosphere at a geopotential `altitude`, or `temperature` with `pressure` or `density`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FreeStreamKeys {
+    /// Geopotential altitude (m).
+    pub altitude: Option<Length>,
+    /// Temperature (K).
+    pub temperature: Option<Temperature>,
+    /// Pressure (Pa).
+    pub pressure: Option<Pressure>,
+    /// Density (kg/m^3), instead of pressure: p = rho R T.
+    pub density: Option<Density>,
+}
+
+impl FreeStreamKeys {
+    /// The free stream's (T (K), p (Pa)), with `r` the gas constant (J/(kg K)) for a
+    /// state given by its density; an error naming the key where the keys are missing,
+    /// contradict each other or lie out of range.
+    pub fn temperature_pressure(&self, ctx: &BuildCtx, r: f64) -> Result<(f64, f64), ParamError> {
+        match (self.altitude, self.temperature, self.pressure, self.density) {
+            (Some(h), None, None, None) => isa(ctx, h),
+            (Some(_), ..) => Err(ctx.error(
+                "altitude",
+                "give either `altitude` or `temperature` with `pressure` or `density`, not both",
+            )),
+            (None, Some(t), Some(p), None) => Ok((
+                ctx.positive("temperature", t.si())?,
+                ctx.positive("pressure", p.si())?,
+            )),
+            (None, Some(t), None, Some(rho)) => {
+                let t = ctx.positive("temperature", t.si())?;
+                Ok((t, ctx.positive("density", rho.si())? * r * t))
+            }
+            (None, Some(_), Some(_), Some(_)) => {
+                Err(ctx.error("density", "give `pressure` or `density`, not both"))
+            }
+            _ => Err(ctx.error(
+                "temperature",
+                "missing: give `altitude`, or `temperature` with `pressure` or `density`",
+            )),
+        }
+    }
+}
+
+/// (T (K), p (Pa)) of the International Standard Atmosphere at geopotential altitude `h`;
+/// an error naming `altitude` outside it.
+pub(crate) fn isa(ctx: &BuildCtx, h: Length) -> Result<(f64, f64), ParamError> {
+    air::isa(h.si()).ok_or_else(|| {
+        ctx.error(
+            "altitude",
+            format!(
+                "must lie in the standard atmosphere, -610 m to {} m, got {}",
+                air::ISA_TOP,
+                dusty_core::units::shown(h.si())
+            ),
+        )
+    })
+}

@@ -28,22 +28,13 @@
 //! from 0 to 1 (theta from 0 to 90 degrees, at most 0.028 degrees apart; a sample then
 //! needs no `acos`), and interpolated linearly in tan(theta / 2).
 
+use super::{FreeStreamKeys, default_gamma, default_gas_constant, default_prandtl};
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::plugin::{GasField, GasFieldConfig, GasState};
-use dusty_core::units::{Length, Pressure, Ratio, SpecificHeat, Temperature};
+use dusty_core::units::{Density, Length, Pressure, Ratio, SpecificHeat, Temperature};
 use serde::{Deserialize, Serialize};
-
-fn gamma() -> Ratio {
-    Ratio::new(air::GAMMA)
-}
-fn r_air() -> SpecificHeat {
-    SpecificHeat::new(air::R_AIR)
-}
-fn prandtl() -> Ratio {
-    Ratio::new(air::PRANDTL)
-}
 
 /// Config of `shock_layer`.
 ///
@@ -67,6 +58,9 @@ pub struct ShockLayerConfig {
     /// Free-stream pressure (Pa).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pressure: Option<Pressure>,
+    /// Free-stream density (kg/m^3), instead of pressure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<Density>,
     /// Free-stream Mach number, above 1.
     pub mach: Ratio,
     /// The sphere's radius R (m).
@@ -75,13 +69,13 @@ pub struct ShockLayerConfig {
     #[serde(default)]
     pub center: [Length; 3],
     /// Ratio of specific heats.
-    #[serde(default = "gamma")]
+    #[serde(default = "default_gamma")]
     pub gamma: Ratio,
     /// Specific gas constant (J/(kg K)).
-    #[serde(default = "r_air")]
+    #[serde(default = "default_gas_constant")]
     pub gas_constant: SpecificHeat,
     /// Prandtl number.
-    #[serde(default = "prandtl")]
+    #[serde(default = "default_prandtl")]
     pub prandtl: Ratio,
 }
 
@@ -101,27 +95,13 @@ impl GasFieldConfig for ShockLayerConfig {
                 ),
             ));
         }
-        let (t, p) = match (self.altitude, self.temperature, self.pressure) {
-            (Some(h), None, None) => air::isa(h.si()).ok_or_else(|| {
-                ctx.error(
-                    "altitude",
-                    format!(
-                        "must lie in the standard atmosphere, -610 m to {} m",
-                        air::ISA_TOP
-                    ),
-                )
-            })?,
-            (None, Some(t), Some(p)) => (
-                ctx.positive("temperature", t.si())?,
-                ctx.positive("pressure", p.si())?,
-            ),
-            _ => {
-                return Err(ctx.error(
-                    "altitude",
-                    "give `altitude`, or `temperature` and `pressure`",
-                ));
-            }
-        };
+        let (t, p) = FreeStreamKeys {
+            altitude: self.altitude,
+            temperature: self.temperature,
+            pressure: self.pressure,
+            density: self.density,
+        }
+        .temperature_pressure(ctx, r)?;
         let radius = ctx.positive("radius", self.radius.si())?;
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         Ok(Some(Box::new(ShockLayer::new(

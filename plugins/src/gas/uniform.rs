@@ -5,6 +5,7 @@
 //! either as `velocity` or as `mach` times the sound speed along `direction` (default +x).
 //! Viscosity follows Sutherland's law unless given; conductivity is mu c_p / Pr.
 
+use super::{FreeStreamKeys, default_gamma, default_gas_constant, default_prandtl};
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
@@ -13,16 +14,6 @@ use dusty_core::units::{
     Density, Length, Pressure, Ratio, SpecificHeat, Speed, Temperature, Viscosity,
 };
 use serde::{Deserialize, Serialize};
-
-fn gamma() -> Ratio {
-    Ratio::new(air::GAMMA)
-}
-fn r_air() -> SpecificHeat {
-    SpecificHeat::new(air::R_AIR)
-}
-fn prandtl() -> Ratio {
-    Ratio::new(air::PRANDTL)
-}
 
 /// Config of gas `uniform`.
 ///
@@ -60,13 +51,13 @@ pub struct UniformGasConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity: Option<Viscosity>,
     /// Ratio of specific heats.
-    #[serde(default = "gamma")]
+    #[serde(default = "default_gamma")]
     pub gamma: Ratio,
     /// Specific gas constant (J/(kg K)).
-    #[serde(default = "r_air")]
+    #[serde(default = "default_gas_constant")]
     pub gas_constant: SpecificHeat,
     /// Prandtl number.
-    #[serde(default = "prandtl")]
+    #[serde(default = "default_prandtl")]
     pub prandtl: Ratio,
 }
 
@@ -76,41 +67,13 @@ impl GasFieldConfig for UniformGasConfig {
         let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
         let r = ctx.positive("gas_constant", self.gas_constant.si())?;
         let pr = ctx.positive("prandtl", self.prandtl.si())?;
-        let (t, p) = match (self.altitude, self.temperature, self.pressure, self.density) {
-            (Some(h), None, None, None) => air::isa(h.si()).ok_or_else(|| {
-                ctx.error(
-                    "altitude",
-                    format!(
-                        "must lie in the standard atmosphere, -610 m to {} m, got {}",
-                        air::ISA_TOP,
-                        dusty_core::units::shown(h.si())
-                    ),
-                )
-            })?,
-            (Some(_), ..) => {
-                return Err(ctx.error(
-                    "altitude",
-                    "give either `altitude` or `temperature` with `pressure` or `density`, not both",
-                ));
-            }
-            (None, Some(t), Some(p), None) => (
-                ctx.positive("temperature", t.si())?,
-                ctx.positive("pressure", p.si())?,
-            ),
-            (None, Some(t), None, Some(rho)) => {
-                let t = ctx.positive("temperature", t.si())?;
-                (t, ctx.positive("density", rho.si())? * r * t)
-            }
-            (None, Some(_), Some(_), Some(_)) => {
-                return Err(ctx.error("density", "give `pressure` or `density`, not both"));
-            }
-            _ => {
-                return Err(ctx.error(
-                    "temperature",
-                    "missing: give `altitude`, or `temperature` with `pressure` or `density`",
-                ));
-            }
-        };
+        let (t, p) = FreeStreamKeys {
+            altitude: self.altitude,
+            temperature: self.temperature,
+            pressure: self.pressure,
+            density: self.density,
+        }
+        .temperature_pressure(ctx, r)?;
         let mu = match self.viscosity {
             Some(m) => ctx.positive("viscosity", m.si())?,
             None => air::sutherland(t),

@@ -79,7 +79,7 @@ impl<'de> Deserialize<'de> for Restitution {
     }
 }
 
-fn zero() -> Ratio {
+fn default_friction() -> Ratio {
     Ratio::new(0.0)
 }
 
@@ -95,7 +95,7 @@ pub struct HardSphereConfig {
     /// Restitution e in [0, 1], or a law.
     pub restitution: Restitution,
     /// Coulomb friction coefficient f >= 0.
-    #[serde(default = "zero")]
+    #[serde(default = "default_friction")]
     pub friction: Ratio,
 }
 

@@ -2,7 +2,7 @@
 //! its own position and rotation, sharing one wall model. The volume is the sum of the
 //! parts' (overlaps count twice: keep parts apart or accept the error in fill counts).
 
-use super::placement::{parts, pose};
+use super::placement::{BodyShape, parts, pose};
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::plugin::{ObstacleConfig, ObstacleParts, WallModelConfig};
 use dusty_core::registry::Plugin;
@@ -158,10 +158,12 @@ impl ObstacleConfig for CompoundConfig {
         let identity = pose(&Default::default(), &Default::default());
         parts(
             ctx,
-            shape,
+            BodyShape {
+                shape,
+                surface: (vertices, tris),
+                volume,
+            },
             identity,
-            (vertices, tris),
-            volume,
             &self.reference,
             &self.wall,
         )

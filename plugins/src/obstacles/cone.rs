@@ -2,33 +2,20 @@
 //! (the middle of its height), rotated by `rotation` (axis-angle, rad; `[0, 0, "90 deg"]`
 //! turns the apex upstream, towards -x).
 
-use super::placement::{parts, pose};
+use super::placement::{BodyShape, placed_obstacle};
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::plugin::{ObstacleConfig, ObstacleParts, WallModelConfig};
-use dusty_core::registry::Plugin;
-use dusty_core::units::{Angle, Length};
+use dusty_core::plugin::{ObstacleConfig, ObstacleParts};
+use dusty_core::units::Length;
 use parry3d_f64::shape::{Cone, SharedShape};
-use serde::{Deserialize, Serialize};
 
-/// Config of `cone`.
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConeConfig {
-    /// Base radius (m).
-    pub radius: Length,
-    /// Half the height (m).
-    pub half_height: Length,
-    /// Position (m).
-    #[serde(default)]
-    pub center: [Length; 3],
-    /// Axis-angle rotation (rad).
-    #[serde(default)]
-    pub rotation: [Angle; 3],
-    /// Centre of polar angles (m); default `center`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reference: Option<[Length; 3]>,
-    /// What a hit does.
-    pub wall: Plugin<dyn WallModelConfig>,
+placed_obstacle! {
+    /// Config of `cone`.
+    pub struct ConeConfig {
+        /// Base radius (m).
+        pub radius: Length,
+        /// Half the height (m).
+        pub half_height: Length,
+    }
 }
 
 #[typetag::serde(name = "cone")]
@@ -39,14 +26,13 @@ impl ObstacleConfig for ConeConfig {
         let c = Cone::new(h, r);
         let surface = c.to_trimesh(256);
         let volume = std::f64::consts::PI * r * r * 2.0 * h / 3.0;
-        parts(
+        self.placement().parts(
             ctx,
-            SharedShape::new(c),
-            pose(&self.center, &self.rotation),
-            surface,
-            volume,
-            &self.reference,
-            &self.wall,
+            BodyShape {
+                shape: SharedShape::new(c),
+                surface,
+                volume,
+            },
         )
     }
 }

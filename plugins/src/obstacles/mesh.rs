@@ -5,47 +5,34 @@
 
 use super::mesh_io::{check_closed, read_mesh, signed_volume};
 use super::parry_body::dv;
-use super::placement::{parts, pose};
+use super::placement::{BodyShape, placed_obstacle};
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::plugin::{ObstacleConfig, ObstacleParts, WallModelConfig};
-use dusty_core::registry::Plugin;
-use dusty_core::units::{Angle, Length, Ratio};
+use dusty_core::plugin::{ObstacleConfig, ObstacleParts};
+use dusty_core::units::Ratio;
 use parry3d_f64::math::Vector;
 use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
-use serde::{Deserialize, Serialize};
 
-fn one() -> Ratio {
+fn default_scale() -> Ratio {
     Ratio::new(1.0)
 }
 
-/// Config of `mesh`.
-///
-/// ```toml
-/// [obstacle]
-/// type = "mesh"
-/// file = "body.stl"
-/// scale = 1e-3             # the file is in millimetres
-/// wall = { type = "restitution", normal = 0.5 }
-/// ```
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshConfig {
-    /// The mesh file, `.stl` or `.obj`.
-    pub file: String,
-    /// Metres per file unit.
-    #[serde(default = "one")]
-    pub scale: Ratio,
-    /// Position (m).
-    #[serde(default)]
-    pub center: [Length; 3],
-    /// Axis-angle rotation (rad).
-    #[serde(default)]
-    pub rotation: [Angle; 3],
-    /// Centre of polar angles (m); default `center`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reference: Option<[Length; 3]>,
-    /// What a hit does.
-    pub wall: Plugin<dyn WallModelConfig>,
+placed_obstacle! {
+    /// Config of `mesh`.
+    ///
+    /// ```toml
+    /// [obstacle]
+    /// type = "mesh"
+    /// file = "body.stl"
+    /// scale = 1e-3             # the file is in millimetres
+    /// wall = { type = "restitution", normal = 0.5 }
+    /// ```
+    pub struct MeshConfig {
+        /// The mesh file, `.stl` or `.obj`.
+        pub file: String,
+        /// Metres per file unit.
+        #[serde(default = "default_scale")]
+        pub scale: Ratio,
+    }
 }
 
 #[typetag::serde(name = "mesh")]
@@ -80,14 +67,13 @@ impl ObstacleConfig for MeshConfig {
                     format!("{}: not a usable mesh: {e:?}", path.display()),
                 )
             })?;
-        parts(
+        self.placement().parts(
             ctx,
-            SharedShape::new(mesh),
-            pose(&self.center, &self.rotation),
-            (vertices, t),
-            vol,
-            &self.reference,
-            &self.wall,
+            BodyShape {
+                shape: SharedShape::new(mesh),
+                surface: (vertices, t),
+                volume: vol,
+            },
         )
     }
 }

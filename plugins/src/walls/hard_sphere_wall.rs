@@ -9,7 +9,7 @@ use dusty_core::plugin::{Impact, WallImpact, WallModel, WallModelConfig};
 use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
-fn zero() -> Ratio {
+fn default_friction() -> Ratio {
     Ratio::new(0.0)
 }
 
@@ -21,7 +21,7 @@ pub struct HardSphereWallConfig {
     /// e in [0, 1].
     pub restitution: Ratio,
     /// f >= 0.
-    #[serde(default = "zero")]
+    #[serde(default = "default_friction")]
     pub friction: Ratio,
 }
 

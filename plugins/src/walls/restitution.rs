@@ -8,7 +8,7 @@ use dusty_core::plugin::{WallImpact, WallModel, WallModelConfig};
 use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
-fn one() -> Ratio {
+fn default_tangential() -> Ratio {
     Ratio::new(1.0)
 }
 
@@ -19,7 +19,7 @@ pub struct RestitutionWallConfig {
     /// e_n in [0, 1].
     pub normal: Ratio,
     /// e_t in [0, 1].
-    #[serde(default = "one")]
+    #[serde(default = "default_tangential")]
     pub tangential: Ratio,
 }
 
