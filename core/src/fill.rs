@@ -90,7 +90,7 @@ pub fn fill(
         .iter()
         .map(|r| r.contact_radius)
         .fold(0.0, f64::max);
-    let mut grid = Grid::new(region, periodic, 2.0 * r_max, total);
+    let mut grid = PlacedGrid::new(region, periodic, 2.0 * r_max, total);
     let monodisperse = requests.iter().all(|r| r.contact_radius == r_max);
     if phi <= RSA_LIMIT || !monodisperse {
         if phi > RSA_LIMIT {
@@ -190,7 +190,7 @@ fn push_species(particles: &mut Particles, req: &FillRequest, pos: &[(Vec3, f64)
 /// FCC lattice, random choice of sites, hard-sphere Monte Carlo.
 #[allow(clippy::too_many_arguments)]
 fn lattice_fill(
-    grid: &mut Grid,
+    grid: &mut PlacedGrid,
     region: &Aabb,
     periodic: [bool; 3],
     r: f64,
@@ -307,7 +307,7 @@ impl MoveStream<'_> {
 
 /// The placed particles (centre, radius, in the order placed) and a uniform grid of cells
 /// over them, for overlap tests.
-struct Grid {
+struct PlacedGrid {
     min: Vec3,
     size: Vec3,
     cells: [usize; 3],
@@ -323,10 +323,10 @@ struct Grid {
     items: Vec<(Vec3, f64)>,
 }
 
-/// The end of a cell's list in [`Grid`].
+/// The end of a cell's list in [`PlacedGrid`].
 const NO_ITEM: u32 = u32::MAX;
 
-impl Grid {
+impl PlacedGrid {
     /// Cells at least `cell` wide, at most about two per particle.
     fn new(region: &Aabb, periodic: [bool; 3], cell: f64, particles: usize) -> Self {
         let size = region.size();
@@ -509,7 +509,7 @@ mod tests {
         let mut rng = stream(3, 0, Purpose::Fill, 0);
         let mut inside = || Vec3::from_fn(|k, _| rng.random_range(region.min[k]..region.max[k]));
         for cell in [0.15, 0.3, 1.1] {
-            let mut grid = Grid::new(&region, periodic, cell, 400);
+            let mut grid = PlacedGrid::new(&region, periodic, cell, 400);
             let placed: Vec<(Vec3, f64)> = (0..200)
                 .map(|i| (inside(), if i % 2 == 0 { 0.05 } else { 0.03 }))
                 .collect();
@@ -541,7 +541,7 @@ mod tests {
             assert!(hits > 100 && misses > 100, "{hits} {misses}");
         }
         // a removed particle is no longer met
-        let mut grid = Grid::new(&region, periodic, 0.1, 10);
+        let mut grid = PlacedGrid::new(&region, periodic, 0.1, 10);
         let q = Vec3::new(-0.99, 0.5, 2.5);
         grid.insert(0, &q, 0.02);
         assert!(grid.overlaps(&Vec3::new(0.99, 0.5, 2.5), 0.02));

@@ -40,6 +40,7 @@ pub mod parallel;
 pub mod particles;
 pub mod plugin;
 pub mod registry;
+pub mod reorder;
 pub mod rng;
 pub mod runner;
 pub mod scene;

@@ -2,11 +2,9 @@
 //!
 //! A step is a handful of short parallel stages with serial code between them (advance,
 //! the DSMC sort's two passes, the trials, the boundaries). An idle rayon worker sleeps
-//! after some 20-30 us without work, and waking it took 35-70 us on the 2-core test
-//! machine (a virtual one: a region of two 50 us tasks after a 100 us pause took 85 us
-//! instead of 51). The second thread joined the DSMC sort's scatter pass a median 28 us
-//! late at 1e5 particles (52 us at 1e6), 1-5 us with [`awake`]; a step of 1e5 DSMC
-//! particles on two threads went from 19-25 to 14.5-16.7 ns a particle.
+//! after some tens of microseconds without work and takes tens more to wake, which on a
+//! short stage is a large part of its time: [`awake`] keeps the workers spinning between
+//! the stages of a step, up to [`IDLE_LIMIT`] (docs/performance.md has the measurements).
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};

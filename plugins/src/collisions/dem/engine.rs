@@ -31,22 +31,17 @@
 //! the big grid for the rest of the step. Periodic images are taken from the box centres;
 //! a path longer than half a periodic length is an error (the step is far too long).
 //!
-//! The cost is the pair tests (about 12 per particle in the initial pass and 22 per
-//! prediction after an event at volume fraction 0.05, one diameter of travel per step).
-//! In the event phase the partners' data are cold, so a prediction first lists the
-//! runs of the store it will read and asks the cache for their boxes all at once, tests
-//! the boxes (most candidates end there, before their paths or flags are loaded), asks
-//! for the paths of those left, and only then solves their contact times. A box test
-//! takes the three axes at once in SSE2 lanes ([`Probe`]; about 45 instructions with its
-//! bookkeeping, against 75 axis by axis: 1e4 particles 3.1 -> 3.5e5 collisions a second,
-//! the same events). The f32 boxes
-//! are rounded outwards without branches, and the cell tests multiply by inverses: the
-//! per-step set-up went from 164 to 109 ns a particle. The queue is a two-level calendar
-//! queue over the step ([`super::queue::TimeQueue`]: the heap being sifted holds only the
-//! events of the current time bucket, and stays in the cache), and each event, before it
-//! is processed, asks the cache for the particles of the next one: at 1e6 particles
-//! these took the event phase from 0.91 to 0.65 s a step, the cost per collision from
-//! 1.53 to 1.30-1.45 times that at 1e4.
+//! The cost is the pair tests. In the event phase the partners' data are cold, so a
+//! prediction first lists the runs of the store it will read and asks the cache for their
+//! boxes all at once, tests the boxes (most candidates end there, before their paths or
+//! flags are loaded), asks for the paths of those left, and only then solves their
+//! contact times. A box test takes the three axes at once in SSE2 lanes ([`BoxTest`]).
+//! The f32 boxes are rounded outwards without branches, and the cell tests multiply by
+//! inverses. The queue is a two-level calendar queue over the step
+//! ([`super::queue::TimeQueue`]: the heap being sifted holds only the events of the
+//! current time bucket, and stays in the cache), and each event, before it is processed,
+//! asks the cache for the particles of the next one. docs/performance.md has the
+//! measurements behind these choices.
 //!
 //! Walls are events of the same queue: hits on the obstacle, and the crossings of the
 //! domain's reflecting faces by particle centres ([`first_exit`]), where the particle is
@@ -61,15 +56,14 @@
 
 use super::contact_time;
 use super::queue::TimeQueue;
-use crate::collisions::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::PairEvent;
-use dusty_core::particles::{
-    BatchMut, ParticleState, Particles, RingReads, local_window, permute_ring_bytes,
-    permute_ring_with, remove_sorted,
-};
+use dusty_core::particles::{BatchMut, ParticleState, Particles, remove_sorted};
 use dusty_core::plugin::{Boundary, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
+use dusty_core::reorder::{
+    RingReads, local_window, permute_ring_bytes, permute_ring_with, prefetch,
+};
 use dusty_core::walls;
 use dusty_core::work::Work;
 use std::cmp::Ordering;
@@ -161,7 +155,7 @@ fn wrap(c: f64, n: usize) -> usize {
     }
 }
 
-/// The cells of a [`Grid::span`] (first, count) on an axis of `n` cells, in order, wrapping
+/// The cells of a [`BroadPhaseGrid::span`] (first, count) on an axis of `n` cells, in order, wrapping
 /// from n - 1 to 0.
 #[inline(always)]
 fn walk((first, count): (usize, usize), n: usize) -> impl Iterator<Item = usize> {
@@ -180,7 +174,7 @@ fn contact_radius(table: &[f64], p: &Particles, i: usize) -> f64 {
 }
 
 /// A path's bounding box in `f32`, relative to the grid origin, rounded outwards (laid
-/// out as written: [`Probe`] loads it in two 16-byte reads).
+/// out as written: [`BoxTest`] loads it in two 16-byte reads).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C)]
 struct Box32 {
@@ -221,7 +215,7 @@ const TILE: usize = 4;
 /// A uniform grid over the domain box. Coordinates are relative to the grid origin (the
 /// domain's lower corner).
 #[derive(Clone, Debug, Default)]
-struct Grid {
+struct BroadPhaseGrid {
     width: [f64; 3],
     inv: [f64; 3],
     /// 1 / cells per axis.
@@ -232,7 +226,7 @@ struct Grid {
     periodic: [bool; 3],
 }
 
-impl Grid {
+impl BroadPhaseGrid {
     /// Cells of width at least `h`, at most about `max_cells` of them.
     fn new(size: &Vec3, periodic: [bool; 3], h: f64, max_cells: usize) -> Self {
         let mut n: [usize; 3] = std::array::from_fn(|k| {
@@ -369,7 +363,7 @@ impl Grid {
     }
 
     /// The home cell of box `b`: the cell of its centre (wrapped on a periodic axis) if the
-    /// box lies in it grown by half a cell ([`Grid::fits`]), else None (a centre outside
+    /// box lies in it grown by half a cell ([`BroadPhaseGrid::fits`]), else None (a centre outside
     /// a closed axis, or a box too wide). Tested in the unwrapped cell c, which spares the
     /// image shift of `fits`.
     #[inline(always)]
@@ -412,7 +406,7 @@ const FIT_MARGIN: f64 = 1e-9;
 /// What the predictions of a particle's partners read beside its path, in one 16-byte
 /// record (one cache line a partner, where three arrays were three).
 #[derive(Clone, Copy, Debug, Default)]
-struct Meta {
+struct PathState {
     /// Step time (s) at which the particle's path starts.
     t0: f64,
     /// Collisions and hits so far this step (an event queued with another count is stale).
@@ -431,7 +425,7 @@ pub struct Dem {
     /// The collision model.
     pub model: Box<dyn CollisionModel>,
     // per particle (store order after the sort)
-    meta: Vec<Meta>,
+    meta: Vec<PathState>,
     bx: Vec<Box32>,
     home: Vec<u32>,
     big_home: Vec<u32>,
@@ -443,9 +437,9 @@ pub struct Dem {
     // the domain's reflecting faces (per axis, lower and upper) and its upper corner
     reflect: [[bool; 2]; 3],
     top: Vec3,
-    grid: Grid,
+    grid: BroadPhaseGrid,
     cell_start: Vec<u32>,
-    big_grid: Grid,
+    big_grid: BroadPhaseGrid,
     /// The first big particle of each big cell ([`NONE`] where empty), the head of a
     /// list through `big_next`: a partner search reads it (near: 4 bytes a cell) and then
     /// the big particle's box and link side by side, where a vector per cell put its
@@ -514,7 +508,7 @@ impl Dem {
                 "bad DEM state: a grid of {n:?} cells over {length:?} m"
             ));
         }
-        self.grid = Grid::with_counts(length, periodic, n);
+        self.grid = BroadPhaseGrid::with_counts(length, periodic, n);
         Ok(())
     }
 }
@@ -545,7 +539,7 @@ struct Scratch {
     runs: Vec<(u32, u32)>,
     /// The candidates whose boxes meet the particle's (the list keeps its longest
     /// length, so that it is not refilled each prediction).
-    cand: Vec<Cand>,
+    cand: Vec<Candidate>,
 }
 
 impl Dem {
@@ -563,9 +557,9 @@ impl Dem {
             origin: Vec3::zeros(),
             reflect: [[false; 2]; 3],
             top: Vec3::zeros(),
-            grid: Grid::default(),
+            grid: BroadPhaseGrid::default(),
             cell_start: Vec::new(),
-            big_grid: Grid::default(),
+            big_grid: BroadPhaseGrid::default(),
             big_head: Vec::new(),
             big_occupied: Vec::new(),
             bigs: 0,
@@ -590,7 +584,7 @@ impl Dem {
     /// Bytes of working memory held (capacities).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.meta.capacity() * size_of::<Meta>()
+        self.meta.capacity() * size_of::<PathState>()
             + self.bx.capacity() * size_of::<Box32>()
             + self.home.capacity() * 4
             + self.big_home.capacity() * 4
@@ -605,7 +599,7 @@ impl Dem {
             + self.queue.memory_bytes()
             + self.scratch.found.capacity() * size_of::<Event>()
             + self.scratch.runs.capacity() * 8
-            + self.scratch.cand.capacity() * size_of::<Cand>()
+            + self.scratch.cand.capacity() * size_of::<Candidate>()
             + self.recent.capacity() * 24
             + self.link.capacity() * 4
     }
@@ -619,7 +613,7 @@ impl Dem {
 
     /// Contact radius of particle `i`: its radius times sqrt(F).
     #[inline(always)]
-    fn rc(&self, p: &Particles, i: usize) -> f64 {
+    fn contact_radius(&self, p: &Particles, i: usize) -> f64 {
         contact_radius(&self.rc_table, p, i)
     }
 
@@ -721,7 +715,7 @@ impl Dem {
             let k = n - 1 - n_big;
             *self.extents.select_nth_unstable_by(k, f64::total_cmp).1
         };
-        let grid = Grid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
+        let grid = BroadPhaseGrid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
         // the last step's grid is kept while its cells are wide enough and at most 20 %
         // wider than the new ones: the store, sorted by its cells, then needs only a
         // local reordering (a new cell count per axis renumbers every cell, and the
@@ -793,7 +787,7 @@ impl Dem {
         let n_real = self.n_real;
         self.meta.clear();
         self.meta
-            .extend(self.keys.iter().zip(&self.order).map(|(&k, &o)| Meta {
+            .extend(self.keys.iter().zip(&self.order).map(|(&k, &o)| PathState {
                 t0: 0.0,
                 count: 0,
                 big: k as usize == cells,
@@ -1049,7 +1043,7 @@ impl Dem {
     /// The coarse grid of big particles (cell width at least `w`), with every big particle.
     fn build_big_grid(&mut self, size: &Vec3, periodic: [bool; 3], w: f64) {
         let max_cells = (self.meta.len() / 2).max(4 * self.bigs + 64);
-        self.big_grid = Grid::new(size, periodic, w, max_cells);
+        self.big_grid = BroadPhaseGrid::new(size, periodic, w, max_cells);
         let cells = self.big_grid.count();
         self.big_head.clear();
         self.big_head.resize(cells, NONE);
@@ -1148,9 +1142,9 @@ impl Dem {
             cj: self.meta[j as usize].count,
         };
         let found = &mut sc.found;
-        let rci = self.rc(p, i);
+        let rci = self.contact_radius(p, i);
         let bi = self.bx[i];
-        let probe = Probe::new(g, &bi);
+        let box_test = BoxTest::new(g, &bi);
         // small partners: cells meeting the box grown by half a cell; in the half pass a
         // small particle takes the small ones after it, a big one all small ones
         let after = half && !self.meta[i].big;
@@ -1217,14 +1211,14 @@ impl Dem {
             // is not refilled each prediction)
             let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
             if cand.len() < total {
-                cand.resize(total, Cand::default());
+                cand.resize(total, Candidate::default());
             }
             let mut found_boxes = 0usize;
             for &(a, b) in runs.iter() {
                 let run_start = found_boxes;
                 let (a, b) = (a as usize, b as usize);
                 for (j, bj) in (a..b).zip(&self.bx[a..b]) {
-                    found_boxes += probe.test(bj, j as u32, &mut cand[found_boxes]);
+                    found_boxes += box_test.test(bj, j as u32, &mut cand[found_boxes]);
                 }
                 // `i` itself and `skip` are tested with the rest (a comparison a box
                 // less) and taken out of the run's few candidates after
@@ -1285,8 +1279,8 @@ impl Dem {
                                 continue;
                             }
                             tests += 1;
-                            let mut big = Cand::default();
-                            if probe.test(&self.bx[j], j as u32, &mut big) == 0 {
+                            let mut big = Candidate::default();
+                            if box_test.test(&self.bx[j], j as u32, &mut big) == 0 {
                                 continue;
                             }
                             if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
@@ -1322,7 +1316,7 @@ impl Dem {
         let (vi, vj) = (si.velocity(ui), sj.velocity(uj));
         let a1 = vj - vi;
         let a2 = sj.r2 - si.r2;
-        let d = rci + self.rc(p, j);
+        let d = rci + self.contact_radius(p, j);
         // an approach slower than 1e-10 of the speeds cannot be resolved by a collision
         let v_eps = 1e-10 * (vi.abs().max() + vj.abs().max());
         contact_time(a0, a1, a2, d, g.dt - t, v_eps).map(|s| t + s)
@@ -1664,7 +1658,7 @@ impl Dem {
     /// The box of particle `i`'s new path `seg` over the `rest` of the step, keeping the
     /// grids' invariants (a box that no longer fits its cell goes to the big grid).
     fn rebox(&mut self, p: &Particles, i: usize, seg: &Segment, rest: f64) {
-        let rc = self.rc(p, i);
+        let rc = self.contact_radius(p, i);
         let (lo, hi) = path_box(seg, rest, rc);
         let b = Box32::new(&lo, &hi, &self.origin);
         self.bx[i] = b;
@@ -1963,7 +1957,7 @@ fn first_exit(a: f64, b: f64, c: f64, u: f64, end: f64) -> Option<f64> {
 /// and that image (in periods per axis), without a branch on the outcome. Box centres
 /// lie within a period of each other (particles lie in the domain and boxes are shorter
 /// than half a period), so one image step suffices. The definition of the test, which
-/// [`Probe`] computes for many boxes at once (on x86-64 in SSE2 lanes, the same bits).
+/// [`BoxTest`] computes for many boxes at once (on x86-64 in SSE2 lanes, the same bits).
 #[cfg(any(test, not(target_arch = "x86_64")))]
 #[inline(always)]
 fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
@@ -1984,11 +1978,11 @@ fn overlap(g: &StepGeom, bi: &Box32, bj: &Box32) -> (bool, [f32; 3]) {
 
 /// A candidate partner of a prediction: its index and the periodic image of its box
 /// that overlaps the predicted particle's (`overlap`); laid out as written, so that
-/// [`Probe::test`] stores the image in one 16-byte write (then the index over its fourth
+/// [`BoxTest::test`] stores the image in one 16-byte write (then the index over its fourth
 /// lane).
 #[derive(Clone, Copy, Debug, Default)]
 #[repr(C)]
-struct Cand {
+struct Candidate {
     image: [f32; 3],
     j: u32,
 }
@@ -2000,7 +1994,7 @@ struct Cand {
 /// is 0 and its distance unchanged, without a branch.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
-struct Probe {
+struct BoxTest {
     /// lo + hi of `bi` per axis (twice its centre).
     s: std::arch::x86_64::__m128,
     /// hi - lo of `bi` per axis.
@@ -2013,7 +2007,7 @@ struct Probe {
 }
 
 #[cfg(target_arch = "x86_64")]
-impl Probe {
+impl BoxTest {
     #[inline(always)]
     fn new(g: &StepGeom, bi: &Box32) -> Self {
         use std::arch::x86_64::_mm_setr_ps;
@@ -2048,11 +2042,11 @@ impl Probe {
     /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
     /// (`overlap`); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
-    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
+    fn test(&self, bj: &Box32, j: u32, out: &mut Candidate) -> usize {
         use std::arch::x86_64::*;
         let p = bj as *const Box32 as *const f32;
         // SAFETY: SSE2 is part of the x86-64 baseline. Box32 is repr(C), six f32: the
-        // reads are its bytes 0..16 (lo, hi[0]) and 8..24 (lo[2], hi), and Cand is
+        // reads are its bytes 0..16 (lo, hi[0]) and 8..24 (lo[2], hi), and Candidate is
         // repr(C), four 4-byte fields: the write is its 16 bytes.
         unsafe {
             let lo = _mm_loadu_ps(p);
@@ -2068,7 +2062,7 @@ impl Probe {
             let d = _mm_sub_ps(d, _mm_mul_ps(m, self.l2));
             let abs = _mm_andnot_ps(_mm_set1_ps(-0.0), d);
             let hit = _mm_cmple_ps(abs, _mm_add_ps(self.w, _mm_sub_ps(hi, lo)));
-            _mm_storeu_ps(out as *mut Cand as *mut f32, m);
+            _mm_storeu_ps(out as *mut Candidate as *mut f32, m);
             out.j = j;
             // 1 where lanes 0 to 2 are all set, without a branch or a flag: (mask | 8) + 1
             // is 16 then, under 16 otherwise
@@ -2080,13 +2074,13 @@ impl Probe {
 /// The terms of `overlap` for one box (elsewhere than x86-64: `overlap` itself).
 #[cfg(not(target_arch = "x86_64"))]
 #[derive(Clone, Copy)]
-struct Probe {
+struct BoxTest {
     g: StepGeom,
     bi: Box32,
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-impl Probe {
+impl BoxTest {
     #[inline(always)]
     fn new(g: &StepGeom, bi: &Box32) -> Self {
         Self { g: *g, bi: *bi }
@@ -2095,9 +2089,9 @@ impl Probe {
     /// 1 where `bj` overlaps the probe's box in its periodic image nearest to it, else 0
     /// (`overlap`); that image and `j` written to `out` whatever the outcome.
     #[inline(always)]
-    fn test(&self, bj: &Box32, j: u32, out: &mut Cand) -> usize {
+    fn test(&self, bj: &Box32, j: u32, out: &mut Candidate) -> usize {
         let (hit, image) = overlap(&self.g, &self.bi, bj);
-        *out = Cand { image, j };
+        *out = Candidate { image, j };
         hit as usize
     }
 }
@@ -2147,7 +2141,7 @@ mod tests {
     use proptest::prelude::*;
 
     /// The cells of a span, listed.
-    fn cells(g: &Grid, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
+    fn cells(g: &BroadPhaseGrid, k: usize, lo: f64, hi: f64, out: &mut Vec<usize>) {
         out.clear();
         out.extend(walk(g.span(k, lo, hi), g.n[k]));
     }
@@ -2157,7 +2151,7 @@ mod tests {
         // boxes of all widths up to two cells, centres inside and outside the domain along
         // a periodic axis (x, z) and a closed one (y): home() against coord() and fits()
         let size = Vec3::new(1.0, 0.7, 0.4);
-        let g = Grid::new(&size, [true, false, true], 0.1, 10_000);
+        let g = BroadPhaseGrid::new(&size, [true, false, true], 0.1, 10_000);
         let mut rng = dusty_core::rng::stream(11, 0, dusty_core::rng::Purpose::Fill, 0);
         use rand::RngExt;
         let (mut homes, mut nones) = (0, 0);
@@ -2188,7 +2182,7 @@ mod tests {
         // on a periodic axis (x) and a closed one (y): the cells against each whole number
         // of the range wrapped by rem_euclid (or clamped), and the z runs against them
         let size = Vec3::new(1.0, 1.0, 1.0);
-        let g = Grid::new(&size, [true, false, true], 0.1, 10_000);
+        let g = BroadPhaseGrid::new(&size, [true, false, true], 0.1, 10_000);
         let n = g.n[0] as i64;
         let mut out = Vec::new();
         for a in -25i64..25 {
@@ -2250,7 +2244,7 @@ mod tests {
     /// half a period, centres in the domain) overlap where, on every axis, the interval
     /// of `bj` shifted by one of -1, 0, +1 periods (on a periodic axis; 0 on another)
     /// meets that of `bi`, and the image returned is that shift. The pair search's
-    /// [`Probe`] gives the same outcome and image to the bit.
+    /// [`BoxTest`] gives the same outcome and image to the bit.
     #[test]
     fn boxes_overlap_where_an_image_of_one_meets_the_other() {
         let g = StepGeom {
@@ -2299,9 +2293,9 @@ mod tests {
             let (hit, image) = overlap(&g, &bi, &bj);
             // the probe of the pair search: the same outcome and image to the bit, near
             // touching pairs included
-            let mut c = Cand::default();
-            let probe_hit = Probe::new(&g, &bi).test(&bj, 7, &mut c) == 1;
-            assert_eq!((probe_hit, c.j), (hit, 7), "{bi:?} {bj:?}");
+            let mut c = Candidate::default();
+            let lanes_hit = BoxTest::new(&g, &bi).test(&bj, 7, &mut c) == 1;
+            assert_eq!((lanes_hit, c.j), (hit, 7), "{bi:?} {bj:?}");
             assert_eq!(c.image.map(f32::to_bits), image.map(f32::to_bits));
             if near_touch {
                 continue;
@@ -2356,8 +2350,8 @@ mod tests {
             ),
         ];
         for (bi, bj, touch, im) in cases {
-            let mut c = Cand::default();
-            let hit = Probe::new(&g, &bi).test(&bj, 0, &mut c) == 1;
+            let mut c = Candidate::default();
+            let hit = BoxTest::new(&g, &bi).test(&bj, 0, &mut c) == 1;
             assert_eq!(overlap(&g, &bi, &bj), (touch, c.image), "{bi:?} {bj:?}");
             assert_eq!((hit, c.image), (touch, im), "{bi:?} {bj:?}");
         }
@@ -2400,7 +2394,7 @@ mod tests {
     #[test]
     fn the_search_range_meets_the_home_cell_of_every_overlapping_fitting_box() {
         let size = Vec3::repeat(1.0);
-        let g = Grid::new(&size, [true, false, true], 0.1, 10_000);
+        let g = BroadPhaseGrid::new(&size, [true, false, true], 0.1, 10_000);
         let mut out = Vec::new();
         let mut rng = dusty_core::rng::stream(7, 0, dusty_core::rng::Purpose::Fill, 0);
         use rand::RngExt;

@@ -29,60 +29,46 @@
 //! Performance by design: a stable counting sort of particle indices by cell each step
 //! (parallel over a fixed number of particle chunks, so that the order is the same for any
 //! thread count; the cells of four particles at a time with AVX2 where the processor has
-//! it, [`CellGrid::cells`]: the whole step at 1e6 particles on one thread 38 -> 34 ns a
-//! particle; computed once for the counting and the scattering pass, kept in a transient
-//! 4 bytes a particle: the sort 17.5-22 -> 14 ns a particle, medians of three runs each),
-//! cells processed in parallel in fixed blocks, one random stream per
-//! (step, cell); every `sort_every` steps (default 8) the store itself is reordered by
-//! cell, so that a cell's particles are neighbours in memory (a streaming pass per field
-//! with a ring, see `Particles::permute_local`, whose size `window_for` picks from the
-//! moves themselves, counted by the sort). The reordering takes at most REORDER_BYTES (5)
-//! bytes a particle beyond the store: a small store is reordered sooner (1e5 particles:
-//! every 5 steps), the first sort of a store filled at random goes along the
-//! permutation's cycles, and each field is split into as many ranges done in parallel
-//! (a ring each) as the threads and the budget allow (1e5 and 1e6 particles: one, 4e6:
-//! two; 1e6 particles on two threads: 63.6 -> 58.8 bytes a particle held, 70.8 -> 63.6
-//! at the peak, with the 4-byte ids of `Ids`). On several threads, the fields the trials
-//! do not touch (the positions, where the sampler ignores the separation, the ids, ...)
-//! are reordered while the trials run on the store as it was sorted, through the sorted
-//! indices, and the velocities after them (`Particles::permute_local_beside`; kept pair
-//! events get their places, ids and positions from the reordered store afterwards: the
-//! same bits as reordering first, on one thread; 1e5 particles on two threads, a
-//! reordering step 41 -> 23 ns a particle).
-//! Between reorderings,
-//! the particles that moved in from other cells lie elsewhere in memory: while a cell's
-//! trials run, the velocities of the particles PREFETCH cells ahead are asked of the
-//! cache, and only what a trial needs is loaded: no positions when the sampler ignores
-//! the separation ([`NormalSampler::uses_separation`]) and no pair event is kept, no
-//! species index with one species. At 1e6 particles, one thread, the trials of the steps
-//! after a reordering cost 13, 30, 37, 43 ns a particle with none of this, 13, 17, 19, 23
-//! with the prefetch of velocities, positions and species, and 13, 14, 14, 15 with the
-//! velocities only; reordering every 8 steps instead of 4 then took the whole step from
-//! 44 to 38 ns a particle (every 16: the same at 1e6, 7 % slower at 4e6). A numbering of
-//! cells by 8^3 tiles, to keep the moved ones near, gained nothing and slowed the sort by
-//! a third; counting runs of one cell in a register in the sort lost more to branch
-//! misses than it saved. Memory: the store plus 4 bytes per
+//! it, [`CellGrid::cells`], computed once for the counting and the scattering pass and
+//! kept in a transient 4 bytes a particle), cells processed in parallel in fixed blocks,
+//! one random stream per (step, cell). Every `sort_every` steps (default 8) the store
+//! itself is reordered by cell, so that a cell's particles are neighbours in memory (a
+//! streaming pass per field with a ring, `Particles::permute_local`, whose size
+//! `reorder::window_for` picks from the moves themselves, counted by the sort). The
+//! reordering takes at most `reorder_memory` (default 5) bytes a particle beyond the
+//! store: a small store is reordered sooner, the first sort of a store filled at random
+//! goes along the permutation's cycles, and each field is split into as many ranges done
+//! in parallel (a ring each) as the threads and the budget allow. On several threads, the
+//! fields the trials do not touch (the positions, where the sampler ignores the
+//! separation, the ids, ...) are reordered while the trials run on the store as it was
+//! sorted, through the sorted indices, and the velocities after them
+//! (`Particles::permute_local_beside`; kept pair events get their places, ids and
+//! positions from the reordered store afterwards: the same bits as reordering first, on
+//! one thread).
+//!
+//! Between reorderings, the particles that moved in from other cells lie elsewhere in
+//! memory: while a cell's trials run, the velocities of the particles PREFETCH cells
+//! ahead are asked of the cache, and only what a trial needs is loaded: no positions when
+//! the sampler ignores the separation ([`NormalSampler::uses_separation`]) and no pair
+//! event is kept, no species index with one species. Memory: the store plus 4 bytes per
 //! particle and about 36 bytes per cell (44 with an obstacle); while the store is
 //! reordered, a ring per range of the field being reordered and its gathered reads
-//! ([`Dsmc::transient_bytes`]; before the budget, at 1e5, 1e6 and 4e6 particles, 20 per
-//! cell: 6.5, 3.7 and 2.3 bytes a particle on one thread; with the fixed ring of N/32 the
-//! moves' window replaced, which left 17-38 % of the particles to the side table, 14, 7.2
-//! and 6.4).
+//! ([`Dsmc::transient_bytes`]). docs/performance.md has the measurements behind these
+//! choices.
 
 mod grid;
 
 pub use grid::CellGrid;
 
-use super::prefetch;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
-use dusty_core::particles::{
-    Fields, MoveHistogram, NO_MOVES, Particles, add_moves, count_move, far_count, side_count,
-    window_for,
-};
+use dusty_core::particles::{Fields, Particles};
 use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
+use dusty_core::reorder::{
+    MoveHistogram, NO_MOVES, add_moves, count_move, far_count, prefetch, side_count, window_for,
+};
 use dusty_core::rng::{Purpose, stream};
 use dusty_core::work::Work;
 use rand::RngExt;

@@ -158,7 +158,7 @@ struct Ghost {
 }
 
 /// One grid: geometry, masks and the work arrays of an iteration.
-struct Grid<'a> {
+struct LevelGrid<'a> {
     s: &'a Setup,
     nx: usize,
     nr: usize,
@@ -237,7 +237,7 @@ fn swap(q: &Prim) -> Prim {
     }
 }
 
-impl<'a> Grid<'a> {
+impl<'a> LevelGrid<'a> {
     fn new(s: &'a Setup) -> Self {
         let [nx, nr] = s.n;
         let (hx, hr) = s.h();
@@ -282,7 +282,7 @@ impl<'a> Grid<'a> {
             .collect();
         let fluid = solid.iter().filter(|&&b| !b).count().max(1);
         let stride = nx + 2 * PAD;
-        Grid {
+        LevelGrid {
             s,
             nx,
             nr,
@@ -632,7 +632,7 @@ impl Setup {
                 levels: 1,
                 ..self.clone()
             };
-            let mut grid = Grid::new(&s);
+            let mut grid = LevelGrid::new(&s);
             let free = s.free_prim();
             let start: Vec<[f64; 4]> = (0..n[0] * n[1])
                 .map(|c| {
