@@ -26,6 +26,34 @@ impl fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
+/// A saved state (one plugin's part of a checkpoint) that cannot be restored into the
+/// run: shown as `bad <owner> state: <problem>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateError {
+    /// Whose state: the plugin's name (`surface`, `dem`, ...).
+    pub owner: &'static str,
+    /// What does not fit.
+    pub problem: String,
+}
+
+impl StateError {
+    /// The error of `owner`'s state.
+    pub fn new(owner: &'static str, problem: impl Into<String>) -> Self {
+        Self {
+            owner,
+            problem: problem.into(),
+        }
+    }
+}
+
+impl fmt::Display for StateError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "bad {} state: {}", self.owner, self.problem)
+    }
+}
+
+impl std::error::Error for StateError {}
+
 /// Any error of dusty.
 #[derive(Debug)]
 pub enum Error {

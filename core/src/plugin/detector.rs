@@ -2,6 +2,7 @@
 
 use crate::build::{BuildCtx, ParamError};
 use crate::error::RunError;
+use crate::error::StateError;
 use crate::events::EventLog;
 use crate::math::Vec3;
 use crate::particles::Particles;
@@ -78,7 +79,7 @@ pub trait CollisionDetector: Send + fmt::Debug {
     }
 
     /// Restores what [`save_state`](CollisionDetector::save_state) gave.
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         let _ = state;
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! What is measured during a run and written at its end.
 
 use crate::build::{BuildCtx, ParamError};
+use crate::error::StateError;
 use crate::events::{EventLog, RunCounts};
 use crate::output::OutputDir;
 use crate::particles::{Particles, Totals};
@@ -84,7 +85,7 @@ pub trait Diagnostic: Send + fmt::Debug {
 
     /// Restores what [`save_state`](Diagnostic::save_state) gave (after the frame at
     /// t = 0 of the restarted run, which it replaces).
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         let _ = state;
         Ok(())
     }

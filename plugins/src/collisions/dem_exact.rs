@@ -4,6 +4,7 @@
 use super::dem::{Dem, DemParams};
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::error::RunError;
+use dusty_core::error::StateError;
 use dusty_core::particles::Particles;
 use dusty_core::plugin::{
     CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, StepCtx, StepPaths,
@@ -103,7 +104,7 @@ impl CollisionDetector for DemDetector {
         self.0.save_state()
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         self.0.load_state(state)
     }
 

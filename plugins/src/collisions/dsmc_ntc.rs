@@ -4,6 +4,7 @@
 use super::dsmc::{CellSpec, Dsmc, Remainder};
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::error::RunError;
+use dusty_core::error::StateError;
 use dusty_core::particles::Particles;
 use dusty_core::plugin::{
     CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, NormalSamplerConfig, StepCtx,
@@ -158,7 +159,7 @@ impl CollisionDetector for DsmcDetector {
         self.0.save_state()
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         self.0.load_state(state)
     }
 

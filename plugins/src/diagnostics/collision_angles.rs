@@ -9,6 +9,7 @@
 //! [a, b] is (cos 2a - cos 2b)/2.
 
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::StateError;
 use dusty_core::output::OutputDir;
 use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs};
 use serde::{Deserialize, Serialize};
@@ -69,11 +70,11 @@ impl Diagnostic for CollisionAngles {
         serde_json::json!(self.counts)
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         let c: Vec<u64> = serde_json::from_value(state.clone())
-            .map_err(|e| format!("bad collision_angles state: {e}"))?;
+            .map_err(|e| StateError::new("collision_angles", e.to_string()))?;
         if c.len() != self.counts.len() {
-            return Err("bad collision_angles state: bin count differs".into());
+            return Err(StateError::new("collision_angles", "bin count differs"));
         }
         self.counts = c;
         Ok(())

@@ -24,6 +24,7 @@
 
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, FreeStream, ParamError};
+use dusty_core::error::StateError;
 use dusty_core::output::OutputDir;
 use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs, Obstacle};
 use dusty_core::units::{Length, Time};
@@ -364,9 +365,9 @@ impl Diagnostic for Concentration {
         serde_json::to_value(&self.sums).unwrap_or_default()
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
         let sums: ConcentrationSums = serde_json::from_value(state.clone())
-            .map_err(|e| format!("bad concentration state: {e}"))?;
+            .map_err(|e| StateError::new("concentration", e.to_string()))?;
         let n = self.sums.number.len();
         for (name, len) in [
             ("number", sums.number.len()),
@@ -374,8 +375,9 @@ impl Diagnostic for Concentration {
             ("mass", sums.mass.len()),
         ] {
             if len != n {
-                return Err(format!(
-                    "bad concentration state: {name} has {len} cells, the case {n}"
+                return Err(StateError::new(
+                    "concentration",
+                    format!("{name} has {len} cells, the case {n}"),
                 ));
             }
         }

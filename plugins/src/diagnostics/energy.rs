@@ -5,6 +5,7 @@
 //! (computational events), one row at t = 0 and one per output interval.
 
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::StateError;
 use dusty_core::output::OutputDir;
 use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs};
 use serde::{Deserialize, Serialize};
@@ -38,13 +39,13 @@ impl Diagnostic for Energy {
         serde_json::json!(self.rows)
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let rows: Vec<Vec<f64>> =
-            serde_json::from_value(state.clone()).map_err(|e| format!("bad energy state: {e}"))?;
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let rows: Vec<Vec<f64>> = serde_json::from_value(state.clone())
+            .map_err(|e| StateError::new("energy", e.to_string()))?;
         if let Some(k) = rows.iter().position(|r| r.len() != 5) {
-            return Err(format!(
-                "bad energy state: row {k} has {} values, not 5",
-                rows[k].len()
+            return Err(StateError::new(
+                "energy",
+                format!("row {k} has {} values, not 5", rows[k].len()),
             ));
         }
         self.rows = rows;

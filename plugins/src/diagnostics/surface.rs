@@ -35,6 +35,7 @@
 //! their `_real` twins.
 
 use dusty_core::build::{BuildCtx, FreeStream, ParamError};
+use dusty_core::error::StateError;
 use dusty_core::output::OutputDir;
 use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, Needs};
 use dusty_core::units::{Angle, Ratio, Time};
@@ -345,9 +346,9 @@ impl Diagnostic for Surface {
         serde_json::to_value(&sums).unwrap_or_default()
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let sums: SurfaceSums =
-            serde_json::from_value(state.clone()).map_err(|e| format!("bad surface state: {e}"))?;
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let sums: SurfaceSums = serde_json::from_value(state.clone())
+            .map_err(|e| StateError::new("surface", e.to_string()))?;
         let n = self.sums.count.len();
         for (name, len) in [
             ("count", sums.count.len()),
@@ -364,8 +365,9 @@ impl Diagnostic for Surface {
             ("repeat.energy", sums.repeat.energy.len()),
         ] {
             if len != n {
-                return Err(format!(
-                    "bad surface state: {name} has {len} bands, the case {n}"
+                return Err(StateError::new(
+                    "surface",
+                    format!("{name} has {len} bands, the case {n}"),
                 ));
             }
         }
@@ -373,8 +375,9 @@ impl Diagnostic for Surface {
             || sums.near_blocks.len() != BLOCKS
             || sums.blocks.iter().any(|b| b.len() != n)
         {
-            return Err(format!(
-                "bad surface state: the window's parts are not {BLOCKS} of {n} bands"
+            return Err(StateError::new(
+                "surface",
+                format!("the window's parts are not {BLOCKS} of {n} bands"),
             ));
         }
         self.hit = sums.hit.iter().copied().collect();

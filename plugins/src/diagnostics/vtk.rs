@@ -19,6 +19,7 @@
 
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::error::StateError;
 use dusty_core::math::Aabb;
 use dusty_core::output::OutputDir;
 use dusty_core::plugin::{Diagnostic, DiagnosticConfig, Frame, GasState, Needs};
@@ -201,8 +202,8 @@ impl Diagnostic for Vtk {
         serde_json::json!({ "collisions": c, "series": self.series })
     }
 
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad vtk state: {e}");
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let bad = |e: serde_json::Error| StateError::new("vtk", e.to_string());
         let c: Vec<(u64, u32)> =
             serde_json::from_value(state["collisions"].clone()).map_err(bad)?;
         self.collisions = c.into_iter().collect();

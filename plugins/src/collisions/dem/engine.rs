@@ -58,6 +58,7 @@ use super::contact_time;
 use super::queue::TimeQueue;
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
+use dusty_core::error::StateError;
 use dusty_core::events::PairEvent;
 use dusty_core::particles::{BatchMut, ParticleState, Particles, remove_sorted};
 use dusty_core::plugin::{Boundary, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
@@ -489,8 +490,8 @@ impl Dem {
     }
 
     /// Restores [`save_state`](Dem::save_state).
-    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad DEM state: {e}");
+    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let bad = |e: serde_json::Error| StateError::new("DEM", e.to_string());
         let recent: Vec<(u64, f64)> =
             serde_json::from_value(state["recent"].clone()).map_err(bad)?;
         let g = &state["grid"];
@@ -504,8 +505,9 @@ impl Dem {
         }
         if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| l.is_nan() || *l < 0.0)
         {
-            return Err(format!(
-                "bad DEM state: a grid of {n:?} cells over {length:?} m"
+            return Err(StateError::new(
+                "DEM",
+                format!("a grid of {n:?} cells over {length:?} m"),
             ));
         }
         self.grid = BroadPhaseGrid::with_counts(length, periodic, n);

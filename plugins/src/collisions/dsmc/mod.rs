@@ -62,6 +62,7 @@ pub use grid::CellGrid;
 
 use dusty_core::Vec3;
 use dusty_core::error::RunError;
+use dusty_core::error::StateError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
 use dusty_core::particles::{Fields, Particles};
@@ -274,8 +275,8 @@ impl Dsmc {
 
     /// Restores [`save_state`](Dsmc::save_state); the grid itself is rebuilt at the next
     /// step, then these replace its fresh values.
-    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), String> {
-        let bad = |e: serde_json::Error| format!("bad DSMC state: {e}");
+    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let bad = |e: serde_json::Error| StateError::new("DSMC", e.to_string());
         if state["started"].as_bool() == Some(true) {
             let sg: Vec<f64> = serde_json::from_value(state["sg_max"].clone()).map_err(bad)?;
             let rem: Vec<f32> = serde_json::from_value(state["rem"].clone()).map_err(bad)?;
