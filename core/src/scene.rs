@@ -5,7 +5,7 @@
 
 use crate::build::{BuildCtx, FreeStream, ParamError, SceneInfo};
 use crate::fill::RANDOM_CLOSE_PACKING;
-use crate::input::{Case, SpeciesConfig};
+use crate::input::{Case, FillConfig, InflowConfig, SpeciesConfig};
 use crate::math::{Aabb, Vec3};
 use crate::plugin::{
     CollisionDetector, Diagnostic, Domain, DragLaw, ForceEnv, GasField, HeatLaw, Obstacle,
@@ -171,19 +171,7 @@ impl Scene {
     /// Builds the scene of a resolved case ([`Case::resolve`] first). `case_dir` is the
     /// case file's folder; `check_only` builds nothing heavy.
     pub fn build(case: &Case, case_dir: &Path, check_only: bool) -> Result<Scene, ParamError> {
-        let top = SceneInfo {
-            dt: 0.0,
-            steps: 0,
-            species: SpeciesTable::default(),
-            bounds: None,
-            has_gas: false,
-            has_obstacle: case.obstacle.is_some(),
-            free_stream: None,
-            steady: false,
-            angular_fraction: 1.0,
-            max_particles: case.run.max_particles,
-            obstacle: None,
-        };
+        let top = info_before_build(case);
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let run = ctx0.child("run");
         let dt = run.positive("dt", case.run.dt.si())?;
@@ -223,14 +211,8 @@ impl Scene {
             dt,
             steps: case.run.steps,
             species: species.clone(),
-            bounds: None,
             has_gas,
-            has_obstacle: case.obstacle.is_some(),
-            free_stream: None,
-            steady: false,
-            angular_fraction: 1.0,
-            max_particles: case.run.max_particles,
-            obstacle: None,
+            ..info_before_build(case)
         };
 
         let domain = case
@@ -261,44 +243,7 @@ impl Scene {
                 ));
             }
         }
-        let drag = match (&gas, &case.forces.drag) {
-            (Some(_), Some(d)) => Some(d.build(&ctx("forces.drag"))?),
-            _ => None,
-        };
-        if case.forces.lift && gas.is_none() {
-            return Err(ctx("forces").error(
-                "lift",
-                "the lift force needs a gas: add a [gas] other than `none`, or remove `lift`",
-            ));
-        }
-        let heat = match &case.forces.heat {
-            Some(h) => Some(h.build(&ctx("forces.heat"))?),
-            None => None,
-        };
-        let radiation = match &case.forces.radiation {
-            Some(r) => {
-                let c = ctx("forces.radiation");
-                if heat.is_none() {
-                    return Err(c.error(
-                        "",
-                        "radiation needs particle temperatures: add a heat law, e.g. heat = { type = \"ranz_marshall\" }",
-                    ));
-                }
-                let t = c.positive("environment_temperature", r.environment_temperature.si())?;
-                for (path, s) in &configs {
-                    if s.material.emissivity.is_none() {
-                        return Err(ctx(path).error(
-                            "material.emissivity",
-                            "missing: radiation is on, so every material needs an emissivity in [0, 1]",
-                        ));
-                    }
-                }
-                Some(Radiation {
-                    environment_temperature: t,
-                })
-            }
-            None => None,
-        };
+        let (drag, heat, radiation) = forces(case, &ctx, gas.is_some(), &configs)?;
         let integrator = case
             .integrator
             .as_ref()
@@ -309,13 +254,24 @@ impl Scene {
 
         // Sources.
         let weight = detector.weight();
-        let mut injectors = Vec::new();
-        let mut free: Option<FreeStream> = None;
         let free_volume = domain.volume()
             - obstacle
                 .as_ref()
                 .map_or(0.0, |o| volume_inside(o.body.as_ref(), domain.as_ref()));
-        let mut total = 0.0;
+        let mut sources_of = SourcesBuilder {
+            species: &species,
+            domain: domain.as_ref(),
+            obstacle: obstacle.as_ref(),
+            weight,
+            free_volume,
+            free_stream,
+            dt,
+            max_particles: case.run.max_particles,
+            case_dir,
+            total: 0.0,
+            injectors: Vec::new(),
+            free: None,
+        };
         let mut sources = Vec::new();
         for (k, (path, s)) in configs.iter().enumerate() {
             let c = ctx(path);
@@ -324,220 +280,16 @@ impl Scene {
                 None => free_stream.map_or(DEFAULT_TEMPERATURE, |g| g.temperature),
             };
             let fill = match &s.fill {
-                Some(f) => {
-                    let fc = c.child("fill");
-                    let phi = f.volume_fraction.si();
-                    if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
-                        return Err(fc.error(
-                            "volume_fraction",
-                            format!(
-                                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing), got {}",
-                                crate::units::shown(phi)
-                            ),
-                        ));
-                    }
-                    let sp = species.get(k as u16);
-                    let count = (phi * free_volume / (sp.volume() * weight)).round();
-                    total += count;
-                    if count < 1.0 {
-                        return Err(fc.error(
-                            "volume_fraction",
-                            format!(
-                                "gives no particle: {} x {free_volume:e} m^3 / ({:e} m^3 per \
-                                 particle x F = {}) rounds to 0; raise it or the domain size",
-                                crate::units::shown(phi),
-                                sp.volume(),
-                                crate::units::shown(weight)
-                            ),
-                        ));
-                    }
-                    if total > case.run.max_particles as f64 {
-                        return Err(fc.error(
-                            "volume_fraction",
-                            format!(
-                                "asks for {total:.3e} computational particles, more than [run] \
-                                 max_particles = {}; shrink the domain, lower the volume fraction, \
-                                 raise the factor F of the collision method, or \
-                                 {RAISE_MAX_PARTICLES}",
-                                case.run.max_particles
-                            ),
-                        ));
-                    }
-                    Some(FillSpec {
-                        volume_fraction: phi,
-                        speed: fc.physical(
-                            "speed",
-                            fc.non_negative("speed", f.speed.si())?,
-                            (0.0, SPEED_MAX),
-                            "m/s",
-                            "past the fastest meteors",
-                        )?,
-                        drift: Vec3::from_fn(|i, _| f.drift[i].si()),
-                        count: count as usize,
-                    })
-                }
+                Some(f) => Some(sources_of.fill(&c.child("fill"), k, f)?),
                 None => None,
             };
             let inflow = match &s.inflow {
-                Some(f) => {
-                    let fc = c.child("inflow");
-                    let phi = f.volume_fraction.si();
-                    if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
-                        return Err(fc.error(
-                            "volume_fraction",
-                            format!(
-                                "must lie in (0, {RANDOM_CLOSE_PACKING}], got {}",
-                                crate::units::shown(phi)
-                            ),
-                        ));
-                    }
-                    let velocity = match (&f.velocity, free_stream) {
-                        (Some(v), _) => Vec3::from_fn(|i, _| v[i].si()),
-                        (None, Some(g)) => g.velocity,
-                        (None, None) => {
-                            return Err(fc.error(
-                                "velocity",
-                                "missing: without a gas there is no free stream to take it from",
-                            ));
-                        }
-                    };
-                    fc.physical(
-                        "velocity",
-                        velocity.norm(),
-                        (0.0, SPEED_MAX),
-                        "m/s (its magnitude)",
-                        "past the fastest meteors",
-                    )?;
-                    let faces: Vec<(usize, bool)> = (0..3)
-                        .flat_map(|a| [(a, false), (a, true)])
-                        .filter(|&(a, u)| domain.boundary(a, u) == crate::plugin::Boundary::Inflow)
-                        .collect();
-                    if faces.is_empty() {
-                        return Err(fc.error(
-                            "",
-                            "the domain has no `inflow` face: set one in [domain] faces",
-                        ));
-                    }
-                    let sp = species.get(k as u16);
-                    let number = phi / (sp.volume() * weight); // computational, 1/m^3
-                    for (axis, upper) in faces {
-                        let inward = if upper { -1.0 } else { 1.0 };
-                        let un = inward * velocity[axis];
-                        if un <= 0.0 {
-                            return Err(fc.error(
-                                "velocity",
-                                format!(
-                                    "must point into the domain through its inflow face ({}_{}): its component along that axis is {}",
-                                    ["x", "y", "z"][axis],
-                                    if upper { "max" } else { "min" },
-                                    velocity[axis]
-                                ),
-                            ));
-                        }
-                        if let Some(o) = &obstacle {
-                            let a = species.get(k as u16).radius;
-                            if let Some(p) =
-                                face_in_body(domain.as_ref(), o.body.as_ref(), axis, upper, a)
-                            {
-                                let b = o.body.aabb();
-                                return Err(fc.error(
-                                    "",
-                                    format!(
-                                        "the inflow face {}_{} cuts the obstacle: at ({:e}, {:e}, {:e}) m \
-                                         it lies inside the body (or within a particle radius of it), \
-                                         and particles would enter there; move the face upstream of the \
-                                         body's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m",
-                                        ["x", "y", "z"][axis],
-                                        if upper { "max" } else { "min" },
-                                        p.x, p.y, p.z,
-                                        b.min.x, b.min.y, b.min.z,
-                                        b.max.x, b.max.y, b.max.z,
-                                    ),
-                                ));
-                            }
-                        }
-                        let area = domain.face_area(axis, upper);
-                        injectors.push(Injector {
-                            species: k as u16,
-                            axis,
-                            upper,
-                            velocity,
-                            temperature,
-                            rate: number * un * area,
-                        });
-                    }
-                    // one step's injection must fit, with what is already placed
-                    let per_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
-                    if total + per_step > case.run.max_particles as f64 {
-                        return Err(fc.error(
-                            "volume_fraction",
-                            format!(
-                                "injects {per_step:.3e} computational particles a step of {dt:e} s \
-                                 ({:.3e} a second){}, more than [run] max_particles = {}; shorten \
-                                 the step, lower the volume fraction, raise the factor F of the \
-                                 collision method, or {RAISE_MAX_PARTICLES}",
-                                per_step / dt,
-                                if total > 0.0 {
-                                    format!(" on top of the {total:.3e} placed before")
-                                } else {
-                                    String::new()
-                                },
-                                case.run.max_particles
-                            ),
-                        ));
-                    }
-                    if free.is_none() {
-                        free = Some(FreeStream {
-                            velocity,
-                            volume_fraction: phi,
-                            number_density: phi / sp.volume(),
-                            mass: sp.mass,
-                            density: phi * sp.material.density,
-                        });
-                    }
-                    Some(InflowSpec {
-                        volume_fraction: phi,
-                        velocity,
-                    })
-                }
+                Some(f) => Some(sources_of.inflow(&c.child("inflow"), k, f, temperature)?),
                 None => None,
             };
             let file = match &s.file {
                 None => None,
-                Some(name) => {
-                    let parts = crate::input::read_particles(
-                        &case_dir.join(name),
-                        name,
-                        case.run.max_particles,
-                    )
-                    .map_err(|m| c.error("file", m))?;
-                    let a = species.get(k as u16).radius;
-                    for (p, line) in parts.pos.iter().zip(&parts.line) {
-                        if !domain.contains(p) {
-                            return Err(c.error(
-                                "file",
-                                format!(
-                                    "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m lies outside the domain",
-                                    p.x, p.y, p.z
-                                ),
-                            ));
-                        }
-                        if let Some(o) = &obstacle {
-                            let depth = a - o.body.signed_distance(p);
-                            if depth > 0.0 {
-                                return Err(c.error(
-                                    "file",
-                                    format!(
-                                        "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m starts inside the obstacle ({depth:e} m deep): move it at least its radius {a:e} m out of the body",
-                                        p.x, p.y, p.z
-                                    ),
-                                ));
-                            }
-                        }
-                    }
-                    total += parts.pos.len() as f64;
-                    Some(std::sync::Arc::new(parts))
-                }
+                Some(name) => Some(sources_of.file(&c, k, name)?),
             };
             if fill.is_none() && inflow.is_none() && file.is_none() {
                 return Err(c.error(
@@ -553,6 +305,12 @@ impl Scene {
                 file,
             });
         }
+        let SourcesBuilder {
+            total,
+            injectors,
+            free,
+            ..
+        } = sources_of;
 
         // The particles placed at the start must fit in memory, estimated before any is
         // allocated
@@ -609,65 +367,8 @@ impl Scene {
             .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
             .collect::<Result<Vec<_>, _>>()?;
 
-        // Warnings: what is allowed but probably not meant.
-        let mut warnings = Vec::new();
-        if let Some(o) = &obstacle {
-            let (b, d) = (o.body.aabb(), domain.bounds());
-            if (0..3).any(|k| b.max[k] <= d.min[k] || b.min[k] >= d.max[k]) {
-                warnings.push(format!(
-                    "the obstacle's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m, lies wholly outside the domain's, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m: no particle can reach it; move its `center` into the domain",
-                    b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z,
-                    d.min.x, d.min.y, d.min.z, d.max.x, d.max.y, d.max.z
-                ));
-            }
-        }
-        let entering: f64 =
-            injectors.iter().map(|i| i.rate).sum::<f64>() * dt * case.run.steps as f64;
-        if !injectors.is_empty() && entering < 1.0 && !det_cfg.steady() {
-            warnings.push(format!(
-                "the inflow brings {entering:.3e} computational particles in the whole run \
-                 ({} steps of {dt:e} s): none may enter; lower the factor F of the collision \
-                 method, raise the volume fraction, or run longer",
-                case.run.steps
-            ));
-        }
-        let v_max = sources
-            .iter()
-            .map(|s| {
-                let f = s.fill.map_or(0.0, |f| f.speed + f.drift.norm());
-                let i = s.inflow.map_or(0.0, |i| i.velocity.norm());
-                let p = s
-                    .file
-                    .as_ref()
-                    .map_or(0.0, |p| p.vel.iter().map(|v| v.norm()).fold(0.0, f64::max));
-                f.max(i).max(p)
-            })
-            .fold(free_stream.map_or(0.0, |g| g.velocity.norm()), f64::max);
-        if let Some(h) = detector.cell_width(&domain.bounds()) {
-            let cross = v_max * dt / h;
-            if cross > 1.0 {
-                warnings.push(format!(
-                    "a particle at {v_max:.4e} m/s crosses {cross:.3} collision cells of {h:.4e} m per step of {dt:e} s: pairs are then chosen from cells the particles only pass through; take dt <= {:.3e} s",
-                    h / v_max
-                ));
-            }
-        }
-        if let (Some(g), true) = (free_stream, drag.is_some()) {
-            for sp in species.iter() {
-                // Stokes relaxation time in the free stream
-                let tau = sp.material.density * sp.diameter * sp.diameter / (18.0 * g.viscosity);
-                if dt > 10.0 * tau {
-                    warnings.push(format!(
-                        "the step of {dt:e} s spans {:.3e} Stokes relaxation times of the {:.3e} m particles (tau = {tau:.3e} s in the free stream): the exponential integrator stays stable, but paths within a step are resolved only to first order; take dt <= {tau:.3e} s to resolve them",
-                        dt / tau,
-                        sp.diameter
-                    ));
-                }
-            }
-        }
-
-        Ok(Scene {
-            warnings,
+        let mut scene = Scene {
+            warnings: Vec::new(),
             dt,
             steps: case.run.steps,
             seed: case.run.seed,
@@ -693,7 +394,76 @@ impl Scene {
             detector,
             obstacle,
             diagnostics,
-        })
+        };
+        scene.warnings = scene.advice(det_cfg.steady());
+        Ok(scene)
+    }
+
+    /// Advice on the inputs, what is allowed but probably not meant: an obstacle outside
+    /// the domain, an inflow that brings no particle, a step that crosses more than one
+    /// collision cell or spans many drag relaxation times (each with the step to take).
+    /// `steady`: the method's weights are rates (the inflow check does not apply).
+    fn advice(&self, steady: bool) -> Vec<String> {
+        let dt = self.dt;
+        let gas_free_stream = self.gas.as_ref().map(|g| g.free_stream());
+        let gas_speed = gas_free_stream.map_or(0.0, |g| g.velocity.norm());
+        let mut warnings = Vec::new();
+        if let Some(o) = &self.obstacle {
+            let (b, d) = (o.body.aabb(), self.domain.bounds());
+            if (0..3).any(|k| b.max[k] <= d.min[k] || b.min[k] >= d.max[k]) {
+                warnings.push(format!(
+                    "the obstacle's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m, lies wholly outside the domain's, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m: no particle can reach it; move its `center` into the domain",
+                    b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z,
+                    d.min.x, d.min.y, d.min.z, d.max.x, d.max.y, d.max.z
+                ));
+            }
+        }
+        let entering: f64 =
+            self.injectors.iter().map(|i| i.rate).sum::<f64>() * self.dt * self.steps as f64;
+        if !self.injectors.is_empty() && entering < 1.0 && !steady {
+            warnings.push(format!(
+                "the inflow brings {entering:.3e} computational particles in the whole run \
+                 ({} steps of {dt:e} s): none may enter; lower the factor F of the collision \
+                 method, raise the volume fraction, or run longer",
+                self.steps
+            ));
+        }
+        let v_max = self
+            .sources
+            .iter()
+            .map(|s| {
+                let f = s.fill.map_or(0.0, |f| f.speed + f.drift.norm());
+                let i = s.inflow.map_or(0.0, |i| i.velocity.norm());
+                let p = s
+                    .file
+                    .as_ref()
+                    .map_or(0.0, |p| p.vel.iter().map(|v| v.norm()).fold(0.0, f64::max));
+                f.max(i).max(p)
+            })
+            .fold(gas_speed, f64::max);
+        if let Some(h) = self.detector.cell_width(&self.domain.bounds()) {
+            let cross = v_max * self.dt / h;
+            if cross > 1.0 {
+                warnings.push(format!(
+                    "a particle at {v_max:.4e} m/s crosses {cross:.3} collision cells of {h:.4e} m per step of {dt:e} s: pairs are then chosen from cells the particles only pass through; take dt <= {:.3e} s",
+                    h / v_max
+                ));
+            }
+        }
+        if let (Some(g), true) = (gas_free_stream, self.drag.is_some()) {
+            for sp in self.species.iter() {
+                // Stokes relaxation time in the free stream
+                let tau = sp.material.density * sp.diameter * sp.diameter / (18.0 * g.viscosity);
+                if self.dt > 10.0 * tau {
+                    warnings.push(format!(
+                        "the step of {dt:e} s spans {:.3e} Stokes relaxation times of the {:.3e} m particles (tau = {tau:.3e} s in the free stream): the exponential integrator stays stable, but paths within a step are resolved only to first order; take dt <= {tau:.3e} s to resolve them",
+                        self.dt / tau,
+                        sp.diameter
+                    ));
+                }
+            }
+        }
+        warnings
     }
 
     /// The computational particles the run holds after its first step's inflow: the
@@ -721,6 +491,332 @@ impl Scene {
             species: &self.species,
             work,
         }
+    }
+}
+/// A scene's drag law, heat law and radiation.
+type Forces = (
+    Option<Box<dyn DragLaw>>,
+    Option<Box<dyn HeatLaw>>,
+    Option<Radiation>,
+);
+
+/// The forces of `[forces]`: the drag law (where there is a gas), the heat law and
+/// radiation, each checked against what it needs; `has_gas`: the scene has a gas field.
+fn forces<'a>(
+    case: &Case,
+    ctx: &dyn Fn(&str) -> BuildCtx<'a>,
+    has_gas: bool,
+    configs: &[(String, &SpeciesConfig)],
+) -> Result<Forces, ParamError> {
+    let drag = match (has_gas, &case.forces.drag) {
+        (true, Some(d)) => Some(d.build(&ctx("forces.drag"))?),
+        _ => None,
+    };
+    if case.forces.lift && !has_gas {
+        return Err(ctx("forces").error(
+            "lift",
+            "the lift force needs a gas: add a [gas] other than `none`, or remove `lift`",
+        ));
+    }
+    let heat = match &case.forces.heat {
+        Some(h) => Some(h.build(&ctx("forces.heat"))?),
+        None => None,
+    };
+    let radiation = match &case.forces.radiation {
+        Some(r) => {
+            let c = ctx("forces.radiation");
+            if heat.is_none() {
+                return Err(c.error(
+                    "",
+                    "radiation needs particle temperatures: add a heat law, e.g. heat = { type = \"ranz_marshall\" }",
+                ));
+            }
+            let t = c.positive("environment_temperature", r.environment_temperature.si())?;
+            for (path, s) in configs {
+                if s.material.emissivity.is_none() {
+                    return Err(ctx(path).error(
+                        "material.emissivity",
+                        "missing: radiation is on, so every material needs an emissivity in [0, 1]",
+                    ));
+                }
+            }
+            Some(Radiation {
+                environment_temperature: t,
+            })
+        }
+        None => None,
+    };
+    Ok((drag, heat, radiation))
+}
+
+/// What the tables' builders see before any is built: the case's limit on particles and
+/// whether it has an obstacle; the rest is filled in as the scene is built.
+fn info_before_build(case: &Case) -> SceneInfo {
+    SceneInfo {
+        dt: 0.0,
+        steps: 0,
+        species: SpeciesTable::default(),
+        bounds: None,
+        has_gas: false,
+        has_obstacle: case.obstacle.is_some(),
+        free_stream: None,
+        steady: false,
+        angular_fraction: 1.0,
+        max_particles: case.run.max_particles,
+        obstacle: None,
+    }
+}
+
+/// The particle sources of a case as they are built, species by species: what every
+/// source needs to know, and the running totals of the checks against `max_particles`.
+struct SourcesBuilder<'a> {
+    species: &'a SpeciesTable,
+    domain: &'a dyn Domain,
+    obstacle: Option<&'a ObstacleParts>,
+    /// The collision method's weight F.
+    weight: f64,
+    /// The domain's volume outside the obstacle (m^3).
+    free_volume: f64,
+    /// The gas's free stream, if there is a gas.
+    free_stream: Option<crate::plugin::GasState>,
+    dt: f64,
+    max_particles: u64,
+    case_dir: &'a Path,
+    /// Computational particles placed so far (fills and files).
+    total: f64,
+    /// The inflow faces' injectors so far.
+    injectors: Vec<Injector>,
+    /// The first inflow's free stream of particles.
+    free: Option<FreeStream>,
+}
+
+/// The volume fraction `phi` of a fill or an inflow, checked to lie in (0, random close
+/// packing].
+fn volume_fraction(fc: &BuildCtx, phi: f64) -> Result<f64, ParamError> {
+    if !(phi > 0.0 && phi <= RANDOM_CLOSE_PACKING) {
+        return Err(fc.error(
+            "volume_fraction",
+            format!(
+                "must lie in (0, {RANDOM_CLOSE_PACKING}] (random close packing), got {}",
+                crate::units::shown(phi)
+            ),
+        ));
+    }
+    Ok(phi)
+}
+
+impl SourcesBuilder<'_> {
+    /// The initial fill of species `k` (`fc`: its `fill` table).
+    fn fill(&mut self, fc: &BuildCtx, k: usize, f: &FillConfig) -> Result<FillSpec, ParamError> {
+        let (species, weight, free_volume) = (self.species, self.weight, self.free_volume);
+        let phi = volume_fraction(fc, f.volume_fraction.si())?;
+        let sp = species.get(k as u16);
+        let count = (phi * free_volume / (sp.volume() * weight)).round();
+        self.total += count;
+        let total = self.total;
+        if count < 1.0 {
+            return Err(fc.error(
+                "volume_fraction",
+                format!(
+                    "gives no particle: {} x {free_volume:e} m^3 / ({:e} m^3 per \
+                     particle x F = {}) rounds to 0; raise it or the domain size",
+                    crate::units::shown(phi),
+                    sp.volume(),
+                    crate::units::shown(weight)
+                ),
+            ));
+        }
+        if total > self.max_particles as f64 {
+            return Err(fc.error(
+                "volume_fraction",
+                format!(
+                    "asks for {total:.3e} computational particles, more than [run] \
+                     max_particles = {}; shrink the domain, lower the volume fraction, \
+                     raise the factor F of the collision method, or \
+                     {RAISE_MAX_PARTICLES}",
+                    self.max_particles
+                ),
+            ));
+        }
+        Ok(FillSpec {
+            volume_fraction: phi,
+            speed: fc.physical(
+                "speed",
+                fc.non_negative("speed", f.speed.si())?,
+                (0.0, SPEED_MAX),
+                "m/s",
+                "past the fastest meteors",
+            )?,
+            drift: Vec3::from_fn(|i, _| f.drift[i].si()),
+            count: count as usize,
+        })
+    }
+
+    /// The inflow of species `k` at `temperature` (K) through every inflow face of the
+    /// domain (`fc`: its `inflow` table): its injectors, checked against the obstacle and
+    /// `max_particles`.
+    fn inflow(
+        &mut self,
+        fc: &BuildCtx,
+        k: usize,
+        f: &InflowConfig,
+        temperature: f64,
+    ) -> Result<InflowSpec, ParamError> {
+        let (species, weight, dt, total) = (self.species, self.weight, self.dt, self.total);
+        let (domain, obstacle, free_stream) = (self.domain, self.obstacle, self.free_stream);
+        let phi = volume_fraction(fc, f.volume_fraction.si())?;
+        let velocity = match (&f.velocity, free_stream) {
+            (Some(v), _) => Vec3::from_fn(|i, _| v[i].si()),
+            (None, Some(g)) => g.velocity,
+            (None, None) => {
+                return Err(fc.error(
+                    "velocity",
+                    "missing: without a gas there is no free stream to take it from",
+                ));
+            }
+        };
+        fc.physical(
+            "velocity",
+            velocity.norm(),
+            (0.0, SPEED_MAX),
+            "m/s (its magnitude)",
+            "past the fastest meteors",
+        )?;
+        let faces: Vec<(usize, bool)> = (0..3)
+            .flat_map(|a| [(a, false), (a, true)])
+            .filter(|&(a, u)| domain.boundary(a, u) == crate::plugin::Boundary::Inflow)
+            .collect();
+        if faces.is_empty() {
+            return Err(fc.error(
+                "",
+                "the domain has no `inflow` face: set one in [domain] faces",
+            ));
+        }
+        let sp = species.get(k as u16);
+        let number = phi / (sp.volume() * weight); // computational, 1/m^3
+        for (axis, upper) in faces {
+            let inward = if upper { -1.0 } else { 1.0 };
+            let un = inward * velocity[axis];
+            if un <= 0.0 {
+                return Err(fc.error(
+                    "velocity",
+                    format!(
+                        "must point into the domain through its inflow face ({}_{}): its component along that axis is {}",
+                        ["x", "y", "z"][axis],
+                        if upper { "max" } else { "min" },
+                        velocity[axis]
+                    ),
+                ));
+            }
+            if let Some(o) = &obstacle {
+                let a = species.get(k as u16).radius;
+                if let Some(p) = face_in_body(domain, o.body.as_ref(), axis, upper, a) {
+                    let b = o.body.aabb();
+                    return Err(fc.error(
+                        "",
+                        format!(
+                            "the inflow face {}_{} cuts the obstacle: at ({:e}, {:e}, {:e}) m \
+                             it lies inside the body (or within a particle radius of it), \
+                             and particles would enter there; move the face upstream of the \
+                             body's box, from ({:e}, {:e}, {:e}) to ({:e}, {:e}, {:e}) m",
+                            ["x", "y", "z"][axis],
+                            if upper { "max" } else { "min" },
+                            p.x,
+                            p.y,
+                            p.z,
+                            b.min.x,
+                            b.min.y,
+                            b.min.z,
+                            b.max.x,
+                            b.max.y,
+                            b.max.z,
+                        ),
+                    ));
+                }
+            }
+            let area = domain.face_area(axis, upper);
+            self.injectors.push(Injector {
+                species: k as u16,
+                axis,
+                upper,
+                velocity,
+                temperature,
+                rate: number * un * area,
+            });
+        }
+        // one step's injection must fit, with what is already placed
+        let per_step: f64 = self.injectors.iter().map(|i| i.rate * dt).sum();
+        if total + per_step > self.max_particles as f64 {
+            return Err(fc.error(
+                "volume_fraction",
+                format!(
+                    "injects {per_step:.3e} computational particles a step of {dt:e} s \
+                     ({:.3e} a second){}, more than [run] max_particles = {}; shorten \
+                     the step, lower the volume fraction, raise the factor F of the \
+                     collision method, or {RAISE_MAX_PARTICLES}",
+                    per_step / dt,
+                    if total > 0.0 {
+                        format!(" on top of the {total:.3e} placed before")
+                    } else {
+                        String::new()
+                    },
+                    self.max_particles
+                ),
+            ));
+        }
+        if self.free.is_none() {
+            self.free = Some(FreeStream {
+                velocity,
+                volume_fraction: phi,
+                number_density: phi / sp.volume(),
+                mass: sp.mass,
+                density: phi * sp.material.density,
+            });
+        }
+        Ok(InflowSpec {
+            volume_fraction: phi,
+            velocity,
+        })
+    }
+
+    /// The particles of species `k` read from the file `name` (`c`: the species' table),
+    /// checked to lie in the domain and outside the obstacle.
+    fn file(
+        &mut self,
+        c: &BuildCtx,
+        k: usize,
+        name: &str,
+    ) -> Result<std::sync::Arc<crate::input::InitialParticles>, ParamError> {
+        let (species, domain, obstacle) = (self.species, self.domain, self.obstacle);
+        let parts =
+            crate::input::read_particles(&self.case_dir.join(name), name, self.max_particles)
+                .map_err(|m| c.error("file", m))?;
+        let a = species.get(k as u16).radius;
+        for (p, line) in parts.pos.iter().zip(&parts.line) {
+            if !domain.contains(p) {
+                return Err(c.error(
+                    "file",
+                    format!(
+                        "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m lies outside the domain",
+                        p.x, p.y, p.z
+                    ),
+                ));
+            }
+            if let Some(o) = &obstacle {
+                let depth = a - o.body.signed_distance(p);
+                if depth > 0.0 {
+                    return Err(c.error(
+                        "file",
+                        format!(
+                            "the particle on line {line} of {name} at ({:e}, {:e}, {:e}) m starts inside the obstacle ({depth:e} m deep): move it at least its radius {a:e} m out of the body",
+                            p.x, p.y, p.z
+                        ),
+                    ));
+                }
+            }
+        }
+        self.total += parts.pos.len() as f64;
+        Ok(std::sync::Arc::new(parts))
     }
 }
 
