@@ -675,6 +675,128 @@ pub fn is_sweep_file(path: &Path) -> bool {
         .and_then(|t| t.parse::<Table>().ok())
         .is_some_and(|t| t.contains_key("case") && !t.contains_key("run"))
 }
+/// The text of `sweep.csv` for the runs' outcomes (the reference runs among them, named
+/// `reference_name`): one row a run with its errors against the mean of the reference
+/// runs (a reference run against the mean of the others), and the noise floor.
+fn sweep_csv(outcomes: &[Outcome], reference_name: &str) -> String {
+    let refs: Vec<usize> = (0..outcomes.len())
+        .filter(|&i| outcomes[i].job.reference)
+        .collect();
+    let all_refs = mean(&refs.iter().map(|&i| &outcomes[i].m).collect::<Vec<_>>());
+    let mut rows = Vec::new();
+    let mut floor = [0.0; ERRORS];
+    let mut floor_n = 0;
+    for (i, o) in outcomes.iter().enumerate() {
+        let err = if o.job.reference {
+            let others: Vec<&Measures> = refs
+                .iter()
+                .filter(|&&j| j != i)
+                .map(|&j| &outcomes[j].m)
+                .collect();
+            if others.is_empty() {
+                [f64::NAN; ERRORS]
+            } else {
+                let e = errors(&o.m, &mean(&others));
+                for (f, x) in floor.iter_mut().zip(e) {
+                    *f += x;
+                }
+                floor_n += 1;
+                e
+            }
+        } else {
+            errors(&o.m, &all_refs)
+        };
+        let mut row = vec![
+            if o.job.reference { "reference" } else { "run" }.to_string(),
+            field(&o.job.name),
+            o.detector.clone(),
+            field(&o.job.parameters),
+            o.job.seed.to_string(),
+            num(o.wall_s),
+            num(o.cpu_s),
+            num(o.peak_mem),
+            num(o.particles),
+            num(o.collisions),
+            num(o.m.collisions_real),
+        ];
+        row.extend(err.iter().map(|&x| num(x)));
+        rows.push(row.join(","));
+    }
+    let mut last = vec![
+        "noise_floor".to_string(),
+        field(reference_name),
+        String::new(),
+        String::new(),
+        String::new(),
+    ];
+    last.extend(std::iter::repeat_n(String::new(), 6));
+    last.extend(floor.iter().map(|&f| {
+        if floor_n > 0 {
+            num(f / floor_n as f64)
+        } else {
+            String::new()
+        }
+    }));
+    rows.push(last.join(","));
+    format!("{COLUMNS}\n{}\n", rows.join("\n"))
+}
+
+/// Makes one run of a sweep (its folder `run_dir` cleared first) and measures it: wall
+/// time, CPU time and peak memory, kept beside its outputs for `--resume`
+/// ([`COST_FILE`]), and its outputs' measures.
+fn run_job(
+    prepared: runner::Prepared,
+    job: Job,
+    detector: String,
+    label: &str,
+    run_dir: &Path,
+) -> Result<Outcome, Error> {
+    let peak_ok = reset_peak_memory();
+    let cpu0 = cpu_seconds();
+    let clock = Instant::now();
+    // the sweep owns its run folders: a run of an earlier, changed sweep is cleared
+    let control = runner::RunControl {
+        force: true,
+        ..runner::RunControl::default()
+    };
+    let report = runner::run_with(prepared, &control, &mut |_, _| {})?;
+    let wall_s = clock.elapsed().as_secs_f64();
+    for w in &report.warnings {
+        eprintln!("warning: {label}: {w}");
+    }
+    let cpu_s = cpu_seconds() - cpu0;
+    let peak_mem = if peak_ok { peak_memory() } else { f64::NAN };
+    let cost = serde_json::json!({
+        "wall_s": wall_s,
+        "cpu_s": if cpu_s.is_finite() { Json::from(cpu_s) } else { Json::Null },
+        "peak_mem_bytes": if peak_mem.is_finite() { Json::from(peak_mem) } else { Json::Null },
+    });
+    std::fs::write(run_dir.join(COST_FILE), format!("{cost:#}\n")).map_err(|e| {
+        RunError::new(format!(
+            "cannot write {}: {e}",
+            run_dir.join(COST_FILE).display()
+        ))
+    })?;
+    let s = &report.summary;
+    let m = measures(run_dir, s);
+    let collisions = s
+        .get("pair_collisions")
+        .and_then(Json::as_f64)
+        .unwrap_or(f64::NAN);
+    Ok(Outcome {
+        job,
+        detector,
+        wall_s,
+        cpu_s,
+        peak_mem,
+        particles: s
+            .get("particles")
+            .and_then(Json::as_f64)
+            .unwrap_or(f64::NAN),
+        collisions,
+        m,
+    })
+}
 
 fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {
     dusty::init();
@@ -898,120 +1020,20 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepRe
             }
         }
         let prepared = runner::prepare(loaded, &opts, false)?;
-        let peak_ok = reset_peak_memory();
-        let cpu0 = cpu_seconds();
-        let clock = Instant::now();
-        // the sweep owns its run folders: a run of an earlier, changed sweep is cleared
-        let control = runner::RunControl {
-            force: true,
-            ..runner::RunControl::default()
-        };
-        let report = runner::run_with(prepared, &control, &mut |_, _| {})?;
-        let wall_s = clock.elapsed().as_secs_f64();
-        for w in &report.warnings {
-            eprintln!("warning: {label}: {w}");
-        }
-        let cpu_s = cpu_seconds() - cpu0;
-        let peak_mem = if peak_ok { peak_memory() } else { f64::NAN };
-        let cost = serde_json::json!({
-            "wall_s": wall_s,
-            "cpu_s": if cpu_s.is_finite() { Json::from(cpu_s) } else { Json::Null },
-            "peak_mem_bytes": if peak_mem.is_finite() { Json::from(peak_mem) } else { Json::Null },
-        });
-        std::fs::write(run_dir.join(COST_FILE), format!("{cost:#}\n")).map_err(|e| {
-            RunError::new(format!(
-                "cannot write {}: {e}",
-                run_dir.join(COST_FILE).display()
-            ))
-        })?;
-        let s = &report.summary;
-        let m = measures(&run_dir, s);
-        let collisions = s
-            .get("pair_collisions")
-            .and_then(Json::as_f64)
-            .unwrap_or(f64::NAN);
+        let o = run_job(prepared, job, detector, &label, &run_dir)?;
         eprintln!(
-            "sweep {}/{n}: {} {} seed {}: {wall_s:.2} s, {collisions} collisions",
+            "sweep {}/{n}: {} {} seed {}: {:.2} s, {} collisions",
             k + 1,
-            job.name,
-            job.parameters,
-            job.seed
+            o.job.name,
+            o.job.parameters,
+            o.job.seed,
+            o.wall_s,
+            o.collisions
         );
-        outcomes.push(Outcome {
-            job,
-            detector,
-            wall_s,
-            cpu_s,
-            peak_mem,
-            particles: s
-                .get("particles")
-                .and_then(Json::as_f64)
-                .unwrap_or(f64::NAN),
-            collisions,
-            m,
-        });
+        outcomes.push(o);
     }
 
-    let refs: Vec<usize> = (0..outcomes.len())
-        .filter(|&i| outcomes[i].job.reference)
-        .collect();
-    let all_refs = mean(&refs.iter().map(|&i| &outcomes[i].m).collect::<Vec<_>>());
-    let mut rows = Vec::new();
-    let mut floor = [0.0; ERRORS];
-    let mut floor_n = 0;
-    for (i, o) in outcomes.iter().enumerate() {
-        let err = if o.job.reference {
-            let others: Vec<&Measures> = refs
-                .iter()
-                .filter(|&&j| j != i)
-                .map(|&j| &outcomes[j].m)
-                .collect();
-            if others.is_empty() {
-                [f64::NAN; ERRORS]
-            } else {
-                let e = errors(&o.m, &mean(&others));
-                for (f, x) in floor.iter_mut().zip(e) {
-                    *f += x;
-                }
-                floor_n += 1;
-                e
-            }
-        } else {
-            errors(&o.m, &all_refs)
-        };
-        let mut row = vec![
-            if o.job.reference { "reference" } else { "run" }.to_string(),
-            field(&o.job.name),
-            o.detector.clone(),
-            field(&o.job.parameters),
-            o.job.seed.to_string(),
-            num(o.wall_s),
-            num(o.cpu_s),
-            num(o.peak_mem),
-            num(o.particles),
-            num(o.collisions),
-            num(o.m.collisions_real),
-        ];
-        row.extend(err.iter().map(|&x| num(x)));
-        rows.push(row.join(","));
-    }
-    let mut last = vec![
-        "noise_floor".to_string(),
-        field(&reference.name),
-        String::new(),
-        String::new(),
-        String::new(),
-    ];
-    last.extend(std::iter::repeat_n(String::new(), 6));
-    last.extend(floor.iter().map(|&f| {
-        if floor_n > 0 {
-            num(f / floor_n as f64)
-        } else {
-            String::new()
-        }
-    }));
-    rows.push(last.join(","));
-    let csv = format!("{COLUMNS}\n{}\n", rows.join("\n"));
+    let csv = sweep_csv(&outcomes, &reference.name);
     dusty::output::write_atomic(&out_dir.join("sweep.csv"), csv.as_bytes())
         .map_err(|e| RunError::new(format!("cannot write sweep.csv: {e}")))?;
     crate::plot::plot(&out_dir)
