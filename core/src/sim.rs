@@ -47,21 +47,6 @@ pub struct Simulation {
     steady_start: bool,
 }
 
-/// A placeholder while the real detector is lent out.
-#[derive(Debug)]
-struct NoDetector;
-
-impl crate::plugin::CollisionDetector for NoDetector {
-    fn resolve(
-        &mut self,
-        _ctx: &mut StepCtx<'_>,
-        _particles: &mut Particles,
-        _paths: &mut StepPaths,
-    ) -> Result<(), RunError> {
-        Ok(())
-    }
-}
-
 impl Simulation {
     /// Sets up the run: fills the domain and records the frame at t = 0.
     pub fn new(scene: Scene) -> Result<Self, RunError> {
@@ -112,13 +97,11 @@ impl Simulation {
         )
         .map_err(RunError::new)?;
         let mut scene = scene;
-        let steady_start = {
-            let Scene { detector, .. } = &mut scene;
-            let mut d = std::mem::replace(detector, Box::new(NoDetector));
-            let placed = d.initial_particles(&scene, &mut particles);
-            scene.detector = d;
-            placed
-        };
+        let steady_start = scene.detector.initial_particles(
+            &scene.injectors,
+            scene.domain.as_ref(),
+            &mut particles,
+        );
         let needs = scene
             .diagnostics
             .iter()

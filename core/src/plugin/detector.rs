@@ -105,14 +105,15 @@ pub trait CollisionDetector: Send + fmt::Debug {
     }
 
     /// For steady methods (discrete trajectories): place the run's particles at t = 0,
-    /// instead of the scene's inflow, and set their weight. Returns whether it did; the
-    /// core then injects nothing.
+    /// instead of the scene's inflow (its `injectors`, on the faces of `domain`), and set
+    /// their weight. Returns whether it did; the core then injects nothing.
     fn initial_particles(
         &mut self,
-        scene: &crate::scene::Scene,
+        injectors: &[crate::scene::Injector],
+        domain: &dyn crate::plugin::Domain,
         particles: &mut Particles,
     ) -> bool {
-        let _ = (scene, particles);
+        let _ = (injectors, domain, particles);
         false
     }
 
@@ -135,13 +136,17 @@ pub trait CollisionDetector: Send + fmt::Debug {
         0
     }
 
-    /// Finds and applies the collisions of the step.
+    /// Finds and applies the collisions of the step. Default: none (a method without
+    /// collisions between particles).
     fn resolve(
         &mut self,
         ctx: &mut StepCtx<'_>,
         particles: &mut Particles,
         paths: &mut StepPaths,
-    ) -> Result<(), RunError>;
+    ) -> Result<(), RunError> {
+        let _ = (ctx, particles, paths);
+        Ok(())
+    }
 }
 
 /// Config of a [`CollisionDetector`] (`[collisions]`).

@@ -2,9 +2,7 @@
 //! any); hits on an obstacle are handled during advection by the core. Builds no cell list.
 
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::error::RunError;
-use dusty_core::particles::Particles;
-use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, StepCtx, StepPaths};
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig};
 use dusty_core::units::Ratio;
 use serde::{Deserialize, Serialize};
 
@@ -54,14 +52,5 @@ pub struct NoCollisions {
 impl CollisionDetector for NoCollisions {
     fn weight(&self) -> f64 {
         self.weight
-    }
-
-    fn resolve(
-        &mut self,
-        _ctx: &mut StepCtx<'_>,
-        _particles: &mut Particles,
-        _paths: &mut StepPaths,
-    ) -> Result<(), RunError> {
-        Ok(())
     }
 }

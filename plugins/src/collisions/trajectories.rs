@@ -14,10 +14,9 @@
 
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::error::RunError;
 use dusty_core::particles::{ParticleState, Particles};
-use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, StepCtx, StepPaths};
-use dusty_core::scene::Scene;
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Domain};
+use dusty_core::scene::Injector;
 use serde::{Deserialize, Serialize};
 
 fn grid() -> [u32; 2] {
@@ -84,10 +83,15 @@ pub struct Trajectories {
 }
 
 impl CollisionDetector for Trajectories {
-    fn initial_particles(&mut self, scene: &Scene, particles: &mut Particles) -> bool {
+    fn initial_particles(
+        &mut self,
+        injectors: &[Injector],
+        domain: &dyn Domain,
+        particles: &mut Particles,
+    ) -> bool {
         let tubes = self.grid[0] as f64 * self.grid[1] as f64;
         let mut weight = None;
-        for inj in &scene.injectors {
+        for inj in injectors {
             // with F = 1 the injector's rate is in real particles per second
             let q = inj.rate / tubes;
             match weight {
@@ -106,7 +110,7 @@ impl CollisionDetector for Trajectories {
                         (k1 as f64 + 0.5) / self.grid[0] as f64,
                         (k2 as f64 + 0.5) / self.grid[1] as f64,
                     ];
-                    let p = scene.domain.face_point(inj.axis, inj.upper, u);
+                    let p = domain.face_point(inj.axis, inj.upper, u);
                     particles.push(ParticleState {
                         pos: p,
                         vel: inj.velocity,
@@ -125,14 +129,5 @@ impl CollisionDetector for Trajectories {
 
     fn finished(&self, particles: &Particles) -> bool {
         particles.is_empty()
-    }
-
-    fn resolve(
-        &mut self,
-        _ctx: &mut StepCtx<'_>,
-        _particles: &mut Particles,
-        _paths: &mut StepPaths,
-    ) -> Result<(), RunError> {
-        Ok(())
     }
 }
