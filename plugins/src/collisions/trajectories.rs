@@ -11,6 +11,12 @@
 //! method and divides by 1 s). One trajectory per tube instead of a stream of random
 //! particles: noise-free, and far cheaper than an unsteady collisionless run, with which
 //! it must agree.
+//!
+//! On the upstream face of a `sector` the tubes are rings of equal area (n1 of them, the
+//! first index, r_k = R sqrt((k + 1/2) / n1) at their centres) cut into n2 arcs: the
+//! flow about the axis is axisymmetric, so the resolution belongs to the rings (the
+//! first ring of 200 in a 4 cm wedge reaches 2.8 mm from the axis, half the band of
+//! 0-5 degrees on a 3 cm sphere; `grid = [4000, 10]` puts it within 0.63 mm).
 
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
@@ -19,7 +25,7 @@ use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Domain};
 use dusty_core::scene::Injector;
 use serde::{Deserialize, Serialize};
 
-fn grid() -> [u32; 2] {
+fn default_grid() -> [u32; 2] {
     [100, 100]
 }
 
@@ -34,8 +40,8 @@ fn grid() -> [u32; 2] {
 #[serde(deny_unknown_fields)]
 pub struct TrajectoriesConfig {
     /// Stream tubes along the two axes of the inflow face (in x-y-z order of the axes
-    /// other than the face's).
-    #[serde(default = "grid")]
+    /// other than the face's; on a `sector`'s upstream face: rings, then arcs).
+    #[serde(default = "default_grid")]
     pub grid: [u32; 2],
 }
 
