@@ -2,11 +2,25 @@
 
 use std::fmt;
 
-/// A run that cannot go on: what happened and what to change.
+/// A run that cannot go on: what happened and what to change, and where the run stopped
+/// once the runner knows it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunError {
     /// The message, for the user.
     pub message: String,
+    /// Where the run stopped and what it left (set by the runner, shown after the message).
+    pub stopped: Option<Stopped>,
+}
+
+/// Where a failed run stopped: its outputs hold the whole steps before.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stopped {
+    /// Whole steps done.
+    pub step: u64,
+    /// Simulated time at their end (s).
+    pub time: f64,
+    /// The output folder, with `summary.json`'s `failed` entry.
+    pub outputs: std::path::PathBuf,
 }
 
 impl RunError {
@@ -14,13 +28,25 @@ impl RunError {
     pub fn new(message: impl Into<String>) -> Self {
         Self {
             message: message.into(),
+            stopped: None,
         }
     }
 }
 
 impl fmt::Display for RunError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        f.write_str(&self.message)?;
+        if let Some(s) = &self.stopped {
+            write!(
+                f,
+                "\nthe outputs up to t = {:e} s ({} whole steps) are written in {} \
+                 (summary.json: `failed`)",
+                s.time,
+                s.step,
+                s.outputs.display()
+            )?;
+        }
+        Ok(())
     }
 }
 

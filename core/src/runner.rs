@@ -250,14 +250,14 @@ pub fn run_with(
             // nothing lost: the diagnostics took only whole steps, so they are written as
             // they are, with a summary that says where and why the run stopped
             finish(&sim, End::Failed(&e))?;
-            return Err(Error::Run(crate::error::RunError::new(format!(
-                "{}\nthe outputs up to t = {:e} s ({} whole steps) are written in {} \
-                 (summary.json: `failed`)",
-                e.message,
-                sim.time(),
-                sim.step,
-                out_dir.display()
-            ))));
+            return Err(Error::Run(crate::error::RunError {
+                stopped: Some(crate::error::Stopped {
+                    step: sim.step,
+                    time: sim.time(),
+                    outputs: out_dir.clone(),
+                }),
+                ..e
+            }));
         }
         flush(&mut sim)?;
         progress(sim.step, steps);
