@@ -155,12 +155,6 @@ pub trait CollisionDetectorConfig: fmt::Debug + Send + Sync {
     /// Builds the detector.
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError>;
 
-    /// Real particles per computational particle, F, known before building (the initial
-    /// fill needs it).
-    fn weight(&self) -> f64 {
-        1.0
-    }
-
     /// True for a steady method, whose particles stand for rates: their weight is in real
     /// particles per second, and surface statistics need no sampling time.
     fn steady(&self) -> bool {

@@ -46,10 +46,6 @@ impl CollisionDetectorConfig for DemProbeConfig {
             self.max_events,
         )?)))
     }
-
-    fn weight(&self) -> f64 {
-        self.factor.si()
-    }
 }
 dusty_core::register_plugin!(
     CollisionDetector,

@@ -139,10 +139,6 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         dsmc.max_attempts = ctx.positive("max_attempts", self.max_attempts.si())?;
         Ok(Box::new(DsmcDetector(dsmc)))
     }
-
-    fn weight(&self) -> f64 {
-        self.factor.si()
-    }
 }
 dusty_core::register_plugin!(
     CollisionDetector,

@@ -31,10 +31,6 @@ impl CollisionDetectorConfig for NoCollisionsConfig {
         let f = ctx.at_least("factor", self.factor.si(), 1.0)?;
         Ok(Box::new(NoCollisions { weight: f }))
     }
-
-    fn weight(&self) -> f64 {
-        self.factor.si()
-    }
 }
 dusty_core::register_plugin!(
     CollisionDetector,
