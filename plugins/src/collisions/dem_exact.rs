@@ -3,12 +3,7 @@
 
 use super::dem::{Dem, DemParams};
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::error::RunError;
-use dusty_core::error::StateError;
-use dusty_core::particles::Particles;
-use dusty_core::plugin::{
-    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, StepCtx, StepPaths,
-};
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, CollisionModelConfig};
 use dusty_core::registry::Plugin;
 use dusty_core::units::{Ratio, Time};
 use serde::{Deserialize, Serialize};
@@ -80,13 +75,13 @@ pub struct DemExactConfig {
 #[typetag::serde(name = "dem_exact")]
 impl CollisionDetectorConfig for DemExactConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
-        Ok(Box::new(DemDetector(engine(
+        Ok(Box::new(engine(
             ctx,
             1.0,
             &self.model,
             self.tc,
             self.max_events,
-        )?)))
+        )?))
     }
 }
 dusty_core::register_plugin!(
@@ -94,54 +89,3 @@ dusty_core::register_plugin!(
     "dem_exact",
     "event-driven DEM, full scale: exact contact times, one chronological queue per step"
 );
-
-/// The DEM as a collision detector (both `dem_exact` and `dem_probe`).
-#[derive(Debug)]
-pub struct DemDetector(pub Dem);
-
-impl CollisionDetector for DemDetector {
-    fn save_state(&self) -> serde_json::Value {
-        self.0.save_state()
-    }
-
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
-        self.0.load_state(state)
-    }
-
-    fn needs_segments(&self) -> bool {
-        true
-    }
-
-    fn handles_walls(&self) -> bool {
-        true
-    }
-
-    fn weight(&self) -> f64 {
-        self.0.params.factor
-    }
-
-    fn contact_scale(&self) -> f64 {
-        self.0.params.factor.sqrt()
-    }
-
-    fn memory_bytes(&self) -> usize {
-        self.0.memory_bytes()
-    }
-
-    fn transient_bytes(&self) -> usize {
-        self.0.transient_bytes()
-    }
-
-    fn uses_spin(&self) -> bool {
-        self.0.model.uses_spin()
-    }
-
-    fn resolve(
-        &mut self,
-        ctx: &mut StepCtx<'_>,
-        particles: &mut Particles,
-        paths: &mut StepPaths,
-    ) -> Result<(), RunError> {
-        self.0.step(ctx, particles, paths)
-    }
-}

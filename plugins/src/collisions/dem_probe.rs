@@ -4,7 +4,7 @@
 //! (collision frequency n sigma g: n / F times F sigma). Totals (dissipation, surface
 //! fluxes) count each computational event F times.
 
-use super::dem_exact::{DemDetector, engine, max_events, no_tc};
+use super::dem_exact::{engine, max_events, no_tc};
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, CollisionModelConfig};
 use dusty_core::registry::Plugin;
@@ -38,13 +38,13 @@ pub struct DemProbeConfig {
 impl CollisionDetectorConfig for DemProbeConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError> {
         let f = ctx.at_least("factor", self.factor.si(), 1.0)?;
-        Ok(Box::new(DemDetector(engine(
+        Ok(Box::new(engine(
             ctx,
             f,
             &self.model,
             self.tc,
             self.max_events,
-        )?)))
+        )?))
     }
 }
 dusty_core::register_plugin!(

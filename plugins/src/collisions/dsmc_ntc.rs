@@ -3,12 +3,8 @@
 
 use super::dsmc::{CellSpec, Dsmc, Remainder};
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::error::RunError;
-use dusty_core::error::StateError;
-use dusty_core::particles::Particles;
 use dusty_core::plugin::{
-    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, NormalSamplerConfig, StepCtx,
-    StepPaths,
+    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, NormalSamplerConfig,
 };
 use dusty_core::registry::Plugin;
 use dusty_core::units::{Length, Ratio};
@@ -137,7 +133,7 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         }
         dsmc.reorder_bytes = ctx.non_negative("reorder_memory", self.reorder_memory)?;
         dsmc.max_attempts = ctx.positive("max_attempts", self.max_attempts.si())?;
-        Ok(Box::new(DsmcDetector(dsmc)))
+        Ok(Box::new(dsmc))
     }
 }
 dusty_core::register_plugin!(
@@ -145,46 +141,3 @@ dusty_core::register_plugin!(
     "dsmc_ntc",
     "No-Time-Counter DSMC: cell-wise statistical trials, pluggable collision-normal sampler"
 );
-
-/// The DSMC as a collision detector.
-#[derive(Debug)]
-pub struct DsmcDetector(pub Dsmc);
-
-impl CollisionDetector for DsmcDetector {
-    fn save_state(&self) -> serde_json::Value {
-        self.0.save_state()
-    }
-
-    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
-        self.0.load_state(state)
-    }
-
-    fn weight(&self) -> f64 {
-        self.0.factor
-    }
-
-    fn cell_width(&self, bounds: &dusty_core::math::Aabb) -> Option<f64> {
-        Some(self.0.cell_width(bounds))
-    }
-
-    fn memory_bytes(&self) -> usize {
-        self.0.memory_bytes()
-    }
-
-    fn transient_bytes(&self) -> usize {
-        self.0.transient_bytes()
-    }
-
-    fn uses_spin(&self) -> bool {
-        self.0.model.uses_spin()
-    }
-
-    fn resolve(
-        &mut self,
-        ctx: &mut StepCtx<'_>,
-        particles: &mut Particles,
-        _paths: &mut StepPaths,
-    ) -> Result<(), RunError> {
-        self.0.step(ctx, particles)
-    }
-}

@@ -10,8 +10,8 @@ mod dsmc_ntc;
 mod none;
 mod trajectories;
 
-pub use dem_exact::{DemDetector, DemExactConfig};
+pub use dem_exact::DemExactConfig;
 pub use dem_probe::DemProbeConfig;
-pub use dsmc_ntc::{DsmcDetector, DsmcNtcConfig};
+pub use dsmc_ntc::DsmcNtcConfig;
 pub use none::{NoCollisions, NoCollisionsConfig};
 pub use trajectories::{Trajectories, TrajectoriesConfig};

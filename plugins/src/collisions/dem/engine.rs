@@ -61,7 +61,9 @@ use dusty_core::error::RunError;
 use dusty_core::error::StateError;
 use dusty_core::events::PairEvent;
 use dusty_core::particles::{BatchMut, ParticleState, Particles, remove_sorted};
-use dusty_core::plugin::{Boundary, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit};
+use dusty_core::plugin::{
+    Boundary, CollisionDetector, CollisionModel, Impact, Segment, StepCtx, StepPaths, WallHit,
+};
 use dusty_core::reorder::{
     RingReads, local_window, permute_ring_bytes, permute_ring_with, prefetch,
 };
@@ -475,45 +477,7 @@ pub struct Dem {
     images_sorted: bool,
 }
 
-impl Dem {
-    /// The state carried between steps: the TC model's last collision time per id
-    /// (sorted by id), and the cell grid the step kept (cells per axis, box edges, periodic
-    /// axes), so that a resumed run makes the same grid choices and does the same work.
-    pub fn save_state(&self) -> serde_json::Value {
-        let mut recent: Vec<(u64, f64)> = self.recent.iter().map(|(&k, &v)| (k, v)).collect();
-        recent.sort_by_key(|r| r.0);
-        let g = &self.grid;
-        serde_json::json!({
-            "recent": recent,
-            "grid": { "n": g.n, "length": g.length, "periodic": g.periodic },
-        })
-    }
-
-    /// Restores [`save_state`](Dem::save_state).
-    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
-        let bad = |e: serde_json::Error| StateError::new("DEM", e.to_string());
-        let recent: Vec<(u64, f64)> =
-            serde_json::from_value(state["recent"].clone()).map_err(bad)?;
-        let g = &state["grid"];
-        let n: [usize; 3] = serde_json::from_value(g["n"].clone()).map_err(bad)?;
-        let length: [f64; 3] = serde_json::from_value(g["length"].clone()).map_err(bad)?;
-        let periodic: [bool; 3] = serde_json::from_value(g["periodic"].clone()).map_err(bad)?;
-        self.recent = recent.into_iter().collect();
-        // no grid yet (no step with particles): the default
-        if n == [0; 3] {
-            return Ok(());
-        }
-        if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| l.is_nan() || *l < 0.0)
-        {
-            return Err(StateError::new(
-                "DEM",
-                format!("a grid of {n:?} cells over {length:?} m"),
-            ));
-        }
-        self.grid = BroadPhaseGrid::with_counts(length, periodic, n);
-        Ok(())
-    }
-}
+impl Dem {}
 
 /// Geometry of one step, shared by the pair tests.
 #[derive(Clone, Copy)]
@@ -581,36 +545,6 @@ impl Dem {
             image_margin: 0.0,
             images_sorted: false,
         }
-    }
-
-    /// Bytes of working memory held (capacities).
-    pub fn memory_bytes(&self) -> usize {
-        use std::mem::size_of;
-        self.meta.capacity() * size_of::<PathState>()
-            + self.bx.capacity() * size_of::<Box32>()
-            + self.home.capacity() * 4
-            + self.big_home.capacity() * 4
-            + self.last.capacity() * 8
-            + self.cell_start.capacity() * 4
-            + self.big_next.capacity() * 4
-            + self.big_head.capacity() * 4
-            + self.big_occupied.capacity() * 8
-            + self.keys.capacity() * 4
-            + self.order.capacity() * 4
-            + self.extents.capacity() * 8
-            + self.queue.memory_bytes()
-            + self.scratch.found.capacity() * size_of::<Event>()
-            + self.scratch.runs.capacity() * 8
-            + self.scratch.cand.capacity() * size_of::<Candidate>()
-            + self.recent.capacity() * 24
-            + self.link.capacity() * 4
-    }
-
-    /// The most bytes of the last step's transient buffers: the reordering's (the rings,
-    /// one a thread, and gathered reads of the widest field) or the lists of a parallel
-    /// first pass, whichever is larger (they are not held at once).
-    pub fn transient_bytes(&self) -> usize {
-        self.permute_bytes.max(self.first_pass_bytes)
     }
 
     /// Contact radius of particle `i`: its radius times sqrt(F).
@@ -2135,6 +2069,106 @@ fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunE
          contact diameter spans {extent:e} m, at least half the period {l:e} m along {axis}; \
          shorten dt below about {dt_max:.3e} s or enlarge the box"
     ))
+}
+
+/// The DEM as the collision detector of `dem_exact` and `dem_probe`.
+impl CollisionDetector for Dem {
+    /// The state carried between steps: the TC model's last collision time per id
+    /// (sorted by id), and the cell grid the step kept (cells per axis, box edges, periodic
+    /// axes), so that a resumed run makes the same grid choices and does the same work.
+    fn save_state(&self) -> serde_json::Value {
+        let mut recent: Vec<(u64, f64)> = self.recent.iter().map(|(&k, &v)| (k, v)).collect();
+        recent.sort_by_key(|r| r.0);
+        let g = &self.grid;
+        serde_json::json!({
+            "recent": recent,
+            "grid": { "n": g.n, "length": g.length, "periodic": g.periodic },
+        })
+    }
+
+    /// Restores [`save_state`](CollisionDetector::save_state).
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let bad = |e: serde_json::Error| StateError::new("DEM", e.to_string());
+        let recent: Vec<(u64, f64)> =
+            serde_json::from_value(state["recent"].clone()).map_err(bad)?;
+        let g = &state["grid"];
+        let n: [usize; 3] = serde_json::from_value(g["n"].clone()).map_err(bad)?;
+        let length: [f64; 3] = serde_json::from_value(g["length"].clone()).map_err(bad)?;
+        let periodic: [bool; 3] = serde_json::from_value(g["periodic"].clone()).map_err(bad)?;
+        self.recent = recent.into_iter().collect();
+        // no grid yet (no step with particles): the default
+        if n == [0; 3] {
+            return Ok(());
+        }
+        if n.iter().any(|&c| c == 0 || c > 1 << 16) || length.iter().any(|l| l.is_nan() || *l < 0.0)
+        {
+            return Err(StateError::new(
+                "DEM",
+                format!("a grid of {n:?} cells over {length:?} m"),
+            ));
+        }
+        self.grid = BroadPhaseGrid::with_counts(length, periodic, n);
+        Ok(())
+    }
+
+    fn needs_segments(&self) -> bool {
+        true
+    }
+
+    fn handles_walls(&self) -> bool {
+        true
+    }
+
+    fn weight(&self) -> f64 {
+        self.params.factor
+    }
+
+    fn contact_scale(&self) -> f64 {
+        self.params.factor.sqrt()
+    }
+
+    /// Bytes of working memory held (capacities).
+    fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.meta.capacity() * size_of::<PathState>()
+            + self.bx.capacity() * size_of::<Box32>()
+            + self.home.capacity() * 4
+            + self.big_home.capacity() * 4
+            + self.last.capacity() * 8
+            + self.cell_start.capacity() * 4
+            + self.big_next.capacity() * 4
+            + self.big_head.capacity() * 4
+            + self.big_occupied.capacity() * 8
+            + self.keys.capacity() * 4
+            + self.order.capacity() * 4
+            + self.extents.capacity() * 8
+            + self.queue.memory_bytes()
+            + self.scratch.found.capacity() * size_of::<Event>()
+            + self.scratch.runs.capacity() * 8
+            + self.scratch.cand.capacity() * size_of::<Candidate>()
+            + self.recent.capacity() * 24
+            + self.link.capacity() * 4
+    }
+
+    /// The most bytes of the last step's transient buffers: the reordering's (the rings,
+    /// one a thread, and gathered reads of the widest field) or the lists of a parallel
+    /// first pass, whichever is larger (they are not held at once).
+    fn transient_bytes(&self) -> usize {
+        self.permute_bytes.max(self.first_pass_bytes)
+    }
+
+    fn uses_spin(&self) -> bool {
+        self.model.uses_spin()
+    }
+
+    fn resolve(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        particles: &mut Particles,
+        paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        self.step(ctx, particles, paths)
+    }
 }
 
 #[cfg(test)]

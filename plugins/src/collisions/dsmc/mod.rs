@@ -66,7 +66,9 @@ use dusty_core::error::StateError;
 use dusty_core::events::{EventLog, PairEvent};
 use dusty_core::math::Aabb;
 use dusty_core::particles::{Fields, Particles};
-use dusty_core::plugin::{CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx};
+use dusty_core::plugin::{
+    CollisionDetector, CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx, StepPaths,
+};
 use dusty_core::reorder::{
     MoveHistogram, NO_MOVES, add_moves, count_move, far_count, prefetch, side_count, window_for,
 };
@@ -246,46 +248,6 @@ impl Dsmc {
         self.grid.as_ref()
     }
 
-    /// Bytes of working memory (capacities).
-    pub fn memory_bytes(&self) -> usize {
-        self.sg_max.capacity() * 8
-            + self.inv_volume.capacity() * 8
-            + self.rem.capacity() * 4
-            + self.start.capacity() * 4
-            + self.order.capacity() * 4
-    }
-
-    /// The most bytes of a step's transient buffers: the last reordering's rings and
-    /// gathered reads (as many ranges at once as fit `reorder_bytes` a particle), or the sort's
-    /// per-chunk cell counts and each particle's cell.
-    pub fn transient_bytes(&self) -> usize {
-        self.permute_bytes.max(self.hist_bytes)
-    }
-
-    /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
-    /// steps since the last reordering (empty before the first step).
-    pub fn save_state(&self) -> serde_json::Value {
-        serde_json::json!({
-            "started": self.grid.is_some(),
-            "sg_max": self.sg_max,
-            "rem": self.rem,
-            "since_sort": self.since_sort,
-        })
-    }
-
-    /// Restores [`save_state`](Dsmc::save_state); the grid itself is rebuilt at the next
-    /// step, then these replace its fresh values.
-    pub fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
-        let bad = |e: serde_json::Error| StateError::new("DSMC", e.to_string());
-        if state["started"].as_bool() == Some(true) {
-            let sg: Vec<f64> = serde_json::from_value(state["sg_max"].clone()).map_err(bad)?;
-            let rem: Vec<f32> = serde_json::from_value(state["rem"].clone()).map_err(bad)?;
-            self.restored = Some((sg, rem));
-        }
-        self.since_sort = serde_json::from_value(state["since_sort"].clone()).map_err(bad)?;
-        Ok(())
-    }
-
     /// Cells per axis over a box of `size` (m): as given, or `size / cell_size` rounded.
     pub(crate) fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
         match self.cells {
@@ -295,7 +257,7 @@ impl Dsmc {
     }
 
     /// The narrowest width (m) of the cells over a domain of bounding box `bounds`.
-    pub fn cell_width(&self, bounds: &Aabb) -> f64 {
+    pub fn narrowest_cell(&self, bounds: &Aabb) -> f64 {
         let size = bounds.size();
         let n = self.cell_counts(&size);
         (0..3)
@@ -765,5 +727,69 @@ impl Dsmc {
         // steps
         self.hist_bytes = (self.hist.capacity() + cell_of.capacity()) * 4;
         self.hist = Vec::new();
+    }
+}
+
+/// NTC DSMC as the collision detector of `dsmc_ntc`.
+impl CollisionDetector for Dsmc {
+    /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
+    /// steps since the last reordering (empty before the first step).
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::json!({
+            "started": self.grid.is_some(),
+            "sg_max": self.sg_max,
+            "rem": self.rem,
+            "since_sort": self.since_sort,
+        })
+    }
+
+    /// Restores [`save_state`](CollisionDetector::save_state); the grid itself is rebuilt at the next
+    /// step, then these replace its fresh values.
+    fn load_state(&mut self, state: &serde_json::Value) -> Result<(), StateError> {
+        let bad = |e: serde_json::Error| StateError::new("DSMC", e.to_string());
+        if state["started"].as_bool() == Some(true) {
+            let sg: Vec<f64> = serde_json::from_value(state["sg_max"].clone()).map_err(bad)?;
+            let rem: Vec<f32> = serde_json::from_value(state["rem"].clone()).map_err(bad)?;
+            self.restored = Some((sg, rem));
+        }
+        self.since_sort = serde_json::from_value(state["since_sort"].clone()).map_err(bad)?;
+        Ok(())
+    }
+
+    fn weight(&self) -> f64 {
+        self.factor
+    }
+
+    fn cell_width(&self, bounds: &Aabb) -> Option<f64> {
+        Some(self.narrowest_cell(bounds))
+    }
+
+    /// Bytes of working memory (capacities).
+    fn memory_bytes(&self) -> usize {
+        self.sg_max.capacity() * 8
+            + self.inv_volume.capacity() * 8
+            + self.rem.capacity() * 4
+            + self.start.capacity() * 4
+            + self.order.capacity() * 4
+    }
+
+    /// The most bytes of a step's transient buffers: the last reordering's rings and
+    /// gathered reads (as many ranges at once as fit `reorder_bytes` a particle), or the sort's
+    /// per-chunk cell counts and each particle's cell.
+    fn transient_bytes(&self) -> usize {
+        self.permute_bytes.max(self.hist_bytes)
+    }
+
+    fn uses_spin(&self) -> bool {
+        self.model.uses_spin()
+    }
+
+    fn resolve(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        particles: &mut Particles,
+        _paths: &mut StepPaths,
+    ) -> Result<(), RunError> {
+        self.step(ctx, particles)
     }
 }
