@@ -564,23 +564,23 @@ fn read_run(dir: &Path, copy: &Path, base: &Table, job: Job) -> Result<Outcome, 
             std::fs::copy(&p, copy.join(p.file_name().unwrap_or_default())).map_err(io)?;
         }
     }
-    let get = |k: &str| s.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
     let detector = base
         .get("collisions")
         .and_then(|c| c.get("type"))
         .and_then(Value::as_str)
         .unwrap_or("none")
         .to_string();
-    Ok(Outcome {
+    let wall_s = s
+        .get("wall_time_s")
+        .and_then(Json::as_f64)
+        .unwrap_or(f64::NAN);
+    Ok(outcome(
         job,
         detector,
-        wall_s: get("wall_time_s"),
-        cpu_s: f64::NAN,
-        peak_mem: f64::NAN,
-        particles: get("particles"),
-        collisions: get("pair_collisions"),
-        m: measures(dir, &s),
-    })
+        (wall_s, f64::NAN, f64::NAN),
+        dir,
+        &s,
+    ))
 }
 
 fn field(s: &str) -> String {
@@ -637,6 +637,28 @@ enum Mode {
 /// The file beside each run's outputs in which the sweep keeps what it measured of the run.
 const COST_FILE: &str = "sweep_run.json";
 
+/// The outcome of a finished run in `dir` with summary `s`, given what the sweep measured
+/// of it: wall time (s), CPU time (s) and peak memory (bytes), NaN where unknown.
+fn outcome(
+    job: Job,
+    detector: String,
+    (wall_s, cpu_s, peak_mem): (f64, f64, f64),
+    dir: &Path,
+    s: &Json,
+) -> Outcome {
+    let get = |k: &str| s.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
+    Outcome {
+        job,
+        detector,
+        wall_s,
+        cpu_s,
+        peak_mem,
+        particles: get("particles"),
+        collisions: get("pair_collisions"),
+        m: measures(dir, s),
+    }
+}
+
 /// The outcome of a run the sweep made earlier in `dir`, when that folder holds a finished
 /// run of exactly `case_toml` and its cost file; `None` otherwise (the run is made again).
 fn kept_run(dir: &Path, case_toml: &str, job: &Job, detector: &str) -> Option<Outcome> {
@@ -649,17 +671,15 @@ fn kept_run(dir: &Path, case_toml: &str, job: &Job, detector: &str) -> Option<Ou
         return None;
     }
     let cost: Json = serde_json::from_str(&read(COST_FILE)?).ok()?;
-    let f = |v: &Json, k: &str| v.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
-    Some(Outcome {
-        job: job.clone(),
-        detector: detector.to_string(),
-        wall_s: f(&cost, "wall_s"),
-        cpu_s: f(&cost, "cpu_s"),
-        peak_mem: f(&cost, "peak_mem_bytes"),
-        particles: f(&s, "particles"),
-        collisions: f(&s, "pair_collisions"),
-        m: measures(dir, &s),
-    })
+    let f = |k: &str| cost.get(k).and_then(Json::as_f64).unwrap_or(f64::NAN);
+    let measured = (f("wall_s"), f("cpu_s"), f("peak_mem_bytes"));
+    Some(outcome(
+        job.clone(),
+        detector.to_string(),
+        measured,
+        dir,
+        &s,
+    ))
 }
 
 /// Reads a sweep file and checks every run of it without running any (what `dusty check`
@@ -675,6 +695,7 @@ pub fn is_sweep_file(path: &Path) -> bool {
         .and_then(|t| t.parse::<Table>().ok())
         .is_some_and(|t| t.contains_key("case") && !t.contains_key("run"))
 }
+
 /// The text of `sweep.csv` for the runs' outcomes (the reference runs among them, named
 /// `reference_name`): one row a run with its errors against the mean of the reference
 /// runs (a reference run against the mean of the others), and the noise floor.
@@ -766,36 +787,17 @@ fn run_job(
     }
     let cpu_s = cpu_seconds() - cpu0;
     let peak_mem = if peak_ok { peak_memory() } else { f64::NAN };
+    // non-finite values are written as null
     let cost = serde_json::json!({
         "wall_s": wall_s,
-        "cpu_s": if cpu_s.is_finite() { Json::from(cpu_s) } else { Json::Null },
-        "peak_mem_bytes": if peak_mem.is_finite() { Json::from(peak_mem) } else { Json::Null },
+        "cpu_s": cpu_s,
+        "peak_mem_bytes": peak_mem,
     });
-    std::fs::write(run_dir.join(COST_FILE), format!("{cost:#}\n")).map_err(|e| {
-        RunError::new(format!(
-            "cannot write {}: {e}",
-            run_dir.join(COST_FILE).display()
-        ))
-    })?;
-    let s = &report.summary;
-    let m = measures(run_dir, s);
-    let collisions = s
-        .get("pair_collisions")
-        .and_then(Json::as_f64)
-        .unwrap_or(f64::NAN);
-    Ok(Outcome {
-        job,
-        detector,
-        wall_s,
-        cpu_s,
-        peak_mem,
-        particles: s
-            .get("particles")
-            .and_then(Json::as_f64)
-            .unwrap_or(f64::NAN),
-        collisions,
-        m,
-    })
+    let file = run_dir.join(COST_FILE);
+    dusty::output::write_atomic(&file, format!("{cost:#}\n").as_bytes())
+        .map_err(|e| RunError::new(format!("cannot write {}: {e}", file.display())))?;
+    let measured = (wall_s, cpu_s, peak_mem);
+    Ok(outcome(job, detector, measured, run_dir, &report.summary))
 }
 
 fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {

@@ -11,7 +11,7 @@
 
 /// The bounds of range `c` of `chunks` over `n` places (as [`permute_ring`] splits them):
 /// `c n / chunks .. (c + 1) n / chunks`.
-pub(crate) fn chunk_range(n: usize, chunks: usize, c: usize) -> std::ops::Range<usize> {
+fn chunk_range(n: usize, chunks: usize, c: usize) -> std::ops::Range<usize> {
     c * n / chunks..(c + 1) * n / chunks
 }
 

@@ -419,7 +419,7 @@ impl Scene {
             }
         }
         let entering: f64 =
-            self.injectors.iter().map(|i| i.rate).sum::<f64>() * self.dt * self.steps as f64;
+            self.injectors.iter().map(|i| i.rate).sum::<f64>() * dt * self.steps as f64;
         if !self.injectors.is_empty() && entering < 1.0 && !steady {
             warnings.push(format!(
                 "the inflow brings {entering:.3e} computational particles in the whole run \
@@ -442,7 +442,7 @@ impl Scene {
             })
             .fold(gas_speed, f64::max);
         if let Some(h) = self.detector.cell_width(&self.domain.bounds()) {
-            let cross = v_max * self.dt / h;
+            let cross = v_max * dt / h;
             if cross > 1.0 {
                 warnings.push(format!(
                     "a particle at {v_max:.4e} m/s crosses {cross:.3} collision cells of {h:.4e} m per step of {dt:e} s: pairs are then chosen from cells the particles only pass through; take dt <= {:.3e} s",
@@ -454,10 +454,10 @@ impl Scene {
             for sp in self.species.iter() {
                 // Stokes relaxation time in the free stream
                 let tau = sp.material.density * sp.diameter * sp.diameter / (18.0 * g.viscosity);
-                if self.dt > 10.0 * tau {
+                if dt > 10.0 * tau {
                     warnings.push(format!(
                         "the step of {dt:e} s spans {:.3e} Stokes relaxation times of the {:.3e} m particles (tau = {tau:.3e} s in the free stream): the exponential integrator stays stable, but paths within a step are resolved only to first order; take dt <= {tau:.3e} s to resolve them",
-                        self.dt / tau,
+                        dt / tau,
                         sp.diameter
                     ));
                 }

@@ -81,9 +81,8 @@ pub struct GridGasConfig {
 #[typetag::serde(name = "grid")]
 impl GasFieldConfig for GridGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
-        let r = ctx.positive("gas_constant", self.gas_constant.si())?;
-        let pr = ctx.positive("prandtl", self.prandtl.si())?;
+        let (gamma, r, pr) =
+            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let mu = match self.viscosity {
             Some(m) => Some(ctx.positive("viscosity", m.si())?),
             None => None,

@@ -35,6 +35,21 @@ pub(crate) fn default_prandtl() -> Ratio {
     Ratio::new(air::PRANDTL)
 }
 
+/// The perfect gas's constants of a config, checked: (gamma > 1, R > 0 (J/(kg K)),
+/// Pr > 0), from its keys `gamma`, `gas_constant` and `prandtl`.
+pub(crate) fn gas_constants(
+    ctx: &BuildCtx,
+    gamma: Ratio,
+    gas_constant: SpecificHeat,
+    prandtl: Ratio,
+) -> Result<(f64, f64, f64), ParamError> {
+    Ok((
+        ctx.above("gamma", gamma.si(), 1.0)?,
+        ctx.positive("gas_constant", gas_constant.si())?,
+        ctx.positive("prandtl", prandtl.si())?,
+    ))
+}
+
 /// The keys that give a free stream's thermodynamic state: the International Standard
 /// Atmosphere at a geopotential `altitude`, or `temperature` with `pressure` or `density`.
 #[derive(Clone, Copy, Debug)]

@@ -82,9 +82,8 @@ pub struct ShockLayerConfig {
 #[typetag::serde(name = "shock_layer")]
 impl GasFieldConfig for ShockLayerConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
-        let r = ctx.positive("gas_constant", self.gas_constant.si())?;
-        let pr = ctx.positive("prandtl", self.prandtl.si())?;
+        let (gamma, r, pr) =
+            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let mach = self.mach.si();
         if mach <= 1.05 {
             return Err(ctx.error(

@@ -64,9 +64,8 @@ pub struct UniformGasConfig {
 #[typetag::serde(name = "uniform")]
 impl GasFieldConfig for UniformGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let gamma = ctx.above("gamma", self.gamma.si(), 1.0)?;
-        let r = ctx.positive("gas_constant", self.gas_constant.si())?;
-        let pr = ctx.positive("prandtl", self.prandtl.si())?;
+        let (gamma, r, pr) =
+            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let (t, p) = FreeStreamKeys {
             altitude: self.altitude,
             temperature: self.temperature,
