@@ -478,3 +478,44 @@ fn a_step_far_too_long_for_the_cells_stops_with_an_error_naming_the_cell() {
     assert!(pairs > 0);
     assert!((e1 / e0 - 1.0).abs() < 1e-12, "{e0} -> {e1}");
 }
+
+/// The plug points get a cell's attempts in batches whose pairs share no particle, so
+/// each attempt still sees the velocities left by the earlier collisions of its cell:
+/// batches of one attempt (Bird's one-by-one loop) and of the default 64 give the same
+/// bits, in a box dense enough for many attempts a cell, with friction (spins) and
+/// several collisions of one particle in a step.
+#[test]
+fn batches_of_one_attempt_give_the_same_bits_as_batches_of_sixty_four() {
+    let run = |batch: u32| {
+        let det = format!(
+            "type = \"dsmc_ntc\"\nsampler = {{ type = \"bird\" }}\nmodel = {{ type = \"hard_sphere\", restitution = 0.7, friction = 0.3 }}\ncells = [3, 3, 3]\nbatch = {batch}"
+        );
+        let text = case(1e-3, 2e-5, 0.02, 1.0, 2e-5, 10, &det);
+        let dir = scratch(&format!("dsmc_batch_{batch}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        let mut events = 0;
+        while !sim.done() {
+            sim.step().unwrap();
+            events += sim.log().step.pair_collisions;
+        }
+        let p = &sim.particles;
+        let bits = |v: &[dusty::Vec3]| -> Vec<[u64; 3]> {
+            v.iter()
+                .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+                .collect()
+        };
+        (
+            bits(&p.vel),
+            bits(&p.omega),
+            events,
+            sim.counts.pair_collisions,
+        )
+    };
+    let one = run(1);
+    let many = run(64);
+    assert!(!one.1.is_empty(), "spins are tracked");
+    // many collisions a cell: most batches of 64 are cut by a shared particle
+    assert!(one.3 > 1000, "{} collisions", one.3);
+    assert_eq!(one, many);
+}

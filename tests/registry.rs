@@ -21,6 +21,7 @@ fn exact_plugin_names_per_kind() {
             &["none", "dem_exact", "dem_probe", "dsmc_ntc", "trajectories"],
         ),
         (Kind::NormalSampler, &["bird", "centers", "isotropic"]),
+        (Kind::CrossSection, &["hard_sphere"]),
         (Kind::CollisionModel, &["hard_sphere"]),
         (Kind::RestitutionLaw, &["constant", "thornton"]),
         (
@@ -70,6 +71,7 @@ fn by_name(kind: Kind, name: &str) -> Result<(), String> {
         Kind::Integrator => go::<dyn IntegratorConfig>(name),
         Kind::CollisionDetector => go::<dyn CollisionDetectorConfig>(name),
         Kind::NormalSampler => go::<dyn NormalSamplerConfig>(name),
+        Kind::CrossSection => go::<dyn CrossSectionConfig>(name),
         Kind::CollisionModel => go::<dyn CollisionModelConfig>(name),
         Kind::RestitutionLaw => go::<dyn RestitutionLawConfig>(name),
         Kind::Obstacle => go::<dyn ObstacleConfig>(name),

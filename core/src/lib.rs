@@ -14,6 +14,8 @@
 //! - [`input`], [`build`]: case files and building physics objects from them;
 //! - [`scene`], [`fill`], [`sim`], [`events`], [`work`]: the scene, the initial fill, the
 //!   step loop, the event log and the work counters;
+//! - [`ntc`]: the NTC DSMC collision loop and its plug points (pair selection,
+//!   cross-section, acceptance, normal sampler, collision model);
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
 //! - [`ids`]: the particle id column (4 bytes an id while they fit);
@@ -35,6 +37,7 @@ pub mod fill;
 pub mod ids;
 pub mod input;
 pub mod math;
+pub mod ntc;
 pub mod output;
 pub mod parallel;
 pub mod particles;

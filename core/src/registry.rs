@@ -41,6 +41,8 @@ pub enum Kind {
     CollisionDetector,
     /// [`crate::plugin::NormalSamplerConfig`]: collision normal of a DSMC pair.
     NormalSampler,
+    /// [`crate::plugin::CrossSectionConfig`]: the rate coefficient sigma g of a DSMC pair.
+    CrossSection,
     /// [`crate::plugin::CollisionModelConfig`]: post-collision state of a pair.
     CollisionModel,
     /// [`crate::plugin::RestitutionLawConfig`]: restitution coefficient of an impact.
@@ -55,7 +57,7 @@ pub enum Kind {
 
 impl Kind {
     /// Every kind, in the order `dusty plugins` prints them.
-    pub const ALL: [Kind; 12] = [
+    pub const ALL: [Kind; 13] = [
         Kind::Domain,
         Kind::GasField,
         Kind::DragLaw,
@@ -63,6 +65,7 @@ impl Kind {
         Kind::Integrator,
         Kind::CollisionDetector,
         Kind::NormalSampler,
+        Kind::CrossSection,
         Kind::CollisionModel,
         Kind::RestitutionLaw,
         Kind::Obstacle,
@@ -80,6 +83,7 @@ impl Kind {
             Kind::Integrator => "integrator",
             Kind::CollisionDetector => "collision detector",
             Kind::NormalSampler => "normal sampler",
+            Kind::CrossSection => "cross-section",
             Kind::CollisionModel => "collision model",
             Kind::RestitutionLaw => "restitution law",
             Kind::Obstacle => "obstacle",

@@ -9,7 +9,7 @@ use crate::input::{Case, FillConfig, InflowConfig, SpeciesConfig};
 use crate::math::{Aabb, Vec3};
 use crate::plugin::{
     CollisionDetector, Diagnostic, Domain, DragLaw, ForceEnv, GasField, HeatLaw, Obstacle,
-    ObstacleParts, ParticleIntegrator, Radiation,
+    ObstacleParts, ParticleIntegrator, Radiation, SteadyPlacement,
 };
 use crate::species::{Material, Species, SpeciesTable};
 use crate::work::Work;
@@ -158,6 +158,8 @@ pub struct Scene {
     pub integrator: Box<dyn ParticleIntegrator>,
     /// The collision detector.
     pub detector: Box<dyn CollisionDetector>,
+    /// How a steady method places its particles (`None`: the inflow feeds the run).
+    pub steady: Option<Box<dyn SteadyPlacement>>,
     /// The obstacle and its wall model.
     pub obstacle: Option<ObstacleParts>,
     /// The diagnostics.
@@ -251,6 +253,7 @@ impl Scene {
             .build(&ctx("integrator"))?;
         let det_cfg = case.collisions.as_ref().expect("resolved case");
         let detector = det_cfg.build(&ctx("collisions"))?;
+        let steady = det_cfg.steady(&ctx("collisions"))?;
 
         // Sources.
         let weight = detector.weight();
@@ -356,7 +359,7 @@ impl Scene {
 
         // Diagnostics, which may normalise by the free stream.
         info.free_stream = free;
-        info.steady = det_cfg.steady();
+        info.steady = steady.is_some();
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
         let diagnostics = case
             .diagnostics
@@ -388,14 +391,15 @@ impl Scene {
             lift: case.forces.lift,
             rotation: case.forces.rotation
                 || case.forces.lift
-                || detector.uses_spin()
+                || detector.needs().spin
                 || obstacle.as_ref().is_some_and(|o| o.wall.uses_spin()),
             integrator,
             detector,
+            steady,
             obstacle,
             diagnostics,
         };
-        scene.warnings = scene.advice(det_cfg.steady());
+        scene.warnings = scene.advice(scene.steady.is_some());
         Ok(scene)
     }
 

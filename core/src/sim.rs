@@ -97,11 +97,13 @@ impl Simulation {
         )
         .map_err(RunError::new)?;
         let mut scene = scene;
-        let steady_start = scene.detector.initial_particles(
-            &scene.injectors,
-            scene.domain.as_ref(),
-            &mut particles,
-        );
+        let steady_start = match scene.steady.as_mut() {
+            Some(s) => {
+                s.initial_particles(&scene.injectors, scene.domain.as_ref(), &mut particles);
+                true
+            }
+            None => false,
+        };
         let needs = scene
             .diagnostics
             .iter()
@@ -179,7 +181,8 @@ impl Simulation {
     /// Whether every step is done.
     pub fn done(&self) -> bool {
         self.step >= self.scene.steps
-            || (self.step > 0 && self.scene.detector.finished(&self.particles))
+            || (self.step > 0
+                && (self.scene.steady.as_ref()).is_some_and(|s| s.finished(&self.particles)))
     }
 
     /// The fractional particles carried per injector.
@@ -266,8 +269,8 @@ impl Simulation {
         }
         let n = particles.len();
         // 2. advance
-        let need_segments = scene.detector.needs_segments()
-            || (scene.obstacle.is_some() && !scene.detector.handles_walls());
+        let needs = scene.detector.needs();
+        let need_segments = needs.segments || (scene.obstacle.is_some() && !needs.walls);
         // The forces, borrowed field by field so that the detector can be borrowed mutably.
         let env = ForceEnv {
             gas: scene.gas.as_deref(),
@@ -306,7 +309,7 @@ impl Simulation {
         let t_adv = clock.elapsed().as_secs_f64();
         // 3. collisions: wall hits during advection first, for detectors that do not
         // queue them
-        if let (Some(ob), false) = (&scene.obstacle, scene.detector.handles_walls()) {
+        if let (Some(ob), false) = (&scene.obstacle, needs.walls) {
             let stage = crate::walls::WallStage {
                 env,
                 integrator: scene.integrator.as_ref(),

@@ -158,91 +158,25 @@ pub struct WallStage<'a> {
 /// on the obstacle (with the particle's real radius); each hit is bounced and the particle
 /// re-integrated to the step end. Runs in parallel over fixed chunks; the events come back
 /// in particle order, so the log is the same for any thread count.
+///
+/// Within a chunk the work goes in rounds, each a batch: the first hits of every path
+/// still searched ([`Obstacle::first_hits`]), the states at those hits (one integrator
+/// call, [`states_on_segments`]), the bounces (one wall-model call, [`bounces`]) and the
+/// re-integrations to the step end (one call, [`ParticleIntegrator::advance_each`]); the
+/// particles that bounced are searched again on their new paths in the next round, up to
+/// [`MAX_BOUNCES`]. Each particle's arithmetic is the same as bounce by bounce, and its
+/// events are put back in particle order, so the bits are those of one particle at a time.
 pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &StepPaths) -> EventLog {
     let spin = p.tracks_rotation();
     let heat = p.tracks_temperature();
-    let weight = p.weight;
     let n = p.len();
-    let species = &p.species;
-    let ids = &p.id;
-    let segs = &paths.segments;
     let logs: Vec<(EventLog, Vec<(usize, ParticleState)>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
-            let mut log = EventLog {
-                keep_walls: stage.keep,
-                ..Default::default()
-            };
-            let mut changed = Vec::new();
             let lo = c * CHUNK;
             let hi = (lo + CHUNK).min(n);
             Work::add(&stage.env.work.wall_queries, hi - lo);
-            for i in lo..hi {
-                let sp = stage.env.species.get(species[i]);
-                let mut seg = segs[i];
-                let mut w0 = paths.omega0.get(i).copied().unwrap_or_default();
-                let mut t0 = paths.temp0.get(i).copied().unwrap_or_default();
-                let mut done = 0.0; // time along the step of the segment start
-                let mut end: Option<ParticleState> = None;
-                for bounce_no in 0..=MAX_BOUNCES {
-                    let Some(hit) = stage.obstacle.first_hit(&seg, sp.radius, stage.dt - done)
-                    else {
-                        break;
-                    };
-                    let st = state_on_segment(
-                        &stage.env,
-                        stage.integrator,
-                        &seg,
-                        species[i],
-                        w0,
-                        t0,
-                        hit.s,
-                        spin,
-                        heat,
-                    );
-                    let t_hit = done + hit.s;
-                    let (v, w, ev) = bounce(
-                        stage.wall,
-                        &stage.env,
-                        &st,
-                        &hit,
-                        stage.time + t_hit,
-                        (i, ids.get(i)),
-                        weight,
-                    );
-                    log.wall(ev);
-                    let mut after = ParticleState {
-                        pos: hit.center,
-                        vel: v,
-                        omega: w,
-                        ..st
-                    };
-                    if bounce_no == MAX_BOUNCES {
-                        // chattering: rest on the surface, moving along it
-                        after.vel -= after.vel.dot(&hit.normal).min(0.0) * hit.normal;
-                    }
-                    let (e, s2) = advance_one(
-                        &stage.env,
-                        stage.integrator,
-                        &after,
-                        stage.dt - t_hit,
-                        spin,
-                        heat,
-                    );
-                    seg = s2;
-                    w0 = after.omega;
-                    t0 = after.temp;
-                    done = t_hit;
-                    end = Some(e);
-                    if bounce_no == MAX_BOUNCES {
-                        break;
-                    }
-                }
-                if let Some(e) = end {
-                    changed.push((i, e));
-                }
-            }
-            (log, changed)
+            chunk_walls(stage, p, paths, lo..hi, (spin, heat))
         })
         .collect();
     let mut out = EventLog {
@@ -256,4 +190,273 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
         }
     }
     out
+}
+
+/// A particle's progress through the wall stage: its index, its current path (from the
+/// last bounce, `done` s into the step), the spin and temperature at the path's start,
+/// and its end state once it has bounced.
+struct Track {
+    i: usize,
+    seg: Segment,
+    w0: Vec3,
+    t0: f64,
+    done: f64,
+    end: Option<ParticleState>,
+}
+
+/// The wall stage of the particles `range`: their events (in particle order) and their
+/// changed end states.
+fn chunk_walls(
+    stage: &WallStage<'_>,
+    p: &Particles,
+    paths: &StepPaths,
+    range: std::ops::Range<usize>,
+    (spin, heat): (bool, bool),
+) -> (EventLog, Vec<(usize, ParticleState)>) {
+    let env = &stage.env;
+    let mut tracks: Vec<Track> = range
+        .map(|i| Track {
+            i,
+            seg: paths.segments[i],
+            w0: paths.omega0.get(i).copied().unwrap_or_default(),
+            t0: paths.temp0.get(i).copied().unwrap_or_default(),
+            done: 0.0,
+            end: None,
+        })
+        .collect();
+    let mut active: Vec<usize> = (0..tracks.len()).collect();
+    let mut events: Vec<(usize, WallEvent)> = Vec::new();
+    let (mut segs, mut radii, mut s_max, mut found) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for bounce_no in 0..=MAX_BOUNCES {
+        if active.is_empty() {
+            break;
+        }
+        // the first hits of the paths still searched
+        segs.clear();
+        radii.clear();
+        s_max.clear();
+        for &k in &active {
+            let t = &tracks[k];
+            segs.push(t.seg);
+            radii.push(env.species.get(p.species[t.i]).radius);
+            s_max.push(stage.dt - t.done);
+        }
+        found.clear();
+        found.resize(active.len(), None);
+        stage.obstacle.first_hits(&segs, &radii, &s_max, &mut found);
+        let hits: Vec<(usize, WallHit)> = active
+            .iter()
+            .zip(&found)
+            .filter_map(|(&k, h)| h.map(|h| (k, h)))
+            .collect();
+        if hits.is_empty() {
+            break;
+        }
+        // the states at the hits, the bounces, the re-integrations to the step end
+        let starts: Vec<PathStart> = hits
+            .iter()
+            .map(|&(k, ref h)| {
+                let t = &tracks[k];
+                (t.seg, p.species[t.i], t.w0, t.t0, h.s)
+            })
+            .collect();
+        let at = states_on_segments(env, stage.integrator, &starts, spin, heat);
+        let whos: Vec<(f64, usize, u64)> = hits
+            .iter()
+            .map(|&(k, ref h)| {
+                let t = &tracks[k];
+                (stage.time + (t.done + h.s), t.i, p.id.get(t.i))
+            })
+            .collect();
+        let wall_hits: Vec<WallHit> = hits.iter().map(|h| h.1).collect();
+        let bounced = bounces(stage.wall, env, &at, &wall_hits, &whos, p.weight);
+        let mut after = Vec::with_capacity(hits.len());
+        let mut rest = Vec::with_capacity(hits.len());
+        for ((&(k, ref h), st), (v, w, ev)) in hits.iter().zip(&at).zip(bounced) {
+            events.push((tracks[k].i, ev));
+            let mut a = ParticleState {
+                pos: h.center,
+                vel: v,
+                omega: w,
+                ..*st
+            };
+            if bounce_no == MAX_BOUNCES {
+                // chattering: rest on the surface, moving along it
+                a.vel -= a.vel.dot(&h.normal).min(0.0) * h.normal;
+            }
+            after.push(a);
+            rest.push(stage.dt - (tracks[k].done + h.s));
+        }
+        let ends = advance_states(env, stage.integrator, &after, &rest, spin, heat);
+        active.clear();
+        for ((&(k, ref h), a), (e, seg)) in hits.iter().zip(&after).zip(ends) {
+            let t = &mut tracks[k];
+            t.seg = seg;
+            t.w0 = a.omega;
+            t.t0 = a.temp;
+            t.done += h.s;
+            t.end = Some(e);
+            active.push(k);
+        }
+    }
+    // the events in particle order, each particle's in bounce order
+    events.sort_by_key(|e| e.0);
+    let mut log = EventLog {
+        keep_walls: stage.keep,
+        ..Default::default()
+    };
+    for (_, ev) in events {
+        log.wall(ev);
+    }
+    let changed = tracks
+        .into_iter()
+        .filter_map(|t| t.end.map(|e| (t.i, e)))
+        .collect();
+    (log, changed)
+}
+
+/// The start of a path and a time along it: (path, species, spin and temperature at its
+/// start, s).
+pub type PathStart = (Segment, u16, Vec3, f64, f64);
+
+/// [`state_on_segment`] of a batch: the state at time s along each path (the position
+/// the path's), those off a free path integrated in one call.
+pub fn states_on_segments(
+    env: &ForceEnv<'_>,
+    integrator: &dyn ParticleIntegrator,
+    starts: &[PathStart],
+    spin: bool,
+    heat: bool,
+) -> Vec<ParticleState> {
+    let mut out: Vec<ParticleState> = starts
+        .iter()
+        .map(|&(seg, species, w0, t0, s)| ParticleState {
+            pos: seg.position(s),
+            vel: seg.velocity(s),
+            omega: w0,
+            temp: t0,
+            species,
+        })
+        .collect();
+    if env.is_free_flight() {
+        return out;
+    }
+    let which: Vec<usize> = (0..starts.len()).filter(|&k| starts[k].4 != 0.0).collect();
+    if which.is_empty() {
+        return out;
+    }
+    let mut x: Vec<Vec3> = which.iter().map(|&k| starts[k].0.r0).collect();
+    let mut v: Vec<Vec3> = which.iter().map(|&k| starts[k].0.r1).collect();
+    let mut w: Vec<Vec3> = which.iter().map(|&k| starts[k].2).collect();
+    let mut t: Vec<f64> = which.iter().map(|&k| starts[k].3).collect();
+    let species: Vec<u16> = which.iter().map(|&k| starts[k].1).collect();
+    let dts: Vec<f64> = which.iter().map(|&k| starts[k].4).collect();
+    let batch = BatchMut {
+        offset: 0,
+        pos: &mut x,
+        vel: &mut v,
+        omega: if spin { &mut w } else { &mut [] },
+        temp: if heat { &mut t } else { &mut [] },
+        species: &species,
+    };
+    integrator.advance_each(env, batch, &dts, None);
+    // the position is the path's (consistent with the contact), the rest the integrator's
+    for (q, &k) in which.iter().enumerate() {
+        out[k].vel = v[q];
+        out[k].omega = w[q];
+        out[k].temp = t[q];
+    }
+    out
+}
+
+/// [`advance_one`] of a batch: each state advanced by its own `dts[k]` (s), in one
+/// integrator call; the end states and paths.
+pub fn advance_states(
+    env: &ForceEnv<'_>,
+    integrator: &dyn ParticleIntegrator,
+    states: &[ParticleState],
+    dts: &[f64],
+    spin: bool,
+    heat: bool,
+) -> Vec<(ParticleState, Segment)> {
+    let mut x: Vec<Vec3> = states.iter().map(|s| s.pos).collect();
+    let mut v: Vec<Vec3> = states.iter().map(|s| s.vel).collect();
+    let mut w: Vec<Vec3> = states.iter().map(|s| s.omega).collect();
+    let mut t: Vec<f64> = states.iter().map(|s| s.temp).collect();
+    let species: Vec<u16> = states.iter().map(|s| s.species).collect();
+    let mut segs = vec![Segment::default(); states.len()];
+    let batch = BatchMut {
+        offset: 0,
+        pos: &mut x,
+        vel: &mut v,
+        omega: if spin { &mut w } else { &mut [] },
+        temp: if heat { &mut t } else { &mut [] },
+        species: &species,
+    };
+    integrator.advance_each(env, batch, dts, Some(&mut segs));
+    Work::add(&env.work.particle_advances, states.len());
+    (0..states.len())
+        .map(|k| {
+            let st = ParticleState {
+                pos: x[k],
+                vel: v[k],
+                omega: w[k],
+                temp: t[k],
+                species: species[k],
+            };
+            (st, segs[k])
+        })
+        .collect()
+}
+
+/// [`bounce`] of a batch, in one call of the wall model: the new velocity and spin of
+/// each particle in state `states[k]` touching the wall at `hits[k]`, and its event
+/// (`whos[k]` = (absolute time, index in the store, id)).
+pub fn bounces(
+    wall: &dyn WallModel,
+    env: &ForceEnv<'_>,
+    states: &[ParticleState],
+    hits: &[WallHit],
+    whos: &[(f64, usize, u64)],
+    weight: f64,
+) -> Vec<(Vec3, Vec3, WallEvent)> {
+    let mut im: Vec<WallImpact> = states
+        .iter()
+        .zip(hits)
+        .map(|(st, hit)| {
+            let sp = env.species.get(st.species);
+            WallImpact {
+                n: -hit.normal,
+                v: st.vel,
+                w: st.omega,
+                m: sp.mass,
+                a: sp.radius,
+                dissipated: 0.0,
+            }
+        })
+        .collect();
+    wall.reflect(&mut im);
+    states
+        .iter()
+        .zip(hits)
+        .zip(whos)
+        .zip(&im)
+        .map(|(((st, hit), &(time, i, id)), im)| {
+            let sp = env.species.get(st.species);
+            let ev = WallEvent {
+                time,
+                i,
+                id,
+                point: hit.point,
+                normal: hit.normal,
+                normal_speed: (-st.vel.dot(&hit.normal)).max(0.0),
+                speed: st.vel.norm(),
+                mass: sp.mass,
+                weight,
+                dissipated: weight * im.dissipated,
+            };
+            (im.v, im.w, ev)
+        })
+        .collect()
 }

@@ -11,6 +11,7 @@
 //! | `integrator/`  | integrator          | `exponential`            |
 //! | `collisions/`  | collision detector  | `none`, `dem_exact`, `dem_probe`, `dsmc_ntc` |
 //! | `samplers/`    | normal sampler      | `centers`, `isotropic`, `bird` |
+//! | `cross_sections/` | cross-section    | `hard_sphere`            |
 //! | `obstacles/`   | obstacle            | `sphere`, `cuboid`, `cylinder`, `cone`, `compound`, `mesh` |
 //! | `walls/`       | wall model          | `restitution`, `hard_sphere_wall` |
 //! | `models/`      | collision model     | `hard_sphere`            |
@@ -23,6 +24,7 @@
 #![warn(missing_docs)]
 
 pub mod collisions;
+pub mod cross_sections;
 pub mod diagnostics;
 pub mod domain;
 pub mod drag;

@@ -46,8 +46,22 @@ pub struct StepPaths {
     pub temp0: Vec<f64>,
 }
 
+/// What a collision detector needs of the step loop, declared once
+/// ([`CollisionDetector::needs`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DetectorNeeds {
+    /// `resolve` needs the particles' paths over the step (event-driven methods).
+    pub segments: bool,
+    /// It puts wall hits in its own event queue. If false and the scene has an obstacle,
+    /// the core handles wall hits during advection, before `resolve`.
+    pub walls: bool,
+    /// Its collision model changes or reads spins (friction): the scene then tracks
+    /// particle rotation.
+    pub spin: bool,
+}
+
 /// A collision detector. The core has already advanced every particle to the step end
-/// when `resolve` is called; if [`CollisionDetector::needs_segments`] is true it also
+/// when `resolve` is called; if it needs segments ([`DetectorNeeds::segments`]) it also
 /// passes each particle's path over the step and its start spin and temperature, so that
 /// the detector can find contacts in time, re-integrate the particles that collide and
 /// rewrite their end states.
@@ -55,15 +69,9 @@ pub struct StepPaths {
 /// A detector may reorder the particle store (for memory locality); it must then reorder
 /// the paths alike. Particle ids keep their identity.
 pub trait CollisionDetector: Send + fmt::Debug {
-    /// Whether `resolve` needs the particles' paths over the step (event-driven methods).
-    fn needs_segments(&self) -> bool {
-        false
-    }
-
-    /// Whether the detector puts wall hits in its own event queue. If false and the scene
-    /// has an obstacle, the core handles wall hits during advection, before `resolve`.
-    fn handles_walls(&self) -> bool {
-        false
+    /// What it needs of the step loop (default: nothing).
+    fn needs(&self) -> DetectorNeeds {
+        DetectorNeeds::default()
     }
 
     /// Real particles per computational particle, F (1 for full-scale methods).
@@ -98,32 +106,6 @@ pub trait CollisionDetector: Send + fmt::Debug {
         1.0
     }
 
-    /// Whether its collision model changes or reads spins (friction): the scene then
-    /// tracks particle rotation.
-    fn uses_spin(&self) -> bool {
-        false
-    }
-
-    /// For steady methods (discrete trajectories): place the run's particles at t = 0,
-    /// instead of the scene's inflow (its `injectors`, on the faces of `domain`), and set
-    /// their weight. Returns whether it did; the core then injects nothing.
-    fn initial_particles(
-        &mut self,
-        injectors: &[crate::scene::Injector],
-        domain: &dyn crate::plugin::Domain,
-        particles: &mut Particles,
-    ) -> bool {
-        let _ = (injectors, domain, particles);
-        false
-    }
-
-    /// Whether the run is over before its last step (a steady method whose particles have
-    /// all left).
-    fn finished(&self, particles: &Particles) -> bool {
-        let _ = particles;
-        false
-    }
-
     /// Bytes of working memory the detector holds now (for benchmarks).
     fn memory_bytes(&self) -> usize {
         0
@@ -155,10 +137,29 @@ pub trait CollisionDetectorConfig: fmt::Debug + Send + Sync {
     /// Builds the detector.
     fn build(&self, ctx: &BuildCtx) -> Result<Box<dyn CollisionDetector>, ParamError>;
 
-    /// True for a steady method, whose particles stand for rates: their weight is in real
-    /// particles per second, and surface statistics need no sampling time.
-    fn steady(&self) -> bool {
-        false
+    /// For a steady method, whose particles stand for rates (their weight is in real
+    /// particles per second, and surface statistics need no sampling time): how it places
+    /// them. `None` (the default) for an unsteady method fed by the scene's inflow.
+    fn steady(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn SteadyPlacement>>, ParamError> {
+        let _ = ctx;
+        Ok(None)
     }
+}
+
+/// The placement of a steady method's particles (discrete trajectories): all at t = 0,
+/// instead of the scene's inflow, and the end of the run when they are gone.
+pub trait SteadyPlacement: Send + fmt::Debug {
+    /// Places the run's particles at t = 0 from the scene's inflow (its `injectors`, on
+    /// the faces of `domain`) and sets their weight (real particles per second); the core
+    /// then injects nothing.
+    fn initial_particles(
+        &mut self,
+        injectors: &[crate::scene::Injector],
+        domain: &dyn crate::plugin::Domain,
+        particles: &mut Particles,
+    );
+
+    /// Whether the run is over before its last step (every particle has left).
+    fn finished(&self, particles: &Particles) -> bool;
 }
 super::plugin_kind!(CollisionDetectorConfig, CollisionDetector);

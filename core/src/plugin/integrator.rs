@@ -148,6 +148,48 @@ pub trait ParticleIntegrator: Send + Sync + fmt::Debug {
         dt: f64,
         segments: Option<&mut [Segment]>,
     );
+
+    /// Advances particle k of `batch` by `dts[k]` (s), each its own interval (the
+    /// re-integrations after wall hits, from each hit to the step end), with the paths as
+    /// in [`advance`](ParticleIntegrator::advance). The default calls `advance` on one
+    /// particle at a time; an integrator whose particles are independent does better
+    /// with one pass (the same bits either way).
+    fn advance_each(
+        &self,
+        env: &ForceEnv<'_>,
+        batch: BatchMut<'_>,
+        dts: &[f64],
+        mut segments: Option<&mut [Segment]>,
+    ) {
+        let BatchMut {
+            offset,
+            pos,
+            vel,
+            omega,
+            temp,
+            species,
+        } = batch;
+        for (k, &dt) in dts.iter().enumerate().take(pos.len()) {
+            let one = BatchMut {
+                offset: offset + k,
+                pos: &mut pos[k..k + 1],
+                vel: &mut vel[k..k + 1],
+                omega: if omega.is_empty() {
+                    &mut []
+                } else {
+                    &mut omega[k..k + 1]
+                },
+                temp: if temp.is_empty() {
+                    &mut []
+                } else {
+                    &mut temp[k..k + 1]
+                },
+                species: &species[k..k + 1],
+            };
+            let seg = segments.as_deref_mut().map(|s| &mut s[k..k + 1]);
+            self.advance(env, one, dt, seg);
+        }
+    }
 }
 
 /// Config of a [`ParticleIntegrator`] (`[integrator]`).

@@ -11,6 +11,7 @@
 //! | `integrator.rs`    | [`ParticleIntegrator`] | [`IntegratorConfig`]          |
 //! | `detector.rs`      | [`CollisionDetector`]  | [`CollisionDetectorConfig`]   |
 //! | `sampler.rs`       | [`NormalSampler`]      | [`NormalSamplerConfig`]       |
+//! | `cross_section.rs` | [`CrossSection`]       | [`CrossSectionConfig`]        |
 //! | `collision.rs`     | [`CollisionModel`]     | [`CollisionModelConfig`]      |
 //! | `restitution.rs`   | [`RestitutionLaw`]     | [`RestitutionLawConfig`]      |
 //! | `obstacle.rs`      | [`Obstacle`]           | [`ObstacleConfig`]            |
@@ -22,6 +23,7 @@
 //! [`crate::build::ParamError`] naming the key for a bad value.
 
 mod collision;
+mod cross_section;
 mod detector;
 mod diagnostic;
 mod domain;
@@ -35,6 +37,7 @@ mod sampler;
 mod wall;
 
 pub use collision::*;
+pub use cross_section::*;
 pub use detector::*;
 pub use diagnostic::*;
 pub use domain::*;

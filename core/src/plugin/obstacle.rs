@@ -27,6 +27,21 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
     /// centre moves along `seg` while approaching the surface; `None` if there is none.
     fn first_hit(&self, seg: &Segment, radius: f64, s_max: f64) -> Option<WallHit>;
 
+    /// [`first_hit`](Obstacle::first_hit) of a batch: of sphere k of radius `radius[k]`
+    /// (m) along `segs[k]` within `s_max[k]` (s), into `out[k]`. The default asks
+    /// `first_hit` path by path (a static call in each implementation).
+    fn first_hits(
+        &self,
+        segs: &[Segment],
+        radius: &[f64],
+        s_max: &[f64],
+        out: &mut [Option<WallHit>],
+    ) {
+        for (k, hit) in out.iter_mut().enumerate() {
+            *hit = self.first_hit(&segs[k], radius[k], s_max[k]);
+        }
+    }
+
     /// Signed distance of `point` from the surface (m): positive outside, negative inside.
     fn signed_distance(&self, point: &Vec3) -> f64;
 

@@ -10,6 +10,7 @@ fn the_plugins_are_registered_beside_the_built_in_ones() {
     assert!(names(Kind::NormalSampler).contains(&"cosine_power"));
     assert!(names(Kind::NormalSampler).contains(&"bird"));
     assert!(names(Kind::RestitutionLaw).contains(&"exponential_decay"));
+    assert_eq!(names(Kind::CrossSection), ["hard_sphere", "power_law"]);
     dusty::registry::check().unwrap();
 }
 
@@ -17,6 +18,8 @@ fn the_plugins_are_registered_beside_the_built_in_ones() {
 fn a_case_file_runs_with_both_plugins_by_name() {
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/box_custom.toml");
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("box_custom");
+    // the folder of an earlier build's run (whose resolved case may differ) goes first
+    let _ = std::fs::remove_dir_all(&out);
     let opts = dusty::runner::RunOptions {
         out: Some(out.clone()),
         seed: None,
@@ -62,4 +65,84 @@ fn a_bad_parameter_of_a_custom_plugin_is_a_located_error() {
     let e = dusty::check(&path).unwrap_err().to_string();
     assert!(e.contains("must lie in [0, 0.9], got 0.95"), "{e}");
     assert!(e.contains("collisions.model.restitution.e_min"), "{e}");
+}
+
+/// The case of this crate, elastic, with the `bird` sampler and the given cross-section,
+/// `steps` steps of 0.1 us; its summary.
+fn with_cross_section(name: &str, cross_section: &str, steps: u32) -> serde_json::Value {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/box_custom.toml"),
+    )
+    .unwrap()
+    .replace("steps = 200", &format!("steps = {steps}"))
+    .replace(
+        r#"sampler = { type = "cosine_power", power = 0.5 }"#,
+        &format!("sampler = {{ type = \"bird\" }}\n{cross_section}"),
+    )
+    .replace(
+        r#"restitution = { type = "exponential_decay", e0 = 0.9, e_min = 0.3, v0 = "50 m/s" }"#,
+        "restitution = 1.0",
+    );
+    let case = dir.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let opts = dusty::runner::RunOptions {
+        out: Some(dir.join("out")),
+        seed: None,
+    };
+    dusty::run(&case, &opts).unwrap().summary
+}
+
+/// nu = 0 is the hard sphere: the same collisions, bit for bit.
+#[test]
+fn power_law_with_nu_zero_is_the_hard_sphere_bit_for_bit() {
+    let hs = with_cross_section("cs_hard", "", 40);
+    let pl = with_cross_section(
+        "cs_nu0",
+        r#"cross_section = { type = "power_law", nu = 0.0, speed = "100 m/s" }"#,
+        40,
+    );
+    assert!(hs["pair_collisions"].as_u64().unwrap() > 1000);
+    for key in ["pair_collisions", "kinetic_energy_final", "momentum_final"] {
+        assert_eq!(hs[key], pl[key], "{key}");
+    }
+}
+
+/// nu = 1/2 makes sigma g = pi d^2 g_ref for every pair: with g_ref = 200 m/s, twice the
+/// particles' 100 m/s, against the hard sphere's pi d^2 <g> with <g> = 4 v / 3 for equal
+/// speeds in isotropic directions, 3/2 times the collisions while the gas has not yet
+/// relaxed (30 steps: about 0.4 collisions a particle, 2000 a run; the ratio's noise is
+/// about 3 %).
+#[test]
+fn power_law_with_nu_one_half_collides_at_its_constant_rate() {
+    let count = |s: &serde_json::Value| s["pair_collisions"].as_u64().unwrap() as f64;
+    let hs = count(&with_cross_section("cs_hard30", "", 30));
+    let pl = count(&with_cross_section(
+        "cs_nu_half",
+        r#"cross_section = { type = "power_law", nu = 0.5, speed = "200 m/s" }"#,
+        30,
+    ));
+    assert!(hs > 1000.0, "{hs}");
+    let ratio = pl / hs;
+    assert!((ratio - 1.5).abs() < 0.12, "ratio {ratio} ({pl} / {hs})");
+}
+
+#[test]
+fn a_cross_section_outside_its_range_is_a_located_error() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/box_custom.toml"),
+    )
+    .unwrap()
+    .replace(
+        "cell_size",
+        "cross_section = { type = \"power_law\", nu = 0.7, speed = \"1 m/s\" }\ncell_size",
+    );
+    let path = dir.join("bad_cross_section.toml");
+    std::fs::write(&path, text).unwrap();
+    let e = dusty::check(&path).unwrap_err().to_string();
+    assert!(e.contains("must lie in [0, 0.5], got 0.7"), "{e}");
+    assert!(e.contains("collisions.cross_section.nu"), "{e}");
 }

@@ -1,10 +1,12 @@
 //! `dsmc_ntc`: No-Time-Counter DSMC with a pluggable collision-normal sampler (engine in
 //! `dsmc/`).
 
-use super::dsmc::{CellSpec, Dsmc, Remainder};
+use crate::cross_sections::HardSphereCrossSection;
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::ntc::{CellSpec, Dsmc, Remainder};
 use dusty_core::plugin::{
-    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, NormalSamplerConfig,
+    CollisionDetector, CollisionDetectorConfig, CollisionModelConfig, CrossSectionConfig,
+    NormalSamplerConfig,
 };
 use dusty_core::registry::Plugin;
 use dusty_core::units::{Length, Ratio};
@@ -25,6 +27,7 @@ fn default_sort_every() -> u32 {
 /// type = "dsmc_ntc"
 /// sampler = { type = "bird" }          # centers | isotropic | bird | a plugin's
 /// model = { type = "hard_sphere", restitution = 0.5 }
+/// cross_section = { type = "hard_sphere" }  # sigma g of a pair (the default)
 /// cell_size = "50 um"                  # or cells = [20, 20, 20]
 /// factor = 1.0                         # F, real particles per computational one
 /// remainder = "carry"                  # or "random"
@@ -33,6 +36,8 @@ fn default_sort_every() -> u32 {
 /// reorder_memory = 5.0                 # bytes a particle a reordering may take
 /// max_attempts = 1000                  # collision attempts a particle of a cell in one
 ///                                      # step before the run stops
+/// batch = 64                           # attempts given to the plug points at once, at
+///                                      # most (the results do not depend on it)
 /// ```
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -41,6 +46,9 @@ pub struct DsmcNtcConfig {
     pub sampler: Plugin<dyn NormalSamplerConfig>,
     /// The collision model.
     pub model: Plugin<dyn CollisionModelConfig>,
+    /// The cross-section (default `hard_sphere`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cross_section: Option<Plugin<dyn CrossSectionConfig>>,
     /// Target cell edge (m); the cells tile the domain box.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_size: Option<Length>,
@@ -66,14 +74,24 @@ pub struct DsmcNtcConfig {
     /// the run stops with an error naming the cell rather than loop through them.
     #[serde(default = "max_attempts")]
     pub max_attempts: Ratio,
+    /// Attempts of a cell given to the cross-section, acceptance, sampler and collision
+    /// model at once, at most (>= 1; default 64); a batch also ends before an attempt
+    /// that shares a particle with an earlier one of it, so the results do not depend on
+    /// it.
+    #[serde(default = "default_batch")]
+    pub batch: u32,
+}
+
+fn default_batch() -> u32 {
+    dusty_core::ntc::BATCH as u32
 }
 
 fn max_attempts() -> Ratio {
-    Ratio::new(crate::collisions::dsmc::MAX_ATTEMPTS)
+    Ratio::new(dusty_core::ntc::MAX_ATTEMPTS)
 }
 
 fn default_reorder_memory() -> f64 {
-    crate::collisions::dsmc::REORDER_BYTES
+    dusty_core::ntc::REORDER_BYTES
 }
 
 #[typetag::serde(name = "dsmc_ntc")]
@@ -103,7 +121,12 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         };
         let sampler = self.sampler.build(&ctx.child("sampler"))?;
         let model = self.model.build(&ctx.child("model"))?;
-        let mut dsmc = Dsmc::new(f, self.remainder, self.sort_every, cells, sampler, model);
+        let cross_section = match &self.cross_section {
+            Some(c) => c.build(&ctx.child("cross_section"))?,
+            None => Box::new(HardSphereCrossSection),
+        };
+        let plugs = (cross_section, sampler, model);
+        let mut dsmc = Dsmc::new(f, self.remainder, self.sort_every, cells, plugs);
         // the cells' state (32 to 40 bytes a cell) is visited every step: the run's bound
         // on particles holds for the cells too
         if let Some(b) = &ctx.scene.bounds {
@@ -133,6 +156,10 @@ impl CollisionDetectorConfig for DsmcNtcConfig {
         }
         dsmc.reorder_bytes = ctx.non_negative("reorder_memory", self.reorder_memory)?;
         dsmc.max_attempts = ctx.positive("max_attempts", self.max_attempts.si())?;
+        if self.batch == 0 {
+            return Err(ctx.error("batch", "must be at least 1 (attempts a batch), got 0"));
+        }
+        dsmc.batch = self.batch as usize;
         Ok(Box::new(dsmc))
     }
 }

@@ -1,11 +1,10 @@
 //! Collision detectors: `none` (no inter-particle collisions), `dem_exact` and `dem_probe`
-//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC, engine in `dsmc/`),
+//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC: the loop is `dusty_core::ntc`),
 //! `trajectories` (the steady discrete trajectories method).
 
 pub mod dem;
 mod dem_exact;
 mod dem_probe;
-pub mod dsmc;
 mod dsmc_ntc;
 mod none;
 mod trajectories;

@@ -18,10 +18,11 @@
 //! first ring of 200 in a 4 cm wedge reaches 2.8 mm from the axis, half the band of
 //! 0-5 degrees on a 3 cm sphere; `grid = [4000, 10]` puts it within 0.63 mm).
 
+use super::NoCollisions;
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
 use dusty_core::particles::{ParticleState, Particles};
-use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Domain};
+use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, Domain, SteadyPlacement};
 use dusty_core::scene::Injector;
 use serde::{Deserialize, Serialize};
 
@@ -68,11 +69,12 @@ impl CollisionDetectorConfig for TrajectoriesConfig {
                 ),
             ));
         }
-        Ok(Box::new(Trajectories { grid: self.grid }))
+        Ok(Box::new(NoCollisions { weight: 1.0 }))
     }
 
-    fn steady(&self) -> bool {
-        true
+    /// The trajectories, one a stream tube, placed at t = 0.
+    fn steady(&self, _ctx: &BuildCtx) -> Result<Option<Box<dyn SteadyPlacement>>, ParamError> {
+        Ok(Some(Box::new(Trajectories { grid: self.grid })))
     }
 }
 dusty_core::register_plugin!(
@@ -81,20 +83,21 @@ dusty_core::register_plugin!(
     "discrete trajectories: steady, one trajectory per stream tube with its discharge rate"
 );
 
-/// The discrete trajectories method.
+/// The discrete trajectories method's placement (its particles collide with nothing but
+/// the body: the detector is [`NoCollisions`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trajectories {
     /// Tubes per axis.
     pub grid: [u32; 2],
 }
 
-impl CollisionDetector for Trajectories {
+impl SteadyPlacement for Trajectories {
     fn initial_particles(
         &mut self,
         injectors: &[Injector],
         domain: &dyn Domain,
         particles: &mut Particles,
-    ) -> bool {
+    ) {
         let tubes = self.grid[0] as f64 * self.grid[1] as f64;
         let mut weight = None;
         for inj in injectors {
@@ -130,7 +133,6 @@ impl CollisionDetector for Trajectories {
         if let Some(w) = weight {
             particles.weight = w;
         }
-        true
     }
 
     fn finished(&self, particles: &Particles) -> bool {

@@ -15,7 +15,7 @@
 //! parameters and stands in the free stream.
 
 use super::euler::flux::Scheme;
-use super::euler::solver::{Body, Limiter, Setup, sphere};
+use super::euler::solver::{Body, Limiter, Setup, Solution, sphere};
 use super::grid::GridGas;
 use super::grid_io::{Geometry, read_grid};
 use super::uniform::UniformGas;
@@ -179,9 +179,37 @@ fn largest_radius(body: &dyn Obstacle, center: Vec3) -> f64 {
         .max()
 }
 
-#[typetag::serde(name = "euler_hll")]
-impl GasFieldConfig for EulerHllConfig {
-    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+/// A flow to solve, from the checked parameters: the solver's setup, the free stream,
+/// and the cache file its key names.
+struct Prepared {
+    setup: Setup,
+    /// The axis point (m) the field's (x, r) are relative to.
+    center: Vec3,
+    /// Free-stream temperature (K), pressure (Pa), density (kg/m^3), speed (m/s).
+    free: (f64, f64, f64, f64),
+    /// The density residual asked (see [`EulerHllConfig::residual`]).
+    drop: f64,
+    max_iterations: usize,
+    /// `.dusty_cache/euler_<key>.csv` beside the case.
+    file: std::path::PathBuf,
+}
+
+/// Why a solve gave no field.
+#[derive(Debug)]
+enum SolveFailure {
+    /// A residual that is not finite, after this many iterations.
+    Diverged(usize),
+    /// The last residual and the iterations done.
+    NotConverged(f64, usize),
+    /// The bow shock reaches the upstream end: the largest density there over the free
+    /// stream's, minus 1.
+    ShockOutside(f64),
+}
+
+impl EulerHllConfig {
+    /// The flow to solve, from the case's parameters and body: every check of the
+    /// parameters, no solving.
+    fn prepare(&self, ctx: &BuildCtx) -> Result<Prepared, ParamError> {
         let mach = self.mach.si();
         if !(1.5..=30.0).contains(&mach) {
             return Err(ctx.error(
@@ -288,43 +316,47 @@ impl GasFieldConfig for EulerHllConfig {
             .bytes()
             .map(u64::from),
         );
-        let dir = ctx.case_dir.join(".dusty_cache");
-        let file = dir.join(format!("euler_{key:016x}.csv"));
-        let grid = |data| {
-            Box::new(GridGas::new(
-                data,
-                Geometry::Axisymmetric,
-                center,
-                None,
-                gamma,
-                r_gas,
-                air::PRANDTL,
-                None,
-            )) as Box<dyn GasField>
-        };
-        if file.is_file() {
-            let data = read_grid(&file, Geometry::Axisymmetric).map_err(|e| {
-                ctx.error(
-                    "",
-                    format!("the cached field is unreadable ({e}): delete it"),
-                )
-            })?;
-            return Ok(Some(grid(data)));
-        }
-        if ctx.check_only {
-            let state = air::perfect_gas(
-                t,
-                p,
-                Vec3::new(u, 0.0, 0.0),
-                gamma,
-                r_gas,
-                air::PRANDTL,
-                air::sutherland(t),
-            );
-            return Ok(Some(Box::new(UniformGas { state })));
-        }
+        let file = (ctx.case_dir.join(".dusty_cache")).join(format!("euler_{key:016x}.csv"));
+        Ok(Prepared {
+            setup,
+            center,
+            free: (t, p, rho, u),
+            drop,
+            max_iterations: self.max_iterations as usize,
+            file,
+        })
+    }
+}
+
+impl Prepared {
+    /// The tabulated field of the cached solution.
+    fn field(&self, data: super::grid_io::GridData) -> Box<dyn GasField> {
+        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
+        Box::new(GridGas::new(
+            data,
+            Geometry::Axisymmetric,
+            self.center,
+            None,
+            gamma,
+            r_gas,
+            air::PRANDTL,
+            None,
+        ))
+    }
+
+    /// The free stream as a uniform field (what `dusty check` stands in for the flow).
+    fn free_stream(&self) -> Box<dyn GasField> {
+        let (t, p, _, u) = self.free;
+        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
+        let v = Vec3::new(u, 0.0, 0.0);
+        let state = air::perfect_gas(t, p, v, gamma, r_gas, air::PRANDTL, air::sutherland(t));
+        Box::new(UniformGas { state })
+    }
+
+    /// Solves the flow to the residual asked; checks that the grid holds the bow shock.
+    fn solve(&self) -> Result<Solution, SolveFailure> {
         let clock = std::time::Instant::now();
-        let sol = setup.solve(self.max_iterations as usize, drop, &mut |p| {
+        let sol = self.setup.solve(self.max_iterations, self.drop, &mut |p| {
             if p.iteration % 1000 == 0 {
                 eprintln!(
                     "euler_hll: {} x {} cells, iteration {}, density residual {:.3e}",
@@ -334,41 +366,21 @@ impl GasFieldConfig for EulerHllConfig {
         });
         let last = *sol.residuals.last().unwrap_or(&f64::INFINITY);
         if !last.is_finite() {
-            return Err(ctx.error(
-                "cells",
-                format!(
-                    "the flow solution diverged after {} iterations (a residual that is not finite); please report it with the case: take flux = \"hll\" or other cells meanwhile",
-                    sol.iterations
-                ),
-            ));
+            return Err(SolveFailure::Diverged(sol.iterations));
         }
-        if last > drop {
-            return Err(ctx.error(
-                "max_iterations",
-                format!(
-                    "the flow did not converge: residual {last:.3e} after {} iterations, {drop:e} asked; raise max_iterations, coarsen `cells`, or take flux = \"hll\"",
-                    sol.iterations
-                ),
-            ));
+        if last > self.drop {
+            return Err(SolveFailure::NotConverged(last, sol.iterations));
         }
         // the grid must hold the bow shock: the upstream column still the free stream
-        let upstream = (0..nr as usize)
-            .map(|j| j * nx as usize)
+        let [nx, nr] = self.setup.n;
+        let rho = self.free.2;
+        let upstream = (0..nr)
+            .map(|j| j * nx)
             .filter(|&c| !sol.solid[c])
             .map(|c| (sol.w[c].rho / rho - 1.0).abs())
             .fold(0.0, f64::max);
         if upstream > 0.01 {
-            return Err(ctx.error(
-                "x",
-                format!(
-                    "the bow shock reaches the grid's upstream end x = {:e} m (the density \
-                     there is up to {:.2} times the free stream's): the grid does not hold the \
-                     flow; start `x` further upstream (a flat-faced or blunt body holds its \
-                     shock farther off than a sphere, whose standoff sets the default)",
-                    x[0],
-                    1.0 + upstream
-                ),
-            ));
+            return Err(SolveFailure::ShockOutside(upstream));
         }
         let grids: Vec<String> = sol
             .levels
@@ -380,14 +392,21 @@ impl GasFieldConfig for EulerHllConfig {
             sol.iterations,
             grids.join(", "),
             clock.elapsed().as_secs_f64(),
-            file.display()
+            self.file.display()
         );
-        // the cache: the grid CSV format, and a VTK twin
+        Ok(sol)
+    }
+
+    /// Writes the cache: the grid CSV format, and a VTK twin.
+    fn write(&self, sol: &Solution) -> std::io::Result<()> {
+        let [nx, nr] = self.setup.n;
+        let (x, r_max) = (self.setup.x, self.setup.r_max);
+        let r_gas = air::R_AIR;
         let mut csv = String::from("x,r,u,v,rho,p,T\n");
-        for j in 0..nr as usize {
-            for i in 0..nx as usize {
-                let (cx, cr) = setup.center(i, j);
-                let q = sol.w[i + nx as usize * j];
+        for j in 0..nr {
+            for i in 0..nx {
+                let (cx, cr) = self.setup.center(i, j);
+                let q = sol.w[i + nx * j];
                 let _ = writeln!(
                     csv,
                     "{cx:e},{cr:e},{:e},{:e},{:e},{:e},{:e}",
@@ -399,43 +418,96 @@ impl GasFieldConfig for EulerHllConfig {
                 );
             }
         }
-        let write = || -> std::io::Result<()> {
-            std::fs::create_dir_all(&dir)?;
-            dusty_core::output::write_atomic(&file, csv.as_bytes())?;
-            let (hx, hr) = ((x[1] - x[0]) / nx as f64, r_max / nr as f64);
-            let col = |f: &dyn Fn(&super::euler::flux::Prim) -> f64| {
-                sol.w.iter().map(f).collect::<Vec<f64>>()
-            };
-            let (rho, pr, tt) = (
-                col(&|q| q.rho),
-                col(&|q| q.p),
-                col(&|q| q.p / (q.rho * r_gas)),
-            );
-            let solid: Vec<f64> = sol.solid.iter().map(|&s| s as u8 as f64).collect();
-            let vel: Vec<Vec3> = sol.w.iter().map(|q| Vec3::new(q.un, q.ut, 0.0)).collect();
-            let vtk = dusty_core::vtk::structured_points(
-                "dusty euler_hll field (x, r)",
-                [nx as usize, nr as usize, 1],
-                Vec3::new(x[0] + 0.5 * hx, 0.5 * hr, 0.0),
-                Vec3::new(hx, hr, 1.0),
-                &[
-                    ("density", &rho),
-                    ("pressure", &pr),
-                    ("temperature", &tt),
-                    ("solid", &solid),
-                ],
-                &[("velocity", &vel)],
-            );
-            dusty_core::output::write_atomic(&file.with_extension("vtk"), vtk.as_bytes())
+        if let Some(dir) = self.file.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        dusty_core::output::write_atomic(&self.file, csv.as_bytes())?;
+        let (hx, hr) = ((x[1] - x[0]) / nx as f64, r_max / nr as f64);
+        let col = |f: &dyn Fn(&super::euler::flux::Prim) -> f64| {
+            sol.w.iter().map(f).collect::<Vec<f64>>()
         };
-        write().map_err(|e| {
+        let (rho, pr, tt) = (
+            col(&|q| q.rho),
+            col(&|q| q.p),
+            col(&|q| q.p / (q.rho * r_gas)),
+        );
+        let solid: Vec<f64> = sol.solid.iter().map(|&s| s as u8 as f64).collect();
+        let vel: Vec<Vec3> = sol.w.iter().map(|q| Vec3::new(q.un, q.ut, 0.0)).collect();
+        let vtk = dusty_core::vtk::structured_points(
+            "dusty euler_hll field (x, r)",
+            [nx, nr, 1],
+            Vec3::new(x[0] + 0.5 * hx, 0.5 * hr, 0.0),
+            Vec3::new(hx, hr, 1.0),
+            &[
+                ("density", &rho),
+                ("pressure", &pr),
+                ("temperature", &tt),
+                ("solid", &solid),
+            ],
+            &[("velocity", &vel)],
+        );
+        dusty_core::output::write_atomic(&self.file.with_extension("vtk"), vtk.as_bytes())
+    }
+}
+
+impl SolveFailure {
+    /// The error, at the key to change.
+    fn error(&self, ctx: &BuildCtx, prep: &Prepared) -> ParamError {
+        let (drop, x0) = (prep.drop, prep.setup.x[0]);
+        match *self {
+            SolveFailure::Diverged(iterations) => ctx.error(
+                "cells",
+                format!(
+                    "the flow solution diverged after {iterations} iterations (a residual that is not finite); please report it with the case: take flux = \"hll\" or other cells meanwhile"
+                ),
+            ),
+            SolveFailure::NotConverged(last, iterations) => ctx.error(
+                "max_iterations",
+                format!(
+                    "the flow did not converge: residual {last:.3e} after {iterations} iterations, {drop:e} asked; raise max_iterations, coarsen `cells`, or take flux = \"hll\""
+                ),
+            ),
+            SolveFailure::ShockOutside(upstream) => ctx.error(
+                "x",
+                format!(
+                    "the bow shock reaches the grid's upstream end x = {x0:e} m (the density \
+                     there is up to {:.2} times the free stream's): the grid does not hold the \
+                     flow; start `x` further upstream (a flat-faced or blunt body holds its \
+                     shock farther off than a sphere, whose standoff sets the default)",
+                    1.0 + upstream
+                ),
+            ),
+        }
+    }
+}
+
+/// Builds the field: the cached solution where there is one, the free stream for `dusty
+/// check`, else the solution, solved now and cached.
+#[typetag::serde(name = "euler_hll")]
+impl GasFieldConfig for EulerHllConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+        let prep = self.prepare(ctx)?;
+        if prep.file.is_file() {
+            let data = read_grid(&prep.file, Geometry::Axisymmetric).map_err(|e| {
+                ctx.error(
+                    "",
+                    format!("the cached field is unreadable ({e}): delete it"),
+                )
+            })?;
+            return Ok(Some(prep.field(data)));
+        }
+        if ctx.check_only {
+            return Ok(Some(prep.free_stream()));
+        }
+        let sol = prep.solve().map_err(|f| f.error(ctx, &prep))?;
+        prep.write(&sol).map_err(|e| {
             ctx.error(
                 "",
-                format!("cannot write the cache {}: {e}", file.display()),
+                format!("cannot write the cache {}: {e}", prep.file.display()),
             )
         })?;
-        let data = read_grid(&file, Geometry::Axisymmetric).map_err(|e| ctx.error("", e))?;
-        Ok(Some(grid(data)))
+        let data = read_grid(&prep.file, Geometry::Axisymmetric).map_err(|e| ctx.error("", e))?;
+        Ok(Some(prep.field(data)))
     }
 }
 dusty_core::register_plugin!(

@@ -290,6 +290,30 @@ impl ParticleIntegrator for Exponential {
         env: &ForceEnv<'_>,
         batch: BatchMut<'_>,
         dt: f64,
+        segments: Option<&mut [Segment]>,
+    ) {
+        self.advance_by(env, batch, |_| dt, segments);
+    }
+
+    /// One pass, each particle with its own interval.
+    fn advance_each(
+        &self,
+        env: &ForceEnv<'_>,
+        batch: BatchMut<'_>,
+        dts: &[f64],
+        segments: Option<&mut [Segment]>,
+    ) {
+        self.advance_by(env, batch, |i| dts[i], segments);
+    }
+}
+
+impl Exponential {
+    /// Advances particle i of `batch` by `dt(i)` (s).
+    fn advance_by(
+        &self,
+        env: &ForceEnv<'_>,
+        batch: BatchMut<'_>,
+        dt: impl Fn(usize) -> f64,
         mut segments: Option<&mut [Segment]>,
     ) {
         let n = batch.len();
@@ -298,13 +322,13 @@ impl ParticleIntegrator for Exponential {
             // Free flight; without gravity the velocities are not written back (a
             // quarter of the memory traffic of the stage)
             if g == Vec3::zeros() && segments.is_none() {
-                for (x, v) in batch.pos.iter_mut().zip(batch.vel.iter()) {
-                    *x += dt * v;
+                for (i, (x, v)) in batch.pos.iter_mut().zip(batch.vel.iter()).enumerate() {
+                    *x += dt(i) * v;
                 }
                 return;
             }
             for i in 0..n {
-                let (x0, v0) = (batch.pos[i], batch.vel[i]);
+                let (x0, v0, dt) = (batch.pos[i], batch.vel[i], dt(i));
                 batch.pos[i] = x0 + dt * (v0 + 0.5 * dt * g);
                 batch.vel[i] = v0 + dt * g;
                 if let Some(s) = segments.as_deref_mut() {
@@ -410,7 +434,7 @@ impl ParticleIntegrator for Exponential {
                 let g = accel(s, sp, v0, half_vorticity.get(i).zip(batch.omega.get(i)));
                 start[b] = (rate(s, sp, f[i]), g);
                 if !exact {
-                    predicted[b] = exp_step(batch.pos[i], v0, s.velocity, start[b].0, g, dt);
+                    predicted[b] = exp_step(batch.pos[i], v0, s.velocity, start[b].0, g, dt(i));
                     at[b] = predicted[b].0;
                 }
             }
@@ -428,7 +452,7 @@ impl ParticleIntegrator for Exponential {
                 let s = state(i);
                 let sp = env.species.get(batch.species[i]);
                 let (k, g) = start[b];
-                let (x0, v0) = (batch.pos[i], batch.vel[i]);
+                let (x0, v0, dt) = (batch.pos[i], batch.vel[i], dt(i));
                 let (x1, v1) = if exact {
                     exp_step(x0, v0, s.velocity, k, g, dt)
                 } else {
@@ -482,7 +506,7 @@ impl ParticleIntegrator for Exponential {
             let s = state(i);
             let sp = env.species.get(batch.species[i]);
             let kw = 60.0 * s.viscosity / (sp.material.density * sp.diameter * sp.diameter);
-            batch.omega[i] = target + (-kw * dt).exp() * (batch.omega[i] - target);
+            batch.omega[i] = target + (-kw * dt(i)).exp() * (batch.omega[i] - target);
         }
     }
 }

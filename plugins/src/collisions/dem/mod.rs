@@ -4,9 +4,11 @@
 //! a step; the plugins `dem_exact`
 //! and `dem_probe` (in `../dem_exact.rs`, `../dem_probe.rs`) configure the engine.
 
+mod broad_phase;
 mod contact;
 mod engine;
 mod queue;
 
+pub use broad_phase::path_box;
 pub use contact::{contact_time, curved, curved_eps, linear, linear_eps};
-pub use engine::{Dem, DemParams, path_box};
+pub use engine::{Dem, DemParams};

@@ -5,11 +5,22 @@
 //!
 //! - attempts = 0.5 N (N - 1) F (sigma g)_max dt / V + the fraction carried from the last
 //!   step in that cell (or, with `remainder = "random"`, plus U(0, 1)), rounded down;
-//! - each attempt picks a pair uniformly, computes sigma g = pi (r_i + r_j)^2 |v_i - v_j|
-//!   (the paper's (r_i - r_j) is a typo), raises (sigma g)_max to it if larger, and accepts
-//!   with probability sigma g / (sigma g)_max;
+//! - the attempts run through the plug points (see "The trials" below): a pair
+//!   is picked ([`PairSelection`], uniform by default), its sigma g computed by the
+//!   [`CrossSection`] (the hard sphere's pi (r_i + r_j)^2 |v_i - v_j|: the paper's
+//!   (r_i - r_j) is a typo), (sigma g)_max raised to it if larger and the attempt
+//!   accepted with probability sigma g / (sigma g)_max ([`Acceptance`], NTC's by
+//!   default);
 //! - an accepted pair gets its normal n from the sampler and collides through the
 //!   collision model, if it approaches along n (n.(v_j - v_i) < 0).
+//!
+//! # The trials
+//!
+//! Each plug point is called with a batch of a cell's attempts whose pairs share no
+//! particle (so each attempt still sees the velocities left by every earlier collision of
+//! its cell, as in Bird's one-by-one loop); the pairs and acceptance draw from the
+//! cell's trial stream, the normals from its normal stream, both in attempt order: see
+//! `ntc/trials.rs`.
 //!
 //! V is the part of the cell outside the obstacle (`Obstacle::fluid_fraction`, computed
 //! once): a cell the body cuts holds its particles in that part only, and taking the whole
@@ -21,7 +32,8 @@
 //!
 //! (sigma g)_max and the carried fraction are kept per cell across steps; a cell with
 //! fewer than two particles is skipped and keeps them. A cell's (sigma g)_max starts at
-//! pi (2 r_max)^2 times twice the largest speed in it, an upper bound of every pair, and
+//! the cross-section's bound for radius r_max and twice the largest speed in it
+//! ([`CrossSection::bound`]; for hard spheres pi (2 r_max)^2 2 |v|_max), and
 //! its carried fraction at U(0, 1): then the number of attempts up to any step has exactly
 //! the expected mean (starting the carry at 0 would lose half an attempt per cell on
 //! average, a bias of several per cent where cells see few attempts in a run).
@@ -57,26 +69,30 @@
 //! choices.
 
 mod grid;
+mod trials;
 
 pub use grid::CellGrid;
+pub use trials::{Acceptance, BATCH, Majorant, PairSelection, UniformPairs};
 
-use dusty_core::Vec3;
-use dusty_core::error::RunError;
-use dusty_core::error::StateError;
-use dusty_core::events::{EventLog, PairEvent};
-use dusty_core::math::Aabb;
-use dusty_core::particles::{Fields, Particles};
-use dusty_core::plugin::{
-    CollisionDetector, CollisionModel, Impact, NormalSampler, PairGeometry, StepCtx, StepPaths,
+use crate::Vec3;
+use crate::error::RunError;
+use crate::error::StateError;
+use crate::events::EventLog;
+use crate::math::Aabb;
+use crate::particles::{Fields, Particles};
+use crate::plugin::{
+    CollisionDetector, CollisionModel, CrossSection, DetectorNeeds, NormalSampler, StepCtx,
+    StepPaths,
 };
-use dusty_core::reorder::{
-    MoveHistogram, NO_MOVES, add_moves, count_move, far_count, prefetch, side_count, window_for,
+use crate::reorder::{
+    MoveHistogram, NO_MOVES, add_moves, count_move, far_count, side_count, window_for,
 };
-use dusty_core::rng::{Purpose, stream};
-use dusty_core::work::Work;
+use crate::rng::{Purpose, stream};
+use crate::work::Work;
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use trials::{Columns, PREFETCH, Scratch, Trials, min_image};
 
 /// What to do with the fractional part of a cell's attempt count.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -107,11 +123,8 @@ pub const REORDER_BYTES: f64 = 5.0;
 /// Cells per parallel block of collision trials.
 const CELL_BLOCK: usize = 256;
 
-/// Cells ahead whose particles are prefetched (see the trial loop).
-const PREFETCH: usize = 4;
-
 /// A slice that parallel tasks write at disjoint indices.
-struct Disjoint<T> {
+pub(crate) struct Disjoint<T> {
     ptr: *mut T,
     len: usize,
 }
@@ -156,10 +169,20 @@ pub struct Dsmc {
     pub max_attempts: f64,
     /// Cells per axis, or the cell edge (m) to derive them from.
     pub cells: CellSpec,
+    /// The pair selection (default [`UniformPairs`]).
+    pub selection: Box<dyn PairSelection>,
+    /// The cross-section: sigma g of a pair.
+    pub cross_section: Box<dyn CrossSection>,
+    /// The acceptance of an attempt (default [`Majorant`]).
+    pub acceptance: Box<dyn Acceptance>,
     /// The normal sampler.
     pub sampler: Box<dyn NormalSampler>,
     /// The collision model.
     pub model: Box<dyn CollisionModel>,
+    /// Attempts of a cell given to the cross-section, acceptance, sampler and model at
+    /// once, at most (default [`BATCH`]; a batch also ends before an attempt that shares a
+    /// particle with an earlier one of it): the results do not depend on it.
+    pub batch: usize,
     grid: Option<CellGrid>,
     /// 1 / fluid volume per cell (1/m^3; 0 for a cell inside the body); empty without an
     /// obstacle.
@@ -192,6 +215,53 @@ enum Plan {
     Beside(usize, usize),
 }
 
+/// NTC's count of a cell's attempts in a step.
+#[derive(Clone, Copy, Debug)]
+struct AttemptRule {
+    remainder: Remainder,
+    /// F.
+    factor: f64,
+    /// The step (s).
+    dt: f64,
+    /// Attempts a particle of the cell at most.
+    max_attempts: f64,
+}
+
+impl AttemptRule {
+    /// The attempts of a cell of `nc` particles, 1 / volume `inv_v` (1/m^3) and running
+    /// maximum `sg_max` (m^3/s): 0.5 nc (nc - 1) F (sigma g)_max dt / V plus the carried
+    /// fraction `rem` (drawn U(0, 1) at the cell's first step, then updated) or U(0, 1),
+    /// rounded down; `Err(expected)` where more than `max_attempts` a particle (or NaN)
+    /// would be asked.
+    fn count(
+        &self,
+        nc: usize,
+        inv_v: f64,
+        sg_max: f64,
+        rem: &mut f32,
+        rng: &mut crate::rng::Stream,
+    ) -> Result<usize, f64> {
+        if *rem < 0.0 {
+            *rem = rng.random::<f32>();
+        }
+        let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
+        let mut expected = pairs * self.factor * sg_max * self.dt * inv_v;
+        match self.remainder {
+            Remainder::Carry => expected += *rem as f64,
+            Remainder::Random => expected += rng.random::<f64>(),
+        }
+        // (NaN too: a cell of non-finite speeds)
+        if expected.is_nan() || expected > self.max_attempts * nc as f64 {
+            return Err(expected);
+        }
+        let attempts = expected.floor();
+        if self.remainder == Remainder::Carry {
+            *rem = (expected - attempts) as f32;
+        }
+        Ok(attempts as usize)
+    }
+}
+
 /// `order[k] = k`: the store is in sorted order.
 fn identity(order: &mut [u32]) {
     order
@@ -210,14 +280,17 @@ pub enum CellSpec {
 }
 
 impl Dsmc {
-    /// An engine.
+    /// An engine with uniform pair selection and NTC's acceptance.
     pub fn new(
         factor: f64,
         remainder: Remainder,
         sort_every: u32,
         cells: CellSpec,
-        sampler: Box<dyn NormalSampler>,
-        model: Box<dyn CollisionModel>,
+        (cross_section, sampler, model): (
+            Box<dyn CrossSection>,
+            Box<dyn NormalSampler>,
+            Box<dyn CollisionModel>,
+        ),
     ) -> Self {
         Self {
             factor,
@@ -226,8 +299,12 @@ impl Dsmc {
             reorder_bytes: REORDER_BYTES,
             max_attempts: MAX_ATTEMPTS,
             cells,
+            selection: Box::new(UniformPairs),
+            cross_section,
+            acceptance: Box::new(Majorant),
             sampler,
             model,
+            batch: BATCH,
             grid: None,
             inv_volume: Vec::new(),
             sg_max: Vec::new(),
@@ -249,7 +326,7 @@ impl Dsmc {
     }
 
     /// Cells per axis over a box of `size` (m): as given, or `size / cell_size` rounded.
-    pub(crate) fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
+    pub fn cell_counts(&self, size: &Vec3) -> [usize; 3] {
         match self.cells {
             CellSpec::Count(n) => n.map(|k| k.max(1)),
             CellSpec::Size(h) => std::array::from_fn(|k| ((size[k] / h).round() as usize).max(1)),
@@ -335,6 +412,203 @@ impl Dsmc {
         // 1. stable counting sort of indices by cell
         self.sort(&grid, p);
         let t_sort = clock.elapsed().as_secs_f64();
+        let plan = self.reorder(p);
+        let keep = ctx.log.keep_pairs;
+
+        let t_perm = clock.elapsed().as_secs_f64();
+        // 2. collision trials, cell blocks in parallel
+        let species = ctx.env.species;
+        let r_max = species.max_radius();
+        let (seed, step, dt, weight) = (ctx.seed, ctx.step, ctx.dt, p.weight);
+        let t_end = ctx.time + dt;
+        let periods = ctx.domain.periods();
+        let sampler = self.sampler.as_ref();
+        // positions are read only by a sampler that uses the separation, or for kept
+        // pair events (beside a reordering, their places in the store, ids and positions
+        // are those of the reordered store, filled in after it); species only where there
+        // are several
+        let beside = matches!(plan, Plan::Beside(..));
+        let need_pos = (keep && !beside) || sampler.uses_separation();
+        let only = if species.len() == 1 {
+            species.iter().next()
+        } else {
+            None
+        };
+        let single = only.is_some();
+        let spin = !p.omega.is_empty();
+        let plugs = Trials {
+            selection: self.selection.as_ref(),
+            cross_section: self.cross_section.as_ref(),
+            acceptance: self.acceptance.as_ref(),
+            sampler,
+            model: self.model.as_ref(),
+            batch: self.batch.max(1),
+            species,
+            only,
+            need_pos,
+            spin,
+            periods,
+            weight,
+            t_end,
+            beside,
+        };
+        let cross_section = self.cross_section.as_ref();
+        let rule = AttemptRule {
+            remainder: self.remainder,
+            factor: self.factor,
+            dt,
+            max_attempts: self.max_attempts,
+        };
+        let factor = self.factor;
+        let full = 1.0 / grid.volume;
+        let inv_volume = &self.inv_volume;
+        let order = &self.order;
+        let start = &self.start;
+        let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
+        let max_attempts = self.max_attempts;
+        // a block's result: its events, its attempts, and the first of its cells that asked
+        // for more than max_attempts a particle (cell, particles, expected attempts)
+        type Block = (EventLog, usize, Option<(usize, usize, f64)>);
+        let mut trials = |p: &mut Particles| -> Vec<Block> {
+            let vel = Disjoint::new(&mut p.vel);
+            let omega = Disjoint::new(&mut p.omega);
+            let col = Columns {
+                vel: &vel,
+                omega: &omega,
+                pos: &p.pos,
+                spec: &p.species,
+                ids: &p.id,
+            };
+            sg_max_all
+                .par_chunks_mut(CELL_BLOCK)
+                .zip(rem_all.par_chunks_mut(CELL_BLOCK))
+                .enumerate()
+                .map(|(blk, (sgm, rem))| {
+                    let mut log = EventLog {
+                        keep_pairs: keep,
+                        ..Default::default()
+                    };
+                    let mut scratch = Scratch::default();
+                    let mut attempts_total = 0usize;
+                    let mut overflow = None;
+                    for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
+                        let c = blk * CELL_BLOCK + o;
+                        if c + PREFETCH < start.len() - 1 {
+                            let ahead =
+                                start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize;
+                            plugs.prefetch(&col, &order[ahead]);
+                        }
+                        let first = start[c] as usize;
+                        let list = &order[first..start[c + 1] as usize];
+                        let nc = list.len();
+                        if nc < 2 {
+                            continue;
+                        }
+                        if *sg_max == 0.0 {
+                            // SAFETY: each particle index belongs to exactly one cell.
+                            let vmax = list
+                                .iter()
+                                .map(|&i| unsafe { vel.get(i as usize) }.norm())
+                                .fold(0.0, f64::max);
+                            *sg_max = cross_section.bound(r_max, 2.0 * vmax);
+                            if *sg_max == 0.0 {
+                                continue;
+                            }
+                        }
+                        let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
+                        let inv_v = inv_volume.get(c).copied().unwrap_or(full);
+                        let attempts = match rule.count(nc, inv_v, *sg_max, rem, &mut rng) {
+                            Ok(a) => a,
+                            Err(expected) => {
+                                overflow = Some((c, nc, expected));
+                                break;
+                            }
+                        };
+                        attempts_total += attempts;
+                        if attempts == 0 {
+                            continue;
+                        }
+                        let mut normals = stream(seed, step, Purpose::Normals, c as u64);
+                        // SAFETY: each particle index belongs to exactly one cell, and
+                        // each cell to one task.
+                        unsafe {
+                            plugs.cell(
+                                &col,
+                                (list, first, attempts),
+                                sg_max,
+                                (&mut rng, &mut normals),
+                                &mut scratch,
+                                &mut log,
+                            );
+                        }
+                    }
+                    (log, attempts_total, overflow)
+                })
+                .collect()
+        };
+        let mut results = match plan {
+            Plan::Beside(chunks, window) => {
+                let uses = Fields {
+                    pos: need_pos,
+                    vel: true,
+                    omega: spin,
+                    temp: false,
+                    species: !single,
+                    id: false,
+                };
+                let out = p.permute_local_beside(order, window, chunks, uses, trials);
+                identity(&mut self.order);
+                out
+            }
+            Plan::Keep | Plan::Done => trials(p),
+        };
+        if beside && keep {
+            // the kept events' ids and positions, from the reordered store (the same
+            // values as the trials would have read from it)
+            results.par_iter_mut().for_each(|(log, _, _)| {
+                for e in &mut log.pairs {
+                    let (pi, pj) = (p.pos[e.i], p.pos[e.j]);
+                    e.id_i = p.id.get(e.i);
+                    e.id_j = p.id.get(e.j);
+                    e.position = pi + 0.5 * min_image(&periods, pj - pi);
+                }
+            });
+        }
+        if let Some((c, nc, expected)) = results.iter().find_map(|r| r.2) {
+            let n = grid.dims();
+            let at = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
+            return Err(RunError::new(format!(
+                "dsmc_ntc: cell {at:?} of {n:?} asks for {expected:.3e} collision attempts in \
+                 step {} (t = {:e} s) for its {nc} particles, more than max_attempts = {} a \
+                 particle: the step of {dt:e} s is far too long for the cell's collision rate \
+                 (F = {factor}, (sigma g)_max = {:.3e} m^3/s); shorten dt, or raise \
+                 max_attempts if the step really needs them",
+                ctx.step, ctx.time, max_attempts, self.sg_max[c],
+            )));
+        }
+        let mut attempts = 0;
+        for (log, a, _) in &results {
+            ctx.log.merge(log);
+            attempts += a;
+        }
+        Work::add(&ctx.env.work.pair_tests, attempts);
+        if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
+            let n = p.len() as f64;
+            eprintln!(
+                "dsmc step {}: sort {:.1} permute {:.1} collide {:.1} ns/particle",
+                ctx.step,
+                1e9 * t_sort / n,
+                1e9 * (t_perm - t_sort) / n,
+                1e9 * (clock.elapsed().as_secs_f64() - t_perm) / n
+            );
+        }
+        Ok(())
+    }
+
+    /// What this step does with the store's order, after the sort: reorders it now (or
+    /// plans to, beside the trials) when `sort_every` steps have passed or the next step's
+    /// reordering would exceed `reorder_memory`.
+    fn reorder(&mut self, p: &mut Particles) -> Plan {
         self.since_sort += 1;
         let n = p.len();
         let budget = (self.reorder_bytes * n as f64).min(usize::MAX as f64) as usize;
@@ -348,7 +622,6 @@ impl Dsmc {
         // particle-step with two ranges)
         let s = self.since_sort as f64;
         let soon = p.permute_local_bytes(window, far, 1) as f64 * (s + 1.0) / s > budget as f64;
-        let keep = ctx.log.keep_pairs;
         let mut plan = Plan::Keep;
         if self.sort_every > 0 && (self.since_sort >= self.sort_every || soon) {
             self.since_sort = 0;
@@ -399,258 +672,7 @@ impl Dsmc {
             }
         }
 
-        let t_perm = clock.elapsed().as_secs_f64();
-        // 2. collision trials, cell blocks in parallel
-        let species = ctx.env.species;
-        let r_max = species.max_radius();
-        let sigma_max = std::f64::consts::PI * 4.0 * r_max * r_max;
-        let (seed, step, dt, weight) = (ctx.seed, ctx.step, ctx.dt, p.weight);
-        let t_end = ctx.time + dt;
-        let periods = ctx.domain.periods();
-        let min_image = move |mut d: Vec3| {
-            for (k, p) in periods.iter().enumerate() {
-                if let Some(l) = p {
-                    if d[k] > 0.5 * l {
-                        d[k] -= l;
-                    } else if d[k] < -0.5 * l {
-                        d[k] += l;
-                    }
-                }
-            }
-            d
-        };
-        let sampler = self.sampler.as_ref();
-        // positions are read only by a sampler that uses the separation, or for kept
-        // pair events (beside a reordering, their places in the store, ids and positions
-        // are those of the reordered store, filled in after it); species only where there
-        // are several
-        let beside = matches!(plan, Plan::Beside(..));
-        let need_pos = (keep && !beside) || sampler.uses_separation();
-        let only = if species.len() == 1 {
-            species.iter().next()
-        } else {
-            None
-        };
-        let single = only.is_some();
-        let model = self.model.as_ref();
-        let remainder = self.remainder;
-        let factor = self.factor;
-        let full = 1.0 / grid.volume;
-        let inv_volume = &self.inv_volume;
-        let spin = !p.omega.is_empty();
-        let order = &self.order;
-        let start = &self.start;
-        let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
-        let max_attempts = self.max_attempts;
-        // a block's result: its events, its attempts, and the first of its cells that asked
-        // for more than max_attempts a particle (cell, particles, expected attempts)
-        type Block = (EventLog, usize, Option<(usize, usize, f64)>);
-        let mut trials = |p: &mut Particles| -> Vec<Block> {
-            let vel = Disjoint::new(&mut p.vel);
-            let omega = Disjoint::new(&mut p.omega);
-            let pos = &p.pos;
-            let spec = &p.species;
-            let ids = &p.id;
-            sg_max_all
-                .par_chunks_mut(CELL_BLOCK)
-                .zip(rem_all.par_chunks_mut(CELL_BLOCK))
-                .enumerate()
-                .map(|(blk, (sgm, rem))| {
-                    let mut log = EventLog {
-                        keep_pairs: keep,
-                        ..Default::default()
-                    };
-                    let mut attempts_total = 0usize;
-                    let mut overflow = None;
-                    for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
-                        let c = blk * CELL_BLOCK + o;
-                        // the particles of the cell after next, asked for now: those that
-                        // came from other cells since the store was last reordered lie
-                        // elsewhere in memory, and their loads would otherwise stall the
-                        // trials one by one
-                        if c + PREFETCH < start.len() - 1 {
-                            let ahead = &order
-                                [start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize];
-                            for &i in ahead {
-                                // SAFETY: a prefetch reads nothing; the pointers are in bounds.
-                                unsafe {
-                                    prefetch(vel.ptr.add(i as usize));
-                                    if need_pos {
-                                        prefetch(pos.as_ptr().add(i as usize));
-                                    }
-                                    if !single {
-                                        prefetch(spec.as_ptr().add(i as usize));
-                                    }
-                                }
-                            }
-                        }
-                        let list = &order[start[c] as usize..start[c + 1] as usize];
-                        let nc = list.len();
-                        if nc < 2 {
-                            continue;
-                        }
-                        // SAFETY: each particle index belongs to exactly one cell.
-                        let v = |i: u32| unsafe { *vel.get(i as usize) };
-                        if *sg_max == 0.0 {
-                            let vmax = list.iter().map(|&i| v(i).norm()).fold(0.0, f64::max);
-                            *sg_max = sigma_max * 2.0 * vmax;
-                            if *sg_max == 0.0 {
-                                continue;
-                            }
-                        }
-                        let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
-                        if *rem < 0.0 {
-                            *rem = rng.random::<f32>();
-                        }
-                        let pairs = 0.5 * nc as f64 * (nc - 1) as f64;
-                        let inv_v = inv_volume.get(c).copied().unwrap_or(full);
-                        let mut expected = pairs * factor * *sg_max * dt * inv_v;
-                        match remainder {
-                            Remainder::Carry => expected += *rem as f64,
-                            Remainder::Random => expected += rng.random::<f64>(),
-                        }
-                        // (NaN too: a cell of non-finite speeds)
-                        if expected.is_nan() || expected > max_attempts * nc as f64 {
-                            overflow = Some((c, nc, expected));
-                            break;
-                        }
-                        let attempts = expected.floor();
-                        if remainder == Remainder::Carry {
-                            *rem = (expected - attempts) as f32;
-                        }
-                        let attempts = attempts as usize;
-                        attempts_total += attempts;
-                        for _ in 0..attempts {
-                            let a = rng.random_range(0..nc);
-                            let mut b = rng.random_range(0..nc - 1);
-                            if b >= a {
-                                b += 1;
-                            }
-                            let (i, j) = (list[a] as usize, list[b] as usize);
-                            let (si, sj) = match only {
-                                Some(s) => (s, s),
-                                None => (species.get(spec[i]), species.get(spec[j])),
-                            };
-                            // SAFETY: i and j belong to this cell only.
-                            let (vi, vj) = unsafe { (*vel.get(i), *vel.get(j)) };
-                            let g = vj - vi;
-                            let gm = g.norm();
-                            let d = si.radius + sj.radius;
-                            let sg = std::f64::consts::PI * d * d * gm;
-                            if sg > *sg_max {
-                                *sg_max = sg;
-                            }
-                            if rng.random::<f64>() * *sg_max >= sg {
-                                continue;
-                            }
-                            let dr = if need_pos {
-                                min_image(pos[j] - pos[i])
-                            } else {
-                                Vec3::zeros()
-                            };
-                            let mut nrm = [Vec3::zeros()];
-                            sampler.sample(&[PairGeometry { dr, g }], &mut rng, &mut nrm);
-                            let nv = nrm[0];
-                            if nv.dot(&g) >= 0.0 {
-                                continue; // not approaching along n
-                            }
-                            let (wi, wj) = if spin {
-                                unsafe { (*omega.get(i), *omega.get(j)) }
-                            } else {
-                                (Vec3::zeros(), Vec3::zeros())
-                            };
-                            let mut im = [Impact::pair(nv, (vi, wi), (vj, wj), (si, sj), false)];
-                            model.collide(&mut im);
-                            unsafe {
-                                *vel.get(i) = im[0].v1;
-                                *vel.get(j) = im[0].v2;
-                                if spin {
-                                    *omega.get(i) = im[0].w1;
-                                    *omega.get(j) = im[0].w2;
-                                }
-                            }
-                            let dissipated = weight * im[0].dissipated;
-                            log.pair_with(dissipated, || {
-                                let first = start[c] as usize;
-                                PairEvent {
-                                    time: t_end,
-                                    i: if beside { first + a } else { i },
-                                    j: if beside { first + b } else { j },
-                                    id_i: if beside { 0 } else { ids.get(i) },
-                                    id_j: if beside { 0 } else { ids.get(j) },
-                                    position: if beside {
-                                        Vec3::zeros()
-                                    } else {
-                                        pos[i] + 0.5 * dr
-                                    },
-                                    cos_angle: -nv.dot(&g) / gm,
-                                    relative_speed: gm,
-                                    dissipated,
-                                }
-                            });
-                        }
-                    }
-                    (log, attempts_total, overflow)
-                })
-                .collect()
-        };
-        let mut results = match plan {
-            Plan::Beside(chunks, window) => {
-                let uses = Fields {
-                    pos: need_pos,
-                    vel: true,
-                    omega: spin,
-                    temp: false,
-                    species: !single,
-                    id: false,
-                };
-                let out = p.permute_local_beside(order, window, chunks, uses, trials);
-                identity(&mut self.order);
-                out
-            }
-            Plan::Keep | Plan::Done => trials(p),
-        };
-        if beside && keep {
-            // the kept events' ids and positions, from the reordered store (the same
-            // values as the trials would have read from it)
-            results.par_iter_mut().for_each(|(log, _, _)| {
-                for e in &mut log.pairs {
-                    let (pi, pj) = (p.pos[e.i], p.pos[e.j]);
-                    e.id_i = p.id.get(e.i);
-                    e.id_j = p.id.get(e.j);
-                    e.position = pi + 0.5 * min_image(pj - pi);
-                }
-            });
-        }
-        if let Some((c, nc, expected)) = results.iter().find_map(|r| r.2) {
-            let n = grid.dims();
-            let at = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
-            return Err(RunError::new(format!(
-                "dsmc_ntc: cell {at:?} of {n:?} asks for {expected:.3e} collision attempts in \
-                 step {} (t = {:e} s) for its {nc} particles, more than max_attempts = {} a \
-                 particle: the step of {dt:e} s is far too long for the cell's collision rate \
-                 (F = {factor}, (sigma g)_max = {:.3e} m^3/s); shorten dt, or raise \
-                 max_attempts if the step really needs them",
-                ctx.step, ctx.time, max_attempts, self.sg_max[c],
-            )));
-        }
-        let mut attempts = 0;
-        for (log, a, _) in &results {
-            ctx.log.merge(log);
-            attempts += a;
-        }
-        Work::add(&ctx.env.work.pair_tests, attempts);
-        if std::env::var_os("DUSTY_DSMC_DEBUG").is_some() {
-            let n = p.len() as f64;
-            eprintln!(
-                "dsmc step {}: sort {:.1} permute {:.1} collide {:.1} ns/particle",
-                ctx.step,
-                1e9 * t_sort / n,
-                1e9 * (t_perm - t_sort) / n,
-                1e9 * (clock.elapsed().as_secs_f64() - t_perm) / n
-            );
-        }
-        Ok(())
+        plan
     }
 
     /// The stable counting sort of particle indices by cell into `order` and `start`,
@@ -780,8 +802,12 @@ impl CollisionDetector for Dsmc {
         self.permute_bytes.max(self.hist_bytes)
     }
 
-    fn uses_spin(&self) -> bool {
-        self.model.uses_spin()
+    /// Spins where the model has friction.
+    fn needs(&self) -> DetectorNeeds {
+        DetectorNeeds {
+            spin: self.model.uses_spin(),
+            ..DetectorNeeds::default()
+        }
     }
 
     fn resolve(

@@ -3,8 +3,8 @@
 //! ([`CellGrid::cells`]; the counting sort of every step computes each particle's cell
 //! twice, and the scalar cell, about 13 cycles, was half of the sort's time).
 
-use dusty_core::Vec3;
-use dusty_core::math::Aabb;
+use crate::Vec3;
+use crate::math::Aabb;
 
 /// The cells: a uniform grid over the domain box.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,7 +105,7 @@ impl CellGrid {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::CellGrid;
-    use dusty_core::Vec3;
+    use crate::Vec3;
     use std::arch::x86_64::*;
 
     // four positions are twelve consecutive f64
