@@ -65,9 +65,7 @@ fn shock_layer_csv() -> std::path::PathBuf {
         t,
         p,
         6.0,
-        dusty::air::GAMMA,
-        dusty::air::R_AIR,
-        dusty::air::PRANDTL,
+        dusty::plugins::gas::PerfectGas::AIR,
         0.03,
         dusty::Vec3::zeros(),
     );

@@ -519,3 +519,48 @@ fn batches_of_one_attempt_give_the_same_bits_as_batches_of_sixty_four() {
     assert!(one.3 > 1000, "{} collisions", one.3);
     assert_eq!(one, many);
 }
+
+/// The acceptance is a plug point by type: an acceptance of half NTC's probability,
+/// given to the engine with `Dsmc::with_plug_points`, collides about half as often as NTC
+/// in the same dense box over a few steps (the gas has not yet relaxed: the rate is set by
+/// the acceptance alone).
+#[test]
+fn a_plugged_acceptance_of_half_the_probability_halves_the_collisions() {
+    use dusty::ntc::{Acceptance, CellSpec, Dsmc, Remainder, UniformPairs};
+    use dusty::rng::Stream;
+    use rand::RngExt;
+    #[derive(Debug)]
+    struct Half;
+    impl Acceptance for Half {
+        fn test(&self, sg: &[f64], sg_max: &mut f64, rng: &mut Stream, ok: &mut [bool]) {
+            for (&s, ok) in sg.iter().zip(ok) {
+                *sg_max = sg_max.max(s);
+                *ok = rng.random::<f64>() * *sg_max < 0.5 * s;
+            }
+        }
+    }
+    let run = |half: bool| {
+        let det = "type = \"dsmc_ntc\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 1.0 }\ncells = [3, 3, 3]";
+        let text = case(1e-3, 2e-5, 0.02, 1.0, 2e-5, 3, det);
+        let dir = scratch(&format!("dsmc_half_{half}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        if half {
+            let plugs = (
+                Box::new(dusty::plugins::cross_sections::HardSphereCrossSection) as _,
+                Box::new(dusty::plugins::samplers::Bird) as _,
+                Box::new(dusty::plugins::models::HardSphere::new(1.0, 0.0)) as _,
+            );
+            let engine = Dsmc::new(1.0, Remainder::Carry, 8, CellSpec::Count([3, 3, 3]), plugs);
+            sim.scene.detector = Box::new(engine.with_plug_points(UniformPairs, Half));
+        }
+        while !sim.done() {
+            sim.step().unwrap();
+        }
+        sim.counts.pair_collisions as f64
+    };
+    let (ntc, half) = (run(false), run(true));
+    assert!(ntc > 1000.0, "{ntc}");
+    let ratio = half / ntc;
+    assert!((ratio - 0.5).abs() < 0.08, "ratio {ratio} ({half} / {ntc})");
+}

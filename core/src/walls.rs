@@ -192,9 +192,9 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
     out
 }
 
-/// A particle's progress through the wall stage: its index, its current path (from the
-/// last bounce, `done` s into the step), the spin and temperature at the path's start,
-/// and its end state once it has bounced.
+/// A particle's progress through the wall stage once it has hit the wall: its index,
+/// its current path (from the last bounce, `done` s into the step), the spin and
+/// temperature at the path's start, and its end state.
 struct Track {
     i: usize,
     seg: Segment,
@@ -214,47 +214,56 @@ fn chunk_walls(
     (spin, heat): (bool, bool),
 ) -> (EventLog, Vec<(usize, ParticleState)>) {
     let env = &stage.env;
-    let mut tracks: Vec<Track> = range
-        .map(|i| Track {
-            i,
-            seg: paths.segments[i],
-            w0: paths.omega0.get(i).copied().unwrap_or_default(),
-            t0: paths.temp0.get(i).copied().unwrap_or_default(),
-            done: 0.0,
-            end: None,
-        })
-        .collect();
-    let mut active: Vec<usize> = (0..tracks.len()).collect();
+    let lo = range.start;
+    let radius = |i: usize| env.species.get(p.species[i]).radius;
+    // round 0: every path of the range, in place; one radius for one species
+    let mut radii = Vec::new();
+    if env.species.len() == 1 {
+        radii.push(env.species.get(0).radius);
+    } else {
+        radii.extend(range.clone().map(radius));
+    }
+    let mut hits = Vec::new();
+    let segs0 = &paths.segments[range.clone()];
+    stage
+        .obstacle
+        .first_hits(segs0, &radii, &[stage.dt], &mut hits);
+    // the particles that hit, from their first hit on
+    let mut tracks: Vec<Track> = Vec::with_capacity(hits.len());
     let mut events: Vec<(usize, WallEvent)> = Vec::new();
-    let (mut segs, mut radii, mut s_max, mut found) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut found: Vec<(usize, WallHit)> = std::mem::take(&mut hits);
+    let mut first = true;
+    let mut segs = Vec::new();
+    let mut s_max = Vec::new();
     for bounce_no in 0..=MAX_BOUNCES {
-        if active.is_empty() {
+        if found.is_empty() {
             break;
         }
-        // the first hits of the paths still searched
-        segs.clear();
-        radii.clear();
-        s_max.clear();
-        for &k in &active {
-            let t = &tracks[k];
-            segs.push(t.seg);
-            radii.push(env.species.get(p.species[t.i]).radius);
-            s_max.push(stage.dt - t.done);
-        }
-        found.clear();
-        found.resize(active.len(), None);
-        stage.obstacle.first_hits(&segs, &radii, &s_max, &mut found);
-        let hits: Vec<(usize, WallHit)> = active
-            .iter()
-            .zip(&found)
-            .filter_map(|(&k, h)| h.map(|h| (k, h)))
-            .collect();
-        if hits.is_empty() {
-            break;
+        // `found`: (track index, or index in the range in round 0; the hit)
+        if first {
+            tracks = found
+                .iter()
+                .map(|&(q, _)| {
+                    let i = lo + q;
+                    Track {
+                        i,
+                        seg: paths.segments[i],
+                        w0: paths.omega0.get(i).copied().unwrap_or_default(),
+                        t0: paths.temp0.get(i).copied().unwrap_or_default(),
+                        done: 0.0,
+                        end: None,
+                    }
+                })
+                .collect();
+            found = found
+                .into_iter()
+                .enumerate()
+                .map(|(k, (_, h))| (k, h))
+                .collect();
+            first = false;
         }
         // the states at the hits, the bounces, the re-integrations to the step end
-        let starts: Vec<PathStart> = hits
+        let starts: Vec<PathStart> = found
             .iter()
             .map(|&(k, ref h)| {
                 let t = &tracks[k];
@@ -262,18 +271,18 @@ fn chunk_walls(
             })
             .collect();
         let at = states_on_segments(env, stage.integrator, &starts, spin, heat);
-        let whos: Vec<(f64, usize, u64)> = hits
+        let whos: Vec<(f64, usize, u64)> = found
             .iter()
             .map(|&(k, ref h)| {
                 let t = &tracks[k];
                 (stage.time + (t.done + h.s), t.i, p.id.get(t.i))
             })
             .collect();
-        let wall_hits: Vec<WallHit> = hits.iter().map(|h| h.1).collect();
+        let wall_hits: Vec<WallHit> = found.iter().map(|h| h.1).collect();
         let bounced = bounces(stage.wall, env, &at, &wall_hits, &whos, p.weight);
-        let mut after = Vec::with_capacity(hits.len());
-        let mut rest = Vec::with_capacity(hits.len());
-        for ((&(k, ref h), st), (v, w, ev)) in hits.iter().zip(&at).zip(bounced) {
+        let mut after = Vec::with_capacity(found.len());
+        let mut rest = Vec::with_capacity(found.len());
+        for ((&(k, ref h), st), (v, w, ev)) in found.iter().zip(&at).zip(bounced) {
             events.push((tracks[k].i, ev));
             let mut a = ParticleState {
                 pos: h.center,
@@ -289,16 +298,31 @@ fn chunk_walls(
             rest.push(stage.dt - (tracks[k].done + h.s));
         }
         let ends = advance_states(env, stage.integrator, &after, &rest, spin, heat);
-        active.clear();
-        for ((&(k, ref h), a), (e, seg)) in hits.iter().zip(&after).zip(ends) {
+        for ((&(k, ref h), a), (e, seg)) in found.iter().zip(&after).zip(ends) {
             let t = &mut tracks[k];
             t.seg = seg;
             t.w0 = a.omega;
             t.t0 = a.temp;
             t.done += h.s;
             t.end = Some(e);
-            active.push(k);
         }
+        if bounce_no == MAX_BOUNCES {
+            break;
+        }
+        // the next hits of the particles that bounced, on their new paths
+        let bounced_tracks: Vec<usize> = found.iter().map(|f| f.0).collect();
+        segs.clear();
+        s_max.clear();
+        radii.clear();
+        for &k in &bounced_tracks {
+            let t = &tracks[k];
+            segs.push(t.seg);
+            s_max.push(stage.dt - t.done);
+            radii.push(radius(t.i));
+        }
+        hits.clear();
+        stage.obstacle.first_hits(&segs, &radii, &s_max, &mut hits);
+        found = hits.iter().map(|&(q, h)| (bounced_tracks[q], h)).collect();
     }
     // the events in particle order, each particle's in bounce order
     events.sort_by_key(|e| e.0);

@@ -150,8 +150,12 @@ impl<T> Disjoint<T> {
 }
 
 /// The DSMC engine.
+///
+/// The pair selection `S` and the acceptance `A` are plug points by type (called for
+/// every cell, they are inlined into the trials); the cross-section, the sampler and the
+/// collision model are plugins chosen in the case file.
 #[derive(Debug)]
-pub struct Dsmc {
+pub struct Dsmc<S: PairSelection = UniformPairs, A: Acceptance = Majorant> {
     /// Real particles per computational particle.
     pub factor: f64,
     /// Fraction handling.
@@ -170,11 +174,11 @@ pub struct Dsmc {
     /// Cells per axis, or the cell edge (m) to derive them from.
     pub cells: CellSpec,
     /// The pair selection (default [`UniformPairs`]).
-    pub selection: Box<dyn PairSelection>,
+    pub selection: S,
     /// The cross-section: sigma g of a pair.
     pub cross_section: Box<dyn CrossSection>,
     /// The acceptance of an attempt (default [`Majorant`]).
-    pub acceptance: Box<dyn Acceptance>,
+    pub acceptance: A,
     /// The normal sampler.
     pub sampler: Box<dyn NormalSampler>,
     /// The collision model.
@@ -299,9 +303,9 @@ impl Dsmc {
             reorder_bytes: REORDER_BYTES,
             max_attempts: MAX_ATTEMPTS,
             cells,
-            selection: Box::new(UniformPairs),
+            selection: UniformPairs,
             cross_section,
-            acceptance: Box::new(Majorant),
+            acceptance: Majorant,
             sampler,
             model,
             batch: BATCH,
@@ -317,6 +321,42 @@ impl Dsmc {
             since_sort: 0,
             permute_bytes: 0,
             restored: None,
+        }
+    }
+}
+
+impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
+    /// The engine with another pair selection and acceptance.
+    pub fn with_plug_points<S2: PairSelection, A2: Acceptance>(
+        self,
+        selection: S2,
+        acceptance: A2,
+    ) -> Dsmc<S2, A2> {
+        Dsmc {
+            factor: self.factor,
+            remainder: self.remainder,
+            sort_every: self.sort_every,
+            reorder_bytes: self.reorder_bytes,
+            max_attempts: self.max_attempts,
+            cells: self.cells,
+            selection,
+            cross_section: self.cross_section,
+            acceptance,
+            sampler: self.sampler,
+            model: self.model,
+            batch: self.batch,
+            grid: self.grid,
+            inv_volume: self.inv_volume,
+            sg_max: self.sg_max,
+            rem: self.rem,
+            start: self.start,
+            order: self.order,
+            hist: self.hist,
+            hist_bytes: self.hist_bytes,
+            moves: self.moves,
+            since_sort: self.since_sort,
+            permute_bytes: self.permute_bytes,
+            restored: self.restored,
         }
     }
 
@@ -430,16 +470,19 @@ impl Dsmc {
         let beside = matches!(plan, Plan::Beside(..));
         let need_pos = (keep && !beside) || sampler.uses_separation();
         let only = if species.len() == 1 {
-            species.iter().next()
+            species.iter().next().map(|s| {
+                let reduced_mass = s.mass * s.mass / (s.mass + s.mass);
+                (s, s.radius + s.radius, reduced_mass)
+            })
         } else {
             None
         };
         let single = only.is_some();
         let spin = !p.omega.is_empty();
         let plugs = Trials {
-            selection: self.selection.as_ref(),
+            selection: &self.selection,
             cross_section: self.cross_section.as_ref(),
-            acceptance: self.acceptance.as_ref(),
+            acceptance: &self.acceptance,
             sampler,
             model: self.model.as_ref(),
             batch: self.batch.max(1),
@@ -528,7 +571,7 @@ impl Dsmc {
                         if attempts == 0 {
                             continue;
                         }
-                        let mut normals = stream(seed, step, Purpose::Normals, c as u64);
+                        let mut normals = || stream(seed, step, Purpose::Normals, c as u64);
                         // SAFETY: each particle index belongs to exactly one cell, and
                         // each cell to one task.
                         unsafe {
@@ -753,7 +796,7 @@ impl Dsmc {
 }
 
 /// NTC DSMC as the collision detector of `dsmc_ntc`.
-impl CollisionDetector for Dsmc {
+impl<S: PairSelection + 'static, A: Acceptance + 'static> CollisionDetector for Dsmc<S, A> {
     /// The state carried between steps: (sigma g)_max and the carried fraction per cell,
     /// steps since the last reordering (empty before the first step).
     fn save_state(&self) -> serde_json::Value {

@@ -91,18 +91,20 @@ pub const BATCH: usize = 64;
 /// Cells ahead whose particles are prefetched (see [`Trials::prefetch`]).
 pub(crate) const PREFETCH: usize = 4;
 
-/// The plug points of the trials and what they read, shared by every cell of a step.
-pub(crate) struct Trials<'a> {
-    pub selection: &'a dyn PairSelection,
+/// The plug points of the trials and what they read, shared by every cell of a step (the
+/// pair selection and the acceptance by type: called for every cell, they are inlined).
+pub(crate) struct Trials<'a, S: PairSelection, A: Acceptance> {
+    pub selection: &'a S,
     pub cross_section: &'a dyn CrossSection,
-    pub acceptance: &'a dyn Acceptance,
+    pub acceptance: &'a A,
     pub sampler: &'a dyn NormalSampler,
     pub model: &'a dyn CollisionModel,
     /// Attempts a batch at most (>= 1).
     pub batch: usize,
     pub species: &'a SpeciesTable,
-    /// The species of every particle, where there is one only.
-    pub only: Option<&'a Species>,
+    /// The species of every particle, where there is one only, and its pairs' contact
+    /// distance (m) and reduced mass (kg).
+    pub only: Option<(&'a Species, f64, f64)>,
     /// Whether positions are read (a sampler that uses the separation, or kept events).
     pub need_pos: bool,
     /// Whether spins are tracked.
@@ -131,8 +133,13 @@ pub(crate) struct Columns<'a> {
 #[derive(Default)]
 pub(crate) struct Scratch {
     pairs: Vec<[u32; 2]>,
+    /// The batch in which each local index of a cell was last seen (batches are numbered
+    /// on from cell to cell, so nothing is cleared between cells).
     seen: Vec<u32>,
+    round: u32,
     speeds: Vec<PairSpeed>,
+    /// v_j - v_i of each attempt of the batch (m/s).
+    relative: Vec<Vec3>,
     sigma_g: Vec<f64>,
     accepted: Vec<bool>,
     /// Accepted attempts: (a, b, g, |g|, dr).
@@ -159,7 +166,7 @@ pub(crate) fn min_image(periods: &[Option<f64>; 3], mut d: Vec3) -> Vec3 {
     d
 }
 
-impl Trials<'_> {
+impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
     /// Asks the cache for the velocities (and what else the trials read) of the particles
     /// `ahead`, a cell a few cells on: those that came from other cells since the store was
     /// last reordered lie elsewhere in memory, and their loads would otherwise stall the
@@ -183,15 +190,31 @@ impl Trials<'_> {
     #[inline]
     fn species_of(&self, col: &Columns<'_>, i: usize) -> &Species {
         match self.only {
-            Some(s) => s,
+            Some((s, _, _)) => s,
             None => self.species.get(col.spec[i]),
+        }
+    }
+
+    /// The contact distance (m) and reduced mass (kg) of particles i and j.
+    #[inline]
+    fn pair_constants(&self, col: &Columns<'_>, i: usize, j: usize) -> (f64, f64) {
+        match self.only {
+            Some((_, contact, mu)) => (contact, mu),
+            None => {
+                let (si, sj) = (self.species_of(col, i), self.species_of(col, j));
+                (
+                    si.radius + sj.radius,
+                    si.mass * sj.mass / (si.mass + sj.mass),
+                )
+            }
         }
     }
 
     /// Runs `attempts` trials in the cell whose particles are `list` (store indices; the
     /// cell begins at `first` in the sorted order), with running maximum `sg_max` (m^3/s),
     /// the trial stream `rng` (already used for the attempt count) and the normal stream
-    /// `normals`; records the collisions in `log`.
+    /// that `normals` opens (at the first accepted attempt); records the collisions in
+    /// `log`.
     ///
     /// # Safety
     /// No other task may touch the particles of `list` meanwhile.
@@ -200,7 +223,7 @@ impl Trials<'_> {
         col: &Columns<'_>,
         (list, first, attempts): (&[u32], usize, usize),
         sg_max: &mut f64,
-        (rng, normals): (&mut Stream, &mut Stream),
+        (rng, normals): (&mut Stream, &mut dyn FnMut() -> Stream),
         s: &mut Scratch,
         log: &mut EventLog,
     ) {
@@ -208,15 +231,26 @@ impl Trials<'_> {
         s.pairs.clear();
         s.pairs.resize(attempts, [0, 0]);
         self.selection.pick(nc, rng, &mut s.pairs);
-        s.seen.clear();
-        s.seen.resize(nc, 0);
+        if s.seen.len() < nc {
+            s.seen.resize(nc, 0);
+        }
+        // the normal stream, opened at the cell's first accepted attempt
+        let mut normal_stream: Option<Stream> = None;
         // SAFETY (every access below): the particles of `list` are this task's alone.
         let v = |i: usize| unsafe { *col.vel.get(i) };
         let mut k = 0;
-        let mut round = 0u32;
         while k < attempts {
             // the batch: attempts k..end, no particle in two of them
-            round += 1;
+            if s.round == u32::MAX {
+                s.seen.iter_mut().for_each(|x| *x = 0);
+                s.round = 0;
+            }
+            s.round += 1;
+            let round = s.round;
+            // the batch, attempts k..end, no particle in two of them, with the pairs'
+            // relative velocities and speeds
+            s.speeds.clear();
+            s.relative.clear();
             let mut end = k;
             while end < attempts && end - k < self.batch {
                 let [a, b] = s.pairs[end];
@@ -225,49 +259,46 @@ impl Trials<'_> {
                 }
                 s.seen[a as usize] = round;
                 s.seen[b as usize] = round;
+                let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
+                let (contact, reduced_mass) = self.pair_constants(col, i, j);
+                let g = v(j) - v(i);
+                s.speeds.push(PairSpeed {
+                    contact,
+                    reduced_mass,
+                    speed: g.norm(),
+                });
+                s.relative.push(g);
                 end += 1;
             }
-            let batch = &s.pairs[k..end];
-            s.speeds.clear();
-            s.speeds.extend(batch.iter().map(|&[a, b]| {
-                let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
-                let (si, sj) = (self.species_of(col, i), self.species_of(col, j));
-                PairSpeed {
-                    contact: si.radius + sj.radius,
-                    reduced_mass: si.mass * sj.mass / (si.mass + sj.mass),
-                    speed: (v(j) - v(i)).norm(),
-                }
-            }));
-            s.sigma_g.resize(batch.len(), 0.0);
+            let m = end - k;
+            s.sigma_g.resize(m, 0.0);
             self.cross_section.sigma_g(&s.speeds, &mut s.sigma_g);
-            s.accepted.clear();
-            s.accepted.resize(batch.len(), false);
+            s.accepted.resize(m, false);
             self.acceptance
                 .test(&s.sigma_g, sg_max, rng, &mut s.accepted);
             s.chosen.clear();
-            for (&[a, b], (&ok, sp)) in batch.iter().zip(s.accepted.iter().zip(&s.speeds)) {
-                if !ok {
+            s.geometry.clear();
+            for q in 0..m {
+                if !s.accepted[q] {
                     continue;
                 }
-                let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
+                let [a, b] = s.pairs[k + q];
+                let g = s.relative[q];
                 let dr = if self.need_pos {
+                    let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
                     min_image(&self.periods, col.pos[j] - col.pos[i])
                 } else {
                     Vec3::zeros()
                 };
-                s.chosen.push((a, b, v(j) - v(i), sp.speed, dr));
+                s.chosen.push((a, b, g, s.speeds[q].speed, dr));
+                s.geometry.push(PairGeometry { dr, g });
             }
             k = end;
             if s.chosen.is_empty() {
                 continue;
             }
-            s.geometry.clear();
-            s.geometry.extend(
-                s.chosen
-                    .iter()
-                    .map(|&(_, _, g, _, dr)| PairGeometry { dr, g }),
-            );
             s.normals.resize(s.chosen.len(), Vec3::zeros());
+            let normals = normal_stream.get_or_insert_with(&mut *normals);
             self.sampler.sample(&s.geometry, normals, &mut s.normals);
             s.colliding.clear();
             s.impacts.clear();

@@ -28,17 +28,22 @@ pub trait Obstacle: Send + Sync + fmt::Debug {
     fn first_hit(&self, seg: &Segment, radius: f64, s_max: f64) -> Option<WallHit>;
 
     /// [`first_hit`](Obstacle::first_hit) of a batch: of sphere k of radius `radius[k]`
-    /// (m) along `segs[k]` within `s_max[k]` (s), into `out[k]`. The default asks
-    /// `first_hit` path by path (a static call in each implementation).
+    /// (m) along `segs[k]` within `s_max[k]` (s); a `radius` or `s_max` of one value
+    /// stands for every path. Appends `(k, hit)` to `hits` for each path that hits, in
+    /// the order of `segs`. The default asks `first_hit` path by path (a static call in
+    /// each implementation).
     fn first_hits(
         &self,
         segs: &[Segment],
         radius: &[f64],
         s_max: &[f64],
-        out: &mut [Option<WallHit>],
+        hits: &mut Vec<(usize, WallHit)>,
     ) {
-        for (k, hit) in out.iter_mut().enumerate() {
-            *hit = self.first_hit(&segs[k], radius[k], s_max[k]);
+        let at = |v: &[f64], k: usize| if v.len() == 1 { v[0] } else { v[k] };
+        for (k, seg) in segs.iter().enumerate() {
+            if let Some(h) = self.first_hit(seg, at(radius, k), at(s_max, k)) {
+                hits.push((k, h));
+            }
         }
     }
 

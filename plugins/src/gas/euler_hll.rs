@@ -331,15 +331,13 @@ impl EulerHllConfig {
 impl Prepared {
     /// The tabulated field of the cached solution.
     fn field(&self, data: super::grid_io::GridData) -> Box<dyn GasField> {
-        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
+        let gas = super::PerfectGas::AIR;
         Box::new(GridGas::new(
             data,
             Geometry::Axisymmetric,
             self.center,
             None,
-            gamma,
-            r_gas,
-            air::PRANDTL,
+            gas,
             None,
         ))
     }

@@ -81,8 +81,7 @@ pub struct GridGasConfig {
 #[typetag::serde(name = "grid")]
 impl GasFieldConfig for GridGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let (gamma, r, pr) =
-            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
+        let gas = super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let mu = match self.viscosity {
             Some(m) => Some(ctx.positive("viscosity", m.si())?),
             None => None,
@@ -96,7 +95,7 @@ impl GasFieldConfig for GridGasConfig {
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         let free = self.free_stream.map(|p| Vec3::from_fn(|k, _| p[k].si()));
         Ok(Some(Box::new(GridGas::new(
-            data, geometry, center, free, gamma, r, pr, mu,
+            data, geometry, center, free, gas, mu,
         ))))
     }
 }
@@ -172,19 +171,17 @@ pub struct GridGas {
 
 impl GridGas {
     /// The field of `data` with its origin at `center` (m); the free stream is read at
-    /// `free_stream` (m) or at the upstream corner. `gamma`, gas constant `r` (J/(kg K)),
-    /// Prandtl number, and a constant viscosity (Pa s) instead of Sutherland's law.
-    #[allow(clippy::too_many_arguments)]
+    /// `free_stream` (m) or at the upstream corner. A perfect gas of constants `gas`, and a
+    /// constant viscosity (Pa s) instead of Sutherland's law.
     pub fn new(
         data: GridData,
         geometry: Geometry,
         center: Vec3,
         free_stream: Option<Vec3>,
-        gamma: f64,
-        r: f64,
-        prandtl: f64,
+        gas: super::PerfectGas,
         viscosity: Option<f64>,
     ) -> Self {
+        let super::PerfectGas { gamma, r, prandtl } = gas;
         let axes: [Axis; 3] = std::array::from_fn(|a| Axis::new(data.coords[a].clone()));
         let h: [f64; 3] = std::array::from_fn(|a| 0.25 * axes[a].min_spacing());
         let steps = match geometry {

@@ -42,12 +42,32 @@ pub(crate) fn gas_constants(
     gamma: Ratio,
     gas_constant: SpecificHeat,
     prandtl: Ratio,
-) -> Result<(f64, f64, f64), ParamError> {
-    Ok((
-        ctx.above("gamma", gamma.si(), 1.0)?,
-        ctx.positive("gas_constant", gas_constant.si())?,
-        ctx.positive("prandtl", prandtl.si())?,
-    ))
+) -> Result<PerfectGas, ParamError> {
+    Ok(PerfectGas {
+        gamma: ctx.above("gamma", gamma.si(), 1.0)?,
+        r: ctx.positive("gas_constant", gas_constant.si())?,
+        prandtl: ctx.positive("prandtl", prandtl.si())?,
+    })
+}
+
+/// The constants of a perfect gas: p = rho R T, c_p = gamma R / (gamma - 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PerfectGas {
+    /// gamma, the ratio of specific heats (> 1).
+    pub gamma: f64,
+    /// R, the specific gas constant (J/(kg K)).
+    pub r: f64,
+    /// The Prandtl number Pr = mu c_p / k.
+    pub prandtl: f64,
+}
+
+impl PerfectGas {
+    /// Dry air: gamma 1.4, R 287.05 J/(kg K), Pr 0.72 ([`dusty_core::air`]).
+    pub const AIR: PerfectGas = PerfectGas {
+        gamma: dusty_core::air::GAMMA,
+        r: dusty_core::air::R_AIR,
+        prandtl: dusty_core::air::PRANDTL,
+    };
 }
 
 /// The keys that give a free stream's thermodynamic state: the International Standard

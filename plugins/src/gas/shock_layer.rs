@@ -82,8 +82,7 @@ pub struct ShockLayerConfig {
 #[typetag::serde(name = "shock_layer")]
 impl GasFieldConfig for ShockLayerConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let (gamma, r, pr) =
-            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
+        let gas = super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let mach = self.mach.si();
         if mach <= 1.05 {
             return Err(ctx.error(
@@ -100,11 +99,11 @@ impl GasFieldConfig for ShockLayerConfig {
             pressure: self.pressure,
             density: self.density,
         }
-        .temperature_pressure(ctx, r)?;
+        .temperature_pressure(ctx, gas.r)?;
         let radius = ctx.positive("radius", self.radius.si())?;
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         Ok(Some(Box::new(ShockLayer::new(
-            t, p, mach, gamma, r, pr, radius, center,
+            t, p, mach, gas, radius, center,
         ))))
     }
 }
@@ -160,19 +159,21 @@ pub struct ShockLayer {
 const TABLE: usize = 4097;
 
 impl ShockLayer {
-    /// The field for a free stream at `t` (K), `p` (Pa), Mach `mach` along +x, perfect gas
-    /// (gamma, R, Pr), around a sphere of `radius` at `center`.
-    #[allow(clippy::too_many_arguments)]
+    /// The field for a free stream at `t` (K), `p` (Pa), Mach `mach` along +x, a perfect
+    /// gas of constants `gas`, around a sphere of `radius` (m) at `center`.
     pub fn new(
         t: f64,
         p: f64,
         mach: f64,
-        gamma: f64,
-        r: f64,
-        pr: f64,
+        gas: super::PerfectGas,
         radius: f64,
         center: Vec3,
     ) -> Self {
+        let super::PerfectGas {
+            gamma,
+            r,
+            prandtl: pr,
+        } = gas;
         let mut free = air::perfect_gas(t, p, Vec3::zeros(), gamma, r, pr, air::sutherland(t));
         free.velocity = Vec3::new(mach * free.sound_speed, 0.0, 0.0);
         let cp = gamma * r / (gamma - 1.0);
@@ -377,7 +378,7 @@ mod tests {
 
     fn m6() -> ShockLayer {
         let (t, p) = air::isa(10_000.0).unwrap();
-        ShockLayer::new(t, p, 6.0, 1.4, air::R_AIR, 0.72, 0.03, Vec3::zeros())
+        ShockLayer::new(t, p, 6.0, crate::gas::PerfectGas::AIR, 0.03, Vec3::zeros())
     }
 
     #[test]

@@ -64,8 +64,11 @@ pub struct UniformGasConfig {
 #[typetag::serde(name = "uniform")]
 impl GasFieldConfig for UniformGasConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let (gamma, r, pr) =
-            super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
+        let super::PerfectGas {
+            gamma,
+            r,
+            prandtl: pr,
+        } = super::gas_constants(ctx, self.gamma, self.gas_constant, self.prandtl)?;
         let (t, p) = FreeStreamKeys {
             altitude: self.altitude,
             temperature: self.temperature,

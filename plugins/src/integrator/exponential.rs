@@ -545,7 +545,18 @@ mod tests {
     /// particle or more (the start and the predicted end).
     #[test]
     fn a_step_is_the_same_bits_in_a_batch_and_alone() {
-        let gas = ShockLayer::new(223.15, 26436.0, 6.0, 1.4, 287.05, 0.72, 0.03, Vec3::zeros());
+        let gas = ShockLayer::new(
+            223.15,
+            26436.0,
+            6.0,
+            crate::gas::PerfectGas {
+                gamma: 1.4,
+                r: 287.05,
+                prandtl: 0.72,
+            },
+            0.03,
+            Vec3::zeros(),
+        );
         let material = Material {
             density: 3987.0,
             heat_capacity: 753.0,
