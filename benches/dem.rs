@@ -22,27 +22,17 @@ fn build(phi: f64, n: f64, travel: f64, steps: u64) -> Simulation {
     let vol = n * std::f64::consts::PI * d * d * d / 6.0 / phi;
     let l = vol.cbrt();
     let dt = travel * d / v;
-    let text = format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-[domain]
-type = "periodic_box"
-size = [{l:e}, {l:e}, {l:e}]
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
-[collisions]
-type = "dem_exact"
-model = {{ type = "hard_sphere", restitution = 1.0 }}
-[output]
-every = 1000000
-[[diagnostics]]
-type = "energy"
-"#
-    );
+    let b = common::boxes::PeriodicBox {
+        size: l,
+        diameter: d,
+        phi,
+        speed: v,
+        dt,
+        steps,
+        every: 1_000_000,
+    };
+    let collisions = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
+    let text = b.case(collisions, "[[diagnostics]]\ntype = \"energy\"");
     let dir = std::env::temp_dir().join(format!("dusty-bench-dem-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("case.toml");

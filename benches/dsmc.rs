@@ -42,31 +42,21 @@ fn build(n: f64, steps: u64) -> Simulation {
     // `--reorder-memory B` (bytes a particle) likewise
     let reorder = list_arg("--reorder-memory")
         .map_or(String::new(), |b| format!("reorder_memory = {:e}", b[0]));
-    let text = format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-[domain]
-type = "periodic_box"
-size = [{l:e}, {l:e}, {l:e}]
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
-[collisions]
-type = "dsmc_ntc"
-sampler = {{ type = "bird" }}
-model = {{ type = "hard_sphere", restitution = 1.0 }}
-cells = [{c}, {c}, {c}]
-{sort_every}
-{reorder}
-[output]
-every = 1000000
-[[diagnostics]]
-type = "energy"
-"#
+    let b = common::boxes::PeriodicBox {
+        size: l,
+        diameter: d,
+        phi,
+        speed: v,
+        dt,
+        steps,
+        every: 1_000_000,
+    };
+    let collisions = format!(
+        "type = \"dsmc_ntc\"\nsampler = {{ type = \"bird\" }}\n\
+         model = {{ type = \"hard_sphere\", restitution = 1.0 }}\ncells = [{c}, {c}, {c}]\n\
+         {sort_every}\n{reorder}"
     );
+    let text = b.case(&collisions, "[[diagnostics]]\ntype = \"energy\"");
     let dir = std::env::temp_dir().join(format!("dusty-bench-dsmc-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("case.toml");

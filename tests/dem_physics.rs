@@ -2,46 +2,30 @@
 //! collision frequency of kinetic theory, probe particles, and inelastic collapse.
 
 mod common;
+use common::boxes::PeriodicBox;
 use common::{scratch, simulation, write_case};
 use dusty::Vec3;
 use dusty::sim::Simulation;
 use proptest::prelude::*;
 
-#[allow(clippy::too_many_arguments)]
+/// The periodic box of `common::boxes` (edge `size`, diameter `d`, volume fraction `phi`,
+/// `speed`, `steps` of `dt`, one output at the end), `extra` tables appended.
 fn case(
-    size: f64,
-    d: f64,
-    phi: f64,
-    speed: f64,
-    dt: f64,
-    steps: u64,
+    (size, d, phi, speed): (f64, f64, f64, f64),
+    (dt, steps): (f64, u64),
     collisions: &str,
     extra: &str,
 ) -> String {
-    format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-
-[domain]
-type = "periodic_box"
-size = [{size:e}, {size:e}, {size:e}]
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {speed:e} }}
-
-[collisions]
-{collisions}
-
-[output]
-every = {steps}
-
-{extra}
-"#
-    )
+    let b = PeriodicBox {
+        size,
+        diameter: d,
+        phi,
+        speed,
+        dt,
+        steps,
+        every: steps,
+    };
+    b.case(collisions, extra)
 }
 
 fn run(text: &str, name: &str) -> Simulation {
@@ -96,7 +80,7 @@ proptest! {
             "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\nvelocity = [3.0, -1.0, 0.5]\nviscosity = 1e-2\n"
         } else { "" };
         let phi = phi / factor.sqrt(); // keep the probes' packing below 0.25
-        let text = case(l, d, phi, 1.0, 2e-5, 1, &det, gas_table)
+        let text = case((l, d, phi, 1.0), (2e-5, 1), &det, gas_table)
             .replace("[run]\n", &format!("[run]\nseed = {seed}\n"));
         let dir = scratch(&format!("dem_overlap_{seed}"));
         let path = write_case(&dir, "case.toml", &text);
@@ -124,12 +108,8 @@ fn elastic_runs_conserve_energy_and_inelastic_ones_lose_what_they_report() {
     let (l, d) = (1e-3, 2e-5);
     let base = |e: f64| {
         case(
-            l,
-            d,
-            0.1,
-            1.0,
-            2e-6,
-            40,
+            (l, d, 0.1, 1.0),
+            (2e-6, 40),
             &format!(
                 "type = \"dem_exact\"\nmodel = {{ type = \"hard_sphere\", restitution = {e} }}"
             ),
@@ -187,7 +167,7 @@ fn frequency(detector: &str, factor: f64, size: f64, name: &str) -> (f64, f64, u
     let steps = (0.25 * tau / dt).round() as u64;
     let t = steps as f64 * dt;
     let det = format!("{detector}\nmodel = {{ type = \"hard_sphere\", restitution = 1.0 }}");
-    let sim = run(&case(size, d, phi, v, dt, steps, &det, ""), name);
+    let sim = run(&case((size, d, phi, v), (dt, steps), &det, ""), name);
     let n_comp = sim.particles.len() as f64;
     let n_real = n_comp * factor;
     let c = sim.counts.pair_collisions;
@@ -241,7 +221,7 @@ fn collapse_case(tc: f64, name: &str) -> Result<Simulation, String> {
     let det = format!(
         "type = \"dem_exact\"\nmodel = {{ type = \"hard_sphere\", restitution = 0.0 }}\ntc = {tc:e}\nmax_events = 5"
     );
-    let text = case(l, d, phi, 1.0, 1e-5, 20, &det, "");
+    let text = case((l, d, phi, 1.0), (1e-5, 20), &det, "");
     let dir = scratch(name);
     let path = write_case(&dir, "case.toml", &text);
     let mut sim = simulation(&path, &dir.join("out"));
@@ -310,7 +290,7 @@ fn the_tc_model_resolves_inelastic_collapse_and_keeps_momentum() {
 /// elastically, `extra` tables appended.
 fn reflecting_box(size: f64, phi: f64, speed: f64, dt: f64, steps: u64, extra: &str) -> String {
     let elastic = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
-    let text = case(size, 1e-5, phi, speed, dt, steps, elastic, extra);
+    let text = case((size, 1e-5, phi, speed), (dt, steps), elastic, extra);
     let periodic = format!("type = \"periodic_box\"\nsize = [{size:e}, {size:e}, {size:e}]");
     assert!(text.contains(&periodic));
     text.replace(

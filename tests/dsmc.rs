@@ -3,35 +3,25 @@
 //! comparison of angle histograms and dissipation (figures 3 and 4).
 
 mod common;
+use common::boxes::PeriodicBox;
 use common::{comparable, dusty_out, scratch, simulation, summary, write_case};
 use proptest::prelude::*;
 
 const SAMPLERS: [&str; 3] = ["centers", "isotropic", "bird"];
 
-#[allow(clippy::too_many_arguments)]
+/// The periodic box of `common::boxes` (edge `size`, diameter `d`, volume fraction `phi`,
+/// speed `v`, `steps` of `dt`, one output at the end).
 fn case(size: f64, d: f64, phi: f64, v: f64, dt: f64, steps: u64, collisions: &str) -> String {
-    format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-
-[domain]
-type = "periodic_box"
-size = [{size:e}, {size:e}, {size:e}]
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
-
-[collisions]
-{collisions}
-
-[output]
-every = {steps}
-"#
-    )
+    let b = PeriodicBox {
+        size,
+        diameter: d,
+        phi,
+        speed: v,
+        dt,
+        steps,
+        every: steps,
+    };
+    b.case(collisions, "")
 }
 
 proptest! {

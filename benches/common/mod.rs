@@ -2,6 +2,9 @@
 
 #![allow(dead_code)]
 
+#[path = "../../tests/common/boxes.rs"]
+pub mod boxes;
+
 /// The median of `v` (the upper one for an even count).
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
