@@ -33,17 +33,7 @@ fn build(phi: f64, n: f64, travel: f64, steps: u64) -> Simulation {
     };
     let collisions = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
     let text = b.case(collisions, "[[diagnostics]]\ntype = \"energy\"");
-    let dir = std::env::temp_dir().join(format!("dusty-bench-dem-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let loaded = dusty::input::load(&path).unwrap();
-    let opts = dusty::runner::RunOptions {
-        out: Some(dir.join("out")),
-        seed: None,
-    };
-    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
-    Simulation::new(p.scene).unwrap()
+    common::simulation(&text, "dem")
 }
 
 fn main() {

@@ -57,17 +57,7 @@ fn build(n: f64, steps: u64) -> Simulation {
          {sort_every}\n{reorder}"
     );
     let text = b.case(&collisions, "[[diagnostics]]\ntype = \"energy\"");
-    let dir = std::env::temp_dir().join(format!("dusty-bench-dsmc-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let loaded = dusty::input::load(&path).unwrap();
-    let opts = dusty::runner::RunOptions {
-        out: Some(dir.join("out")),
-        seed: None,
-    };
-    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
-    Simulation::new(p.scene).unwrap()
+    common::simulation(&text, "dsmc")
 }
 
 /// Timed blocks per thread count (the figures are their medians).

@@ -32,17 +32,7 @@ fill = {{ volume_fraction = 1e-3, speed = 100.0 }}
 }
 
 fn build(text: &str) -> Simulation {
-    let dir = std::env::temp_dir().join(format!("dusty-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let loaded = dusty::input::load(&path).unwrap();
-    let opts = dusty::runner::RunOptions {
-        out: Some(dir.join("out")),
-        seed: None,
-    };
-    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
-    Simulation::new(p.scene).unwrap()
+    common::simulation(text, "free-flight")
 }
 
 fn bytes_per_particle(sim: &Simulation) -> f64 {

@@ -44,17 +44,7 @@ type = "energy"
 }
 
 fn build(text: &str) -> Simulation {
-    let dir = std::env::temp_dir().join(format!("dusty-bench-sphere-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let loaded = dusty::input::load(&path).unwrap();
-    let opts = dusty::runner::RunOptions {
-        out: Some(dir.join("out")),
-        seed: None,
-    };
-    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
-    Simulation::new(p.scene).unwrap()
+    common::simulation(text, "sphere")
 }
 
 /// The shock layer tabulated on an x-r grid of 0.25 mm cells, as a CSV file; its path.

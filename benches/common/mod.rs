@@ -43,3 +43,19 @@ pub fn resident() -> (f64, f64) {
 pub fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
+
+/// The simulation of the case `text`, written to a scratch folder named after `tag` and
+/// this process (its outputs go there too).
+pub fn simulation(text: &str, tag: &str) -> dusty::sim::Simulation {
+    let dir = std::env::temp_dir().join(format!("dusty-bench-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let loaded = dusty::input::load(&path).unwrap();
+    let opts = dusty::runner::RunOptions {
+        out: Some(dir.join("out")),
+        seed: None,
+    };
+    let p = dusty::runner::prepare(loaded, &opts, false).unwrap();
+    dusty::sim::Simulation::new(p.scene).unwrap()
+}
