@@ -337,6 +337,82 @@ impl Dem {
         });
 
         // 1. boxes of the paths and the cell size
+        let max_extent = self.path_boxes(ctx, p, paths, &geom, &size)?;
+        let t_box = clock.elapsed().as_secs_f64();
+        Work::add(&ctx.env.work.cell_list_builds, 1);
+        // home cells (big particles after every cell), the store sorted by them
+        self.sort_by_home(ctx, p, paths, (&size, &geom), (imaged, max_extent));
+        let t_setup = clock.elapsed().as_secs_f64();
+        // 2. initial predictions: every pair once
+        // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
+        self.queue.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
+        // particles can hit something other than each other: the obstacle or a reflecting
+        // face of the domain
+        let bounded = ctx.obstacle.is_some() || self.reflect.iter().flatten().any(|&r| r);
+        let threads = rayon::current_num_threads();
+        let mut tests = 0usize;
+        if threads > 1 && n >= PARALLEL_MIN {
+            tests = self.first_pass_parallel(ctx, p, paths, &geom, bounded, threads);
+        } else {
+            self.first_pass_bytes = 0;
+            for i in 0..n {
+                tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
+            }
+            if bounded {
+                for i in 0..n {
+                    self.predict_bounds(ctx, p, paths, i, 0.0);
+                }
+            }
+        }
+
+        let initial_tests = tests;
+        let t_initial = clock.elapsed().as_secs_f64();
+        // 3. events
+        let (tests, events, popped) =
+            self.events(ctx, p, paths, &geom, (bounded, imaged), tests)?;
+        self.add_work(ctx, tests, popped);
+        if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
+            eprintln!(
+                "dem step {}: boxes and grid {:.1}, sort and permute {:.1}, set-up {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
+                ctx.step,
+                1e3 * t_box,
+                1e3 * (t_setup - t_box),
+                1e3 * t_setup,
+                1e3 * (t_initial - t_setup),
+                1e3 * (clock.elapsed().as_secs_f64() - t_initial),
+                self.bigs,
+                n - self.cell_start[self.grid.count()] as usize,
+                self.grid.n,
+                self.grid.width[0],
+                self.big_grid.n,
+                self.big_grid.width[0],
+                tests - initial_tests,
+                self.queue.memory_bytes() / size_of::<Event>()
+            );
+        }
+        if self.params.tc > 0.0 {
+            for i in 0..n {
+                if self.last[i] > f64::NEG_INFINITY {
+                    self.recent.insert(p.id.get(i), self.last[i]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Phase 1 of a step: the boxes of the paths (grown by the contact radius), the check
+    /// that none spans half a period, and the grid (kept from the last step where its
+    /// cells still fit). Returns the largest box extent (m).
+    fn path_boxes(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        geom: &StepGeom,
+        size: &Vec3,
+    ) -> Result<f64, RunError> {
+        let n = p.len();
+        let dt = ctx.dt;
         let scale = self.params.factor.sqrt();
         self.rc_table = ctx.env.species.iter().map(|s| s.radius * scale).collect();
         self.bx.resize(n, Box32::default());
@@ -356,7 +432,6 @@ impl Dem {
                     *e = (hi - lo).max();
                 });
         }
-        let t_box = clock.elapsed().as_secs_f64();
         let max_extent = self.extents.iter().copied().fold(0.0, f64::max);
         for k in 0..3 {
             if geom.periodic[k] && max_extent >= 0.5 * geom.period[k] {
@@ -378,7 +453,7 @@ impl Dem {
             let k = n - 1 - n_big;
             *self.extents.select_nth_unstable_by(k, f64::total_cmp).1
         };
-        let grid = BroadPhaseGrid::new(&size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
+        let grid = BroadPhaseGrid::new(size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
         // the last step's grid is kept while its cells are wide enough and at most 20 %
         // wider than the new ones: the store, sorted by its cells, then needs only a
         // local reordering (a new cell count per axis renumbers every cell, and the
@@ -391,10 +466,22 @@ impl Dem {
         if !keep {
             self.grid = grid;
         }
-        let t_q = clock.elapsed().as_secs_f64();
-        Work::add(&ctx.env.work.cell_list_builds, 1);
+        Ok(max_extent)
+    }
 
-        // home cells (big particles after every cell), counting sort
+    /// The store (and the paths, boxes and homes) sorted by home cell, big particles
+    /// after every cell; each particle's path state, the images' links, the big grid and
+    /// the TC model's last collision times.
+    fn sort_by_home(
+        &mut self,
+        ctx: &StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        (size, geom): (&Vec3, &StepGeom),
+        (imaged, max_extent): (bool, f64),
+    ) {
+        let n = p.len();
+        // counting sort
         let cells = self.grid.count();
         self.keys.clear();
         {
@@ -429,7 +516,6 @@ impl Dem {
             }
             self.cell_start[0] = 0;
         }
-        let t_sort = clock.elapsed().as_secs_f64();
         // the store was sorted by cell last step: the reordering is nearly local, and
         // streams through each field (1e6 particles: 125 ns a particle by cycles)
         let chunks = rayon::current_num_threads().max(1);
@@ -445,7 +531,6 @@ impl Dem {
         let side = reads.len();
         self.permute_bytes = permute_ring_bytes(window, side, size_of::<Segment>(), chunks)
             .max(p.permute_local_bytes(window, side, chunks));
-        let t_perm = clock.elapsed().as_secs_f64();
         // per-particle state
         let n_real = self.n_real;
         self.meta.clear();
@@ -482,7 +567,7 @@ impl Dem {
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        self.build_big_grid(&size, geom.periodic, max_extent.max(w_min));
+        self.build_big_grid(size, geom.periodic, max_extent.max(w_min));
         if self.params.tc > 0.0 {
             self.last.clear();
             let now = ctx.time;
@@ -493,33 +578,21 @@ impl Dem {
                     .map(|id| self.recent.get(&id).copied().unwrap_or(f64::NEG_INFINITY)),
             );
         }
+    }
 
-        let t_setup = clock.elapsed().as_secs_f64();
-        // 2. initial predictions: every pair once
-        // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
-        self.queue.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
-        // particles can hit something other than each other: the obstacle or a reflecting
-        // face of the domain
-        let bounded = ctx.obstacle.is_some() || self.reflect.iter().flatten().any(|&r| r);
-        let threads = rayon::current_num_threads();
-        let mut tests = 0usize;
-        if threads > 1 && n >= PARALLEL_MIN {
-            tests = self.first_pass_parallel(ctx, p, paths, &geom, bounded, threads);
-        } else {
-            self.first_pass_bytes = 0;
-            for i in 0..n {
-                tests += self.predict(p, paths, &geom, i, 0.0, Partners::Half);
-            }
-            if bounded {
-                for i in 0..n {
-                    self.predict_bounds(ctx, p, paths, i, 0.0);
-                }
-            }
-        }
-
-        let initial_tests = tests;
-        let t_initial = clock.elapsed().as_secs_f64();
-        // 3. events
+    /// Phase 3 of a step: the events in time order, each applied and its particles'
+    /// next events predicted, until the queue is empty. Returns the pair tests (from
+    /// `tests` on), the events applied and the events popped.
+    fn events(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        geom: &StepGeom,
+        (bounded, imaged): (bool, bool),
+        mut tests: usize,
+    ) -> Result<(usize, u64, usize), RunError> {
+        let n = p.len();
         let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
         // and no particle more than max_events of its own (one trapped between two heavy
         // particles closing in can collide millions of times while the rest move freely)
@@ -559,60 +632,31 @@ impl Dem {
                     self.add_work(ctx, tests, popped);
                     return Err(self.too_many_of_one(ctx, p));
                 }
-                tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
+                tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
                 self.predict_bounds(ctx, p, paths, i, ev.t);
                 if imaged {
-                    tests += self.sync_image(ctx, p, paths, &geom, i, ev.t, bounded);
+                    tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
                 }
                 continue;
             }
             let j = ev.j as usize;
-            self.collide(ctx, p, paths, &geom, i, j, ev.t);
+            self.collide(ctx, p, paths, geom, i, j, ev.t);
             if self.meta[i].count.max(self.meta[j].count) > per {
                 self.add_work(ctx, tests, popped);
                 return Err(self.too_many_of_one(ctx, p));
             }
-            tests += self.predict(p, paths, &geom, i, ev.t, Partners::AllBut(usize::MAX));
-            tests += self.predict(p, paths, &geom, j, ev.t, Partners::AllBut(i));
+            tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
+            tests += self.predict(p, paths, geom, j, ev.t, Partners::AllBut(i));
             if bounded {
                 self.predict_bounds(ctx, p, paths, i, ev.t);
                 self.predict_bounds(ctx, p, paths, j, ev.t);
             }
             if imaged {
-                tests += self.sync_image(ctx, p, paths, &geom, i, ev.t, bounded);
-                tests += self.sync_image(ctx, p, paths, &geom, j, ev.t, bounded);
+                tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
+                tests += self.sync_image(ctx, p, paths, geom, j, ev.t, bounded);
             }
         }
-        self.add_work(ctx, tests, popped);
-        if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
-            eprintln!(
-                "dem step {}: boxes {:.1} quantile {:.1} sort {:.1} permute {:.1} setup {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
-                ctx.step,
-                1e3 * t_box,
-                1e3 * (t_q - t_box),
-                1e3 * t_sort,
-                1e3 * (t_perm - t_sort),
-                1e3 * t_setup,
-                1e3 * (t_initial - t_setup),
-                1e3 * (clock.elapsed().as_secs_f64() - t_initial),
-                self.bigs,
-                n - self.cell_start[self.grid.count()] as usize,
-                self.grid.n,
-                self.grid.width[0],
-                self.big_grid.n,
-                self.big_grid.width[0],
-                tests - initial_tests,
-                self.queue.memory_bytes() / size_of::<Event>()
-            );
-        }
-        if self.params.tc > 0.0 {
-            for i in 0..n {
-                if self.last[i] > f64::NEG_INFINITY {
-                    self.recent.insert(p.id.get(i), self.last[i]);
-                }
-            }
-        }
-        Ok(())
+        Ok((tests, events, popped))
     }
 
     /// The first pass on several threads: the particles in chunks, each chunk's contacts
