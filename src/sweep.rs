@@ -800,8 +800,18 @@ fn run_job(
     Ok(outcome(job, detector, measured, run_dir, &report.summary))
 }
 
-fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {
-    dusty::init();
+/// A sweep file read and checked: the scene's case file, its table with the sweep's `set`
+/// applied, the reference and the runs expanded into jobs (the reference's first).
+struct SweepFile {
+    case_path: PathBuf,
+    base: Table,
+    reference: Entry,
+    jobs: Vec<Job>,
+}
+
+/// Reads the sweep file `path`: its keys, its case, `set`, `reference` and `runs`; no
+/// run is prepared.
+fn read_sweep(path: &Path) -> Result<SweepFile, Error> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(path, "", format!("cannot read the sweep file: {e}")))?;
     let doc: Table = text
@@ -881,6 +891,22 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepRe
             jobs.extend(expand(&entry(path, &key, t, &seeds)?, false));
         }
     }
+    Ok(SweepFile {
+        case_path,
+        base,
+        reference,
+        jobs,
+    })
+}
+
+fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {
+    dusty::init();
+    let SweepFile {
+        case_path,
+        base,
+        reference,
+        mut jobs,
+    } = read_sweep(path)?;
     let stem = path
         .file_stem()
         .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
