@@ -42,6 +42,23 @@ def shortened(text, steps):
     return text
 
 
+def ready_made(only=None):
+    """The ready-made cases, relative to cases/ (sweeps aside; with `only`, those whose name
+    holds one of its strings)."""
+    cases = sorted(
+        f
+        for f in os.listdir(os.path.join(ROOT, "cases"))
+        if f.endswith(".toml") and not f.startswith("sweep")
+    ) + sorted(
+        "stress/" + f
+        for f in os.listdir(os.path.join(ROOT, "cases", "stress"))
+        if f.endswith(".toml")
+    )
+    if only:
+        cases = [c for c in cases if any(o in c for o in only)]
+    return cases
+
+
 def run(binary, case, out, threads):
     p = subprocess.run(
         [binary, "run", case, "--out", out, "--threads", str(threads), "--force"],
@@ -77,17 +94,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--only", nargs="*", default=None)
     a = ap.parse_args()
-    cases = sorted(
-        f
-        for f in os.listdir(os.path.join(ROOT, "cases"))
-        if f.endswith(".toml") and not f.startswith("sweep")
-    ) + sorted(
-        "stress/" + f
-        for f in os.listdir(os.path.join(ROOT, "cases", "stress"))
-        if f.endswith(".toml")
-    )
-    if a.only:
-        cases = [c for c in cases if any(o in c for o in a.only)]
+    cases = ready_made(a.only)
     scratch = tempfile.mkdtemp(prefix="dusty-same-")
     bad = []
     for c in cases:

@@ -26,7 +26,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from same_outputs import ROOT, run, shortened  # noqa: E402
+from same_outputs import ROOT, ready_made, run, shortened  # noqa: E402
 
 FIELDS = [
     "pair_collisions",
@@ -63,17 +63,7 @@ def main():
     ap.add_argument("--only", nargs="*", default=None)
     ap.add_argument("--limit", type=float, default=5.0)
     a = ap.parse_args()
-    cases = sorted(
-        f
-        for f in os.listdir(os.path.join(ROOT, "cases"))
-        if f.endswith(".toml") and not f.startswith("sweep")
-    ) + sorted(
-        "stress/" + f
-        for f in os.listdir(os.path.join(ROOT, "cases", "stress"))
-        if f.endswith(".toml")
-    )
-    if a.only:
-        cases = [c for c in cases if any(o in c for o in a.only)]
+    cases = ready_made(a.only)
     scratch = tempfile.mkdtemp(prefix="dusty-stats-")
     worst, bad = 0.0, []
     for c in cases:

@@ -3,35 +3,25 @@
 //! tau = rho_p d^2 / (18 mu), also far into the stiff range (tau much below dt).
 
 mod common;
+use common::boxes::PeriodicBox;
 use common::{scratch, simulation, write_case};
 use dusty::Vec3;
 
-/// A box of 200 diameters with volume fraction 1e-4: 1528 particles.
+/// A box of 200 diameters with volume fraction 1e-4 (1528 particles at 50 m/s) in a
+/// uniform gas, without collisions.
 fn case(dt: f64, steps: u64, diameter: f64) -> String {
-    let size = 200.0 * diameter;
-    format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-
-[domain]
-type = "periodic_box"
-size = [{size:e}, {size:e}, {size:e}]
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {diameter:e}
-fill = {{ volume_fraction = 1e-4, speed = 50.0 }}
-
-[gas]
-type = "uniform"
-temperature = 300.0
-pressure = 1e5
-velocity = [20.0, -5.0, 0.0]
-viscosity = 1.8e-5
-"#
-    )
+    let b = PeriodicBox {
+        size: 200.0 * diameter,
+        diameter,
+        phi: 1e-4,
+        speed: 50.0,
+        dt,
+        steps,
+        every: steps,
+    };
+    let gas = "[gas]\ntype = \"uniform\"\ntemperature = 300.0\npressure = 1e5\n\
+               velocity = [20.0, -5.0, 0.0]\nviscosity = 1.8e-5";
+    b.case("type = \"none\"", gas)
 }
 
 /// Runs the case and compares every particle with the exact solution; returns the

@@ -111,29 +111,47 @@ pub fn bounce(
     who: (usize, u64),
     weight: f64,
 ) -> (Vec3, Vec3, WallEvent) {
+    let mut im = [wall_impact(env, st, hit)];
+    wall.reflect(&mut im);
+    let ev = wall_event(env, st, hit, &im[0], (time, who.0, who.1), weight);
+    (im[0].v, im[0].w, ev)
+}
+
+/// The impact of a particle in state `st` touching the wall at `hit`, for the wall model.
+fn wall_impact(env: &ForceEnv<'_>, st: &ParticleState, hit: &WallHit) -> WallImpact {
     let sp = env.species.get(st.species);
-    let mut im = [WallImpact {
+    WallImpact {
         n: -hit.normal,
         v: st.vel,
         w: st.omega,
         m: sp.mass,
         a: sp.radius,
         dissipated: 0.0,
-    }];
-    wall.reflect(&mut im);
-    let ev = WallEvent {
+    }
+}
+
+/// The event of that impact once reflected (`im`), at absolute time `time` of particle
+/// `i` (store index) with id `id`, for `weight` real particles.
+fn wall_event(
+    env: &ForceEnv<'_>,
+    st: &ParticleState,
+    hit: &WallHit,
+    im: &WallImpact,
+    (time, i, id): (f64, usize, u64),
+    weight: f64,
+) -> WallEvent {
+    WallEvent {
         time,
-        i: who.0,
-        id: who.1,
+        i,
+        id,
         point: hit.point,
         normal: hit.normal,
         normal_speed: (-st.vel.dot(&hit.normal)).max(0.0),
         speed: st.vel.norm(),
-        mass: sp.mass,
+        mass: env.species.get(st.species).mass,
         weight,
-        dissipated: weight * im[0].dissipated,
-    };
-    (im[0].v, im[0].w, ev)
+        dissipated: weight * im.dissipated,
+    }
 }
 
 /// Everything the wall stage needs.
@@ -228,39 +246,28 @@ fn chunk_walls(
     stage
         .obstacle
         .first_hits(segs0, &radii, &[stage.dt], &mut hits);
-    // the particles that hit, from their first hit on
-    let mut tracks: Vec<Track> = Vec::with_capacity(hits.len());
+    // the particles that hit, from their first hit on; `found` holds (track, hit)
+    let mut tracks: Vec<Track> = hits
+        .iter()
+        .map(|&(q, _)| {
+            let i = lo + q;
+            Track {
+                i,
+                seg: paths.segments[i],
+                w0: paths.omega0.get(i).copied().unwrap_or_default(),
+                t0: paths.temp0.get(i).copied().unwrap_or_default(),
+                done: 0.0,
+                end: None,
+            }
+        })
+        .collect();
+    let mut found: Vec<(usize, WallHit)> = hits.iter().enumerate().map(|(k, h)| (k, h.1)).collect();
     let mut events: Vec<(usize, WallEvent)> = Vec::new();
-    let mut found: Vec<(usize, WallHit)> = std::mem::take(&mut hits);
-    let mut first = true;
     let mut segs = Vec::new();
     let mut s_max = Vec::new();
     for bounce_no in 0..=MAX_BOUNCES {
         if found.is_empty() {
             break;
-        }
-        // `found`: (track index, or index in the range in round 0; the hit)
-        if first {
-            tracks = found
-                .iter()
-                .map(|&(q, _)| {
-                    let i = lo + q;
-                    Track {
-                        i,
-                        seg: paths.segments[i],
-                        w0: paths.omega0.get(i).copied().unwrap_or_default(),
-                        t0: paths.temp0.get(i).copied().unwrap_or_default(),
-                        done: 0.0,
-                        end: None,
-                    }
-                })
-                .collect();
-            found = found
-                .into_iter()
-                .enumerate()
-                .map(|(k, (_, h))| (k, h))
-                .collect();
-            first = false;
         }
         // the states at the hits, the bounces, the re-integrations to the step end
         let starts: Vec<PathStart> = found
@@ -370,26 +377,25 @@ pub fn states_on_segments(
     if which.is_empty() {
         return out;
     }
-    let mut x: Vec<Vec3> = which.iter().map(|&k| starts[k].0.r0).collect();
-    let mut v: Vec<Vec3> = which.iter().map(|&k| starts[k].0.r1).collect();
-    let mut w: Vec<Vec3> = which.iter().map(|&k| starts[k].2).collect();
-    let mut t: Vec<f64> = which.iter().map(|&k| starts[k].3).collect();
-    let species: Vec<u16> = which.iter().map(|&k| starts[k].1).collect();
+    let mut col = StateColumns::gather(which.iter().map(|&k| {
+        let (seg, species, w0, t0, _) = starts[k];
+        ParticleState {
+            pos: seg.r0,
+            vel: seg.r1,
+            omega: w0,
+            temp: t0,
+            species,
+        }
+    }));
     let dts: Vec<f64> = which.iter().map(|&k| starts[k].4).collect();
-    let batch = BatchMut {
-        offset: 0,
-        pos: &mut x,
-        vel: &mut v,
-        omega: if spin { &mut w } else { &mut [] },
-        temp: if heat { &mut t } else { &mut [] },
-        species: &species,
-    };
-    integrator.advance_each(env, batch, &dts, None);
+    col.advance(env, integrator, &dts, (spin, heat), None);
     // the position is the path's (consistent with the contact), the rest the integrator's
     for (q, &k) in which.iter().enumerate() {
-        out[k].vel = v[q];
-        out[k].omega = w[q];
-        out[k].temp = t[q];
+        let st = col.state(q);
+        out[k] = ParticleState {
+            pos: out[k].pos,
+            ..st
+        };
     }
     out
 }
@@ -404,34 +410,70 @@ pub fn advance_states(
     spin: bool,
     heat: bool,
 ) -> Vec<(ParticleState, Segment)> {
-    let mut x: Vec<Vec3> = states.iter().map(|s| s.pos).collect();
-    let mut v: Vec<Vec3> = states.iter().map(|s| s.vel).collect();
-    let mut w: Vec<Vec3> = states.iter().map(|s| s.omega).collect();
-    let mut t: Vec<f64> = states.iter().map(|s| s.temp).collect();
-    let species: Vec<u16> = states.iter().map(|s| s.species).collect();
+    let mut col = StateColumns::gather(states.iter().copied());
     let mut segs = vec![Segment::default(); states.len()];
-    let batch = BatchMut {
-        offset: 0,
-        pos: &mut x,
-        vel: &mut v,
-        omega: if spin { &mut w } else { &mut [] },
-        temp: if heat { &mut t } else { &mut [] },
-        species: &species,
-    };
-    integrator.advance_each(env, batch, dts, Some(&mut segs));
+    col.advance(env, integrator, dts, (spin, heat), Some(&mut segs));
     Work::add(&env.work.particle_advances, states.len());
-    (0..states.len())
-        .map(|k| {
-            let st = ParticleState {
-                pos: x[k],
-                vel: v[k],
-                omega: w[k],
-                temp: t[k],
-                species: species[k],
-            };
-            (st, segs[k])
-        })
-        .collect()
+    (0..states.len()).map(|k| (col.state(k), segs[k])).collect()
+}
+
+/// Particle states in columns, for one integrator call.
+struct StateColumns {
+    pos: Vec<Vec3>,
+    vel: Vec<Vec3>,
+    omega: Vec<Vec3>,
+    temp: Vec<f64>,
+    species: Vec<u16>,
+}
+
+impl StateColumns {
+    fn gather(states: impl Iterator<Item = ParticleState>) -> Self {
+        let mut c = StateColumns {
+            pos: Vec::new(),
+            vel: Vec::new(),
+            omega: Vec::new(),
+            temp: Vec::new(),
+            species: Vec::new(),
+        };
+        for st in states {
+            c.pos.push(st.pos);
+            c.vel.push(st.vel);
+            c.omega.push(st.omega);
+            c.temp.push(st.temp);
+            c.species.push(st.species);
+        }
+        c
+    }
+
+    /// Advances state k by `dts[k]` (s), spins and temperatures where tracked.
+    fn advance(
+        &mut self,
+        env: &ForceEnv<'_>,
+        integrator: &dyn ParticleIntegrator,
+        dts: &[f64],
+        (spin, heat): (bool, bool),
+        segments: Option<&mut [Segment]>,
+    ) {
+        let batch = BatchMut {
+            offset: 0,
+            pos: &mut self.pos,
+            vel: &mut self.vel,
+            omega: if spin { &mut self.omega } else { &mut [] },
+            temp: if heat { &mut self.temp } else { &mut [] },
+            species: &self.species,
+        };
+        integrator.advance_each(env, batch, dts, segments);
+    }
+
+    fn state(&self, k: usize) -> ParticleState {
+        ParticleState {
+            pos: self.pos[k],
+            vel: self.vel[k],
+            omega: self.omega[k],
+            temp: self.temp[k],
+            species: self.species[k],
+        }
+    }
 }
 
 /// [`bounce`] of a batch, in one call of the wall model: the new velocity and spin of
@@ -445,42 +487,11 @@ pub fn bounces(
     whos: &[(f64, usize, u64)],
     weight: f64,
 ) -> Vec<(Vec3, Vec3, WallEvent)> {
-    let mut im: Vec<WallImpact> = states
-        .iter()
-        .zip(hits)
-        .map(|(st, hit)| {
-            let sp = env.species.get(st.species);
-            WallImpact {
-                n: -hit.normal,
-                v: st.vel,
-                w: st.omega,
-                m: sp.mass,
-                a: sp.radius,
-                dissipated: 0.0,
-            }
-        })
+    let mut im: Vec<WallImpact> = (states.iter().zip(hits))
+        .map(|(st, hit)| wall_impact(env, st, hit))
         .collect();
     wall.reflect(&mut im);
-    states
-        .iter()
-        .zip(hits)
-        .zip(whos)
-        .zip(&im)
-        .map(|(((st, hit), &(time, i, id)), im)| {
-            let sp = env.species.get(st.species);
-            let ev = WallEvent {
-                time,
-                i,
-                id,
-                point: hit.point,
-                normal: hit.normal,
-                normal_speed: (-st.vel.dot(&hit.normal)).max(0.0),
-                speed: st.vel.norm(),
-                mass: sp.mass,
-                weight,
-                dissipated: weight * im.dissipated,
-            };
-            (im.v, im.w, ev)
-        })
+    (states.iter().zip(hits).zip(whos).zip(&im))
+        .map(|(((st, hit), &who), im)| (im.v, im.w, wall_event(env, st, hit, im, who, weight)))
         .collect()
 }

@@ -142,8 +142,8 @@ pub(crate) struct Scratch {
     relative: Vec<Vec3>,
     sigma_g: Vec<f64>,
     accepted: Vec<bool>,
-    /// Accepted attempts: (a, b, g, |g|, dr).
-    chosen: Vec<(u32, u32, Vec3, f64, Vec3)>,
+    /// Accepted attempts: (a, b, |g|); their g and dr in `geometry`, same index.
+    chosen: Vec<(u32, u32, f64)>,
     geometry: Vec<PairGeometry>,
     normals: Vec<Vec3>,
     /// Accepted attempts that approach along their normal: index into `chosen`.
@@ -290,7 +290,7 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
                 } else {
                     Vec3::zeros()
                 };
-                s.chosen.push((a, b, g, s.speeds[q].speed, dr));
+                s.chosen.push((a, b, s.speeds[q].speed));
                 s.geometry.push(PairGeometry { dr, g });
             }
             k = end;
@@ -302,7 +302,8 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
             self.sampler.sample(&s.geometry, normals, &mut s.normals);
             s.colliding.clear();
             s.impacts.clear();
-            for (q, (&(a, b, g, _, _), &n)) in s.chosen.iter().zip(&s.normals).enumerate() {
+            for (q, (&(a, b, _), &n)) in s.chosen.iter().zip(&s.normals).enumerate() {
+                let g = s.geometry[q].g;
                 if n.dot(&g) >= 0.0 {
                     continue; // not approaching along n
                 }
@@ -319,7 +320,8 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
             }
             self.model.collide(&mut s.impacts);
             for (im, &q) in s.impacts.iter().zip(&s.colliding) {
-                let (a, b, g, gm, dr) = s.chosen[q];
+                let (a, b, gm) = s.chosen[q];
+                let PairGeometry { dr, g } = s.geometry[q];
                 let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
                 unsafe {
                     *col.vel.get(i) = im.v1;
