@@ -442,3 +442,129 @@ fn a_dem_run_is_the_same_bits_on_one_and_two_threads() {
     assert_eq!(one.2, two.2);
     assert!(one.3 == two.3, "the runs differ");
 }
+
+/// What a pair event does is a plug point of the event loop (`Dem::with_plug_points`): an
+/// action that swaps the velocities of the pair (equal masses: momentum and energy kept,
+/// the pair recedes) only permutes the velocities, so their multiset stays the initial one
+/// bit for bit over many mean free times, and with it the mean relative speed 4 v / 3 of
+/// kinetic theory's rate (the elastic model relaxes towards the Maxwellian's, 2.3 % lower).
+#[test]
+fn a_plugged_event_action_that_swaps_velocities_keeps_them_and_the_kinetic_rate() {
+    use dusty::event_loop::{Dem, DemParams, EventAction, FastestAsBig, PolynomialContact};
+    use dusty::plugin::Impact;
+    #[derive(Debug)]
+    struct Swap;
+    impl EventAction for Swap {
+        fn pair(&self, impacts: &mut [Impact]) {
+            for im in impacts {
+                std::mem::swap(&mut im.v1, &mut im.v2);
+                im.dissipated = 0.0;
+            }
+        }
+        fn uses_spin(&self) -> bool {
+            false
+        }
+    }
+    let (size, d, phi, v) = (5.4e-3, 1e-4, 0.01, 1.0);
+    let n = phi * 6.0 / (std::f64::consts::PI * d * d * d);
+    let tau = 1.0 / (n * std::f64::consts::PI * d * d * 4.0 * v / 3.0);
+    let dt = 0.05 * tau;
+    let steps = 60; // three mean free times
+    let det = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
+    let dir = scratch("dem_swap_action");
+    let path = write_case(
+        &dir,
+        "case.toml",
+        &case((size, d, phi, v), (dt, steps), det, ""),
+    );
+    let mut sim = simulation(&path, &dir.join("out"));
+    let params = DemParams {
+        factor: 1.0,
+        tc: 0.0,
+        max_events: 1000.0,
+    };
+    sim.scene.detector = Box::new(Dem::with_plug_points(
+        params,
+        PolynomialContact,
+        FastestAsBig,
+        Swap,
+    ));
+    let bits = |vel: &[Vec3]| {
+        let mut b: Vec<[u64; 3]> = vel
+            .iter()
+            .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+            .collect();
+        b.sort_unstable();
+        b
+    };
+    let before = bits(&sim.particles.vel);
+    while !sim.done() {
+        sim.step().unwrap();
+    }
+    assert_eq!(bits(&sim.particles.vel), before);
+    let c = sim.counts.pair_collisions;
+    let n_comp = sim.particles.len() as f64;
+    let t = steps as f64 * dt;
+    let theory = kinetic_theory_collisions(n_comp, size.powi(3), d, v, phi, t);
+    println!("swap action: {c} collisions, kinetic theory {theory:.0}");
+    assert!(c > 3000, "{c}");
+    assert!(
+        (c as f64 / theory - 1.0).abs() < 0.06,
+        "{c} collisions, kinetic theory {theory:.0}"
+    );
+}
+
+/// The broad phase's cell size is a plug point of the event loop, and it changes no
+/// collision: with cells a quarter of the default's (most paths then longer than a cell,
+/// kept in the coarse grid of big particles) the dense box has the same collisions and,
+/// particle by particle, the same end velocities to rounding.
+#[test]
+fn a_plugged_cell_size_changes_no_collision() {
+    use dusty::event_loop::{CellSizing, Collide, Dem, DemParams, FastestAsBig, PolynomialContact};
+    #[derive(Debug)]
+    struct Quarter;
+    impl CellSizing for Quarter {
+        fn cell_size(&self, extents: &mut [f64]) -> f64 {
+            0.25 * FastestAsBig.cell_size(extents)
+        }
+    }
+    let run = |quarter: bool| {
+        let det = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 0.8 }";
+        let text = case((1.2e-3, 1e-4, 0.15, 1.0), (2e-5, 16), det, "");
+        let dir = scratch(&format!("dem_cell_size_{quarter}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let mut sim = simulation(&path, &dir.join("out"));
+        if quarter {
+            let params = DemParams {
+                factor: 1.0,
+                tc: 0.0,
+                max_events: 1000.0,
+            };
+            let model = Box::new(dusty::plugins::models::HardSphere::new(0.8, 0.0));
+            sim.scene.detector = Box::new(Dem::with_plug_points(
+                params,
+                PolynomialContact,
+                Quarter,
+                Collide(model),
+            ));
+        }
+        while !sim.done() {
+            sim.step().unwrap();
+        }
+        let p = &sim.particles;
+        let mut by_id: Vec<(u64, Vec3)> = (0..p.len()).map(|i| (p.id.get(i), p.vel[i])).collect();
+        by_id.sort_by_key(|e| e.0);
+        (sim.counts.pair_collisions, by_id)
+    };
+    let (c0, v0) = run(false);
+    let (c1, v1) = run(true);
+    assert!(c0 > 1000, "{c0}");
+    assert_eq!(c0, c1);
+    for ((i0, a), (i1, b)) in v0.iter().zip(&v1) {
+        assert_eq!(i0, i1);
+        assert!(
+            (a - b).norm() <= 1e-9 * (1.0 + a.norm()),
+            "{i0}: {a:?} vs {b:?}"
+        );
+    }
+}

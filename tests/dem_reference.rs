@@ -10,8 +10,8 @@
 mod common;
 use common::{scratch, write_case};
 use dusty::Vec3;
+use dusty::event_loop::linear_eps;
 use dusty::plugin::{CollisionModel, Impact};
-use dusty::plugins::collisions::dem::linear_eps;
 use dusty::plugins::models::HardSphere;
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};

@@ -16,6 +16,8 @@
 //!   step loop, the event log and the work counters;
 //! - [`ntc`]: the NTC DSMC collision loop and its plug points (pair selection,
 //!   cross-section, acceptance, normal sampler, collision model);
+//! - [`event_loop`]: the event-driven DEM loop and its plug points (contact prediction,
+//!   the broad phase's cell size, what a pair event does);
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
 //! - [`ids`]: the particle id column (4 bytes an id while they fit);
@@ -32,6 +34,7 @@ pub mod air;
 pub mod build;
 pub mod checkpoint;
 pub mod error;
+pub mod event_loop;
 pub mod events;
 pub mod fill;
 pub mod ids;

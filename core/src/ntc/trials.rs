@@ -151,6 +151,16 @@ pub(crate) struct Scratch {
     impacts: Vec<Impact>,
 }
 
+/// The first `n` elements of `v`, which grows (never shrinks) to hold them: the trials'
+/// buffers keep their length from cell to cell, and each user writes what it reads.
+#[inline]
+fn room<T: Clone + Default>(v: &mut Vec<T>, n: usize) -> &mut [T] {
+    if v.len() < n {
+        v.resize(n, T::default());
+    }
+    &mut v[..n]
+}
+
 /// The minimum image of a separation `d` (m) in a domain of `periods`.
 #[inline]
 pub(crate) fn min_image(periods: &[Option<f64>; 3], mut d: Vec3) -> Vec3 {
@@ -228,9 +238,8 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
         log: &mut EventLog,
     ) {
         let nc = list.len();
-        s.pairs.clear();
-        s.pairs.resize(attempts, [0, 0]);
-        self.selection.pick(nc, rng, &mut s.pairs);
+        let pairs = room(&mut s.pairs, attempts);
+        self.selection.pick(nc, rng, pairs);
         if s.seen.len() < nc {
             s.seen.resize(nc, 0);
         }
@@ -271,11 +280,10 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
                 end += 1;
             }
             let m = end - k;
-            s.sigma_g.resize(m, 0.0);
-            self.cross_section.sigma_g(&s.speeds, &mut s.sigma_g);
-            s.accepted.resize(m, false);
-            self.acceptance
-                .test(&s.sigma_g, sg_max, rng, &mut s.accepted);
+            let sigma_g = room(&mut s.sigma_g, m);
+            self.cross_section.sigma_g(&s.speeds, sigma_g);
+            let accepted = room(&mut s.accepted, m);
+            self.acceptance.test(sigma_g, sg_max, rng, accepted);
             s.chosen.clear();
             s.geometry.clear();
             for q in 0..m {
@@ -297,9 +305,9 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
             if s.chosen.is_empty() {
                 continue;
             }
-            s.normals.resize(s.chosen.len(), Vec3::zeros());
+            let normals_out = room(&mut s.normals, s.chosen.len());
             let normals = normal_stream.get_or_insert_with(&mut *normals);
-            self.sampler.sample(&s.geometry, normals, &mut s.normals);
+            self.sampler.sample(&s.geometry, normals, normals_out);
             s.colliding.clear();
             s.impacts.clear();
             for (q, (&(a, b, _), &n)) in s.chosen.iter().zip(&s.normals).enumerate() {

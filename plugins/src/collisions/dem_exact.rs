@@ -1,8 +1,8 @@
 //! `dem_exact`: the full-scale event-driven DEM, the paper's reference method. Every
 //! computational particle is one real particle.
 
-use super::dem::{Dem, DemParams};
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::event_loop::{Dem, DemParams};
 use dusty_core::plugin::{CollisionDetector, CollisionDetectorConfig, CollisionModelConfig};
 use dusty_core::registry::Plugin;
 use dusty_core::units::{Ratio, Time};

@@ -1,8 +1,7 @@
 //! Collision detectors: `none` (no inter-particle collisions), `dem_exact` and `dem_probe`
-//! (event-driven DEM, engine in `dem/`), `dsmc_ntc` (NTC DSMC: the loop is `dusty_core::ntc`),
+//! (event-driven DEM: the event loop is `dusty_core::event_loop`), `dsmc_ntc` (NTC DSMC: the loop is `dusty_core::ntc`),
 //! `trajectories` (the steady discrete trajectories method).
 
-pub mod dem;
 mod dem_exact;
 mod dem_probe;
 mod dsmc_ntc;

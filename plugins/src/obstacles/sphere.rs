@@ -9,9 +9,9 @@
 //! theta = acos(-(p - c).x / |p - c|); the band between theta1 and theta2 has the area
 //! 2 pi R^2 (cos theta1 - cos theta2).
 
-use crate::collisions::dem::contact_time;
 use dusty_core::Vec3;
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::event_loop::contact_time;
 use dusty_core::math::Aabb;
 use dusty_core::plugin::{
     Obstacle, ObstacleConfig, ObstacleParts, Segment, WallHit, WallModelConfig,

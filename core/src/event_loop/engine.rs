@@ -55,22 +55,22 @@
 //! particles involved.
 
 use super::broad_phase::*;
-use super::contact_time;
+use super::plug::{
+    CellSizing, Collide, ContactPrediction, EventAction, FastestAsBig, PolynomialContact,
+};
 use super::queue::TimeQueue;
-use dusty_core::Vec3;
-use dusty_core::error::RunError;
-use dusty_core::error::StateError;
-use dusty_core::events::PairEvent;
-use dusty_core::particles::{BatchMut, ParticleState, Particles, remove_sorted};
-use dusty_core::plugin::{
+use crate::Vec3;
+use crate::error::RunError;
+use crate::error::StateError;
+use crate::events::PairEvent;
+use crate::particles::{BatchMut, ParticleState, Particles, remove_sorted};
+use crate::plugin::{
     Boundary, CollisionDetector, CollisionModel, DetectorNeeds, Impact, Segment, StepCtx,
     StepPaths, WallHit,
 };
-use dusty_core::reorder::{
-    RingReads, local_window, permute_ring_bytes, permute_ring_with, prefetch,
-};
-use dusty_core::walls;
-use dusty_core::work::Work;
+use crate::reorder::{RingReads, local_window, permute_ring_bytes, permute_ring_with, prefetch};
+use crate::walls;
+use crate::work::Work;
 use std::cmp::Ordering;
 use std::collections::HashMap;
 
@@ -155,13 +155,19 @@ struct PathState {
     ghost: bool,
 }
 
-/// The engine, with its working memory (reused from step to step).
+/// The engine, with its working memory (reused from step to step), and its plug points
+/// ([`super::plug`]): contact prediction `C`, the broad phase's cell size `B`, what a
+/// pair event does `E`.
 #[derive(Debug)]
-pub struct Dem {
+pub struct Dem<C = PolynomialContact, B = FastestAsBig, E = Collide> {
     /// Parameters.
     pub params: DemParams,
-    /// The collision model.
-    pub model: Box<dyn CollisionModel>,
+    /// Contact prediction.
+    pub contact: C,
+    /// The broad phase's cell size.
+    pub sizing: B,
+    /// What a pair event does.
+    pub action: E,
     // per particle (store order after the sort)
     meta: Vec<PathState>,
     bx: Vec<Box32>,
@@ -212,8 +218,6 @@ pub struct Dem {
     images_sorted: bool,
 }
 
-impl Dem {}
-
 /// Which partners a prediction considers.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Partners {
@@ -236,11 +240,21 @@ struct Scratch {
 }
 
 impl Dem {
-    /// An engine with the given parameters and model.
+    /// An engine with the given parameters and collision model, and the default plug
+    /// points.
     pub fn new(params: DemParams, model: Box<dyn CollisionModel>) -> Self {
+        Self::with_plug_points(params, PolynomialContact, FastestAsBig, Collide(model))
+    }
+}
+
+impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
+    /// An engine with the given parameters and plug points.
+    pub fn with_plug_points(params: DemParams, contact: C, sizing: B, action: E) -> Self {
         Self {
             params,
-            model,
+            contact,
+            sizing,
+            action,
             meta: Vec::new(),
             bx: Vec::new(),
             home: Vec::new(),
@@ -446,13 +460,7 @@ impl Dem {
                 ));
             }
         }
-        let n_big = if n < 200 { 0 } else { n / 20 };
-        let h = if n_big == 0 {
-            max_extent
-        } else {
-            let k = n - 1 - n_big;
-            *self.extents.select_nth_unstable_by(k, f64::total_cmp).1
-        };
+        let h = self.sizing.cell_size(&mut self.extents[..n]);
         let grid = BroadPhaseGrid::new(size, geom.periodic, h.max(f64::MIN_POSITIVE), 8 * n + 512);
         // the last step's grid is kept while its cells are wide enough and at most 20 %
         // wider than the new ones: the store, sorted by its cells, then needs only a
@@ -1026,7 +1034,9 @@ impl Dem {
         let d = rci + self.contact_radius(p, j);
         // an approach slower than 1e-10 of the speeds cannot be resolved by a collision
         let v_eps = 1e-10 * (vi.abs().max() + vj.abs().max());
-        contact_time(a0, a1, a2, d, g.dt - t, v_eps).map(|s| t + s)
+        self.contact
+            .first_contact(a0, a1, a2, d, g.dt - t, v_eps)
+            .map(|s| t + s)
     }
 
     /// Queues the first hits of particle `i` after step time `t` on the obstacle and on
@@ -1284,7 +1294,7 @@ impl Dem {
         let elastic = self.params.tc > 0.0
             && (now - self.last[i] < self.params.tc || now - self.last[j] < self.params.tc);
         let mut im = [Impact::pair(n, (vi, wi), (vj, wj), (si, sj), elastic)];
-        self.model.collide(&mut im);
+        self.action.pair(&mut im);
         let im = im[0];
         // the event is built only where a diagnostic keeps it
         let dissipated = p.weight * im.dissipated;
@@ -1417,7 +1427,7 @@ impl Dem {
             p,
             format!(
                 "a particle with more than max_events = {} collisions",
-                dusty_core::units::shown(self.params.max_events)
+                crate::units::shown(self.params.max_events)
             ),
         )
     }
@@ -1492,7 +1502,7 @@ fn rotate_segment(seg: &Segment, r: (f64, f64)) -> Segment {
 /// the axis), and the cylinder holds a fraction of order (d / r)^2 of the particles
 /// (about 1e-6 of those in the sphere scene's wedge). The DEM in a sector needs
 /// Phi <= 90 degrees, so that one image of each particle covers the turns of +-Phi.
-impl Dem {
+impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     /// Appends the images of the step (see above); clears the links outside a sector.
     fn add_images(&mut self, ctx: &StepCtx<'_>, p: &mut Particles, paths: &mut StepPaths) {
         self.link.clear();
@@ -1681,7 +1691,7 @@ fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunE
 }
 
 /// The DEM as the collision detector of `dem_exact` and `dem_probe`.
-impl CollisionDetector for Dem {
+impl<C: ContactPrediction, B: CellSizing, E: EventAction> CollisionDetector for Dem<C, B, E> {
     /// The state carried between steps: the TC model's last collision time per id
     /// (sorted by id), and the cell grid the step kept (cells per axis, box edges, periodic
     /// axes), so that a resumed run makes the same grid choices and does the same work.
@@ -1726,7 +1736,7 @@ impl CollisionDetector for Dem {
         DetectorNeeds {
             segments: true,
             walls: true,
-            spin: self.model.uses_spin(),
+            spin: self.action.uses_spin(),
         }
     }
 
@@ -1795,7 +1805,7 @@ mod tests {
         // a periodic axis (x, z) and a closed one (y): home() against coord() and fits()
         let size = Vec3::new(1.0, 0.7, 0.4);
         let g = BroadPhaseGrid::new(&size, [true, false, true], 0.1, 10_000);
-        let mut rng = dusty_core::rng::stream(11, 0, dusty_core::rng::Purpose::Fill, 0);
+        let mut rng = crate::rng::stream(11, 0, crate::rng::Purpose::Fill, 0);
         use rand::RngExt;
         let (mut homes, mut nones) = (0, 0);
         for _ in 0..100_000 {
@@ -1896,7 +1906,7 @@ mod tests {
             periodic: [true, false, true],
         };
         let top = [1.0, 1.0, 2.0];
-        let mut rng = dusty_core::rng::stream(11, 0, dusty_core::rng::Purpose::Fill, 0);
+        let mut rng = crate::rng::stream(11, 0, crate::rng::Purpose::Fill, 0);
         use rand::RngExt;
         let (mut hits, mut wrapped) = (0, 0);
         for _ in 0..200_000 {
@@ -2039,7 +2049,7 @@ mod tests {
         let size = Vec3::repeat(1.0);
         let g = BroadPhaseGrid::new(&size, [true, false, true], 0.1, 10_000);
         let mut out = Vec::new();
-        let mut rng = dusty_core::rng::stream(7, 0, dusty_core::rng::Purpose::Fill, 0);
+        let mut rng = crate::rng::stream(7, 0, crate::rng::Purpose::Fill, 0);
         use rand::RngExt;
         let mut checked = 0;
         for _ in 0..20_000 {

@@ -4,8 +4,8 @@
 //! test of a partner search (on x86-64 three axes at once in SSE2 lanes, the same bits
 //! as the scalar definition [`overlap`]).
 
-use dusty_core::Vec3;
-use dusty_core::plugin::Segment;
+use crate::Vec3;
+use crate::plugin::Segment;
 
 /// floor(x) without a libm call (exact for |x| < 2^52).
 #[inline(always)]

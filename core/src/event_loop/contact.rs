@@ -23,14 +23,14 @@
 //!   inelastic pair left touching, a tangential slide) is not approaching. Without this
 //!   floor such a pair would collide again and again at the same instant.
 
-use dusty_core::Vec3;
+use crate::Vec3;
 
 /// The first contact time in [0, s_max], if any; `v_eps` (m/s) is the smallest normal
 /// approach speed that counts.
 ///
 /// ```
 /// use dusty_core::Vec3;
-/// use dusty_plugins::collisions::dem::contact_time;
+/// use dusty_core::event_loop::contact_time;
 /// // Head-on at closing speed 2 from 10 apart, contact distance 1: s = (10 - 1) / 2.
 /// let s = contact_time(Vec3::new(10.0, 0.0, 0.0), Vec3::new(-2.0, 0.0, 0.0), Vec3::zeros(), 1.0, 100.0, 0.0);
 /// assert_eq!(s, Some(4.5));

@@ -1,0 +1,20 @@
+//! The event loop of the discrete element method: exact contact times on the particles'
+//! path polynomials, one chronological event queue per step with lazy invalidation.
+//! `engine.rs` runs a step ([`Dem`]), `plug.rs` declares its plug points (contact
+//! prediction, the broad phase's cell size, what a pair event does), `contact.rs` solves
+//! contact times, `broad_phase.rs` holds the grid of the paths' boxes, `queue.rs` orders a
+//! step's events. The collision plugins `dem_exact` and `dem_probe` (crate
+//! `dusty-plugins`) are configurations of this loop.
+
+mod broad_phase;
+mod contact;
+mod engine;
+pub mod plug;
+mod queue;
+
+pub use broad_phase::path_box;
+pub use contact::{contact_time, curved, curved_eps, linear, linear_eps};
+pub use engine::{Dem, DemParams};
+pub use plug::{
+    CellSizing, Collide, ContactPrediction, EventAction, FastestAsBig, PolynomialContact,
+};
