@@ -190,12 +190,12 @@ fn check(case: PathBuf) -> Result<(), dusty::error::Error> {
 
 /// Bad input on the command line (exit code 2): the option and what is allowed.
 fn bad_option(message: String) -> dusty::error::Error {
-    dusty::error::Error::Input(dusty::input::InputError {
-        file: "the command line".into(),
-        line: None,
-        key: None,
-        message,
-    })
+    dusty::error::Error::Input(dusty::input::InputError::new(
+        "the command line",
+        None,
+        None,
+        &message,
+    ))
 }
 
 /// The most worker threads a core: the workers spin between the stages of a step, so

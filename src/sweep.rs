@@ -116,12 +116,12 @@ struct Measures {
 }
 
 fn bad(file: &Path, key: &str, message: impl Into<String>) -> Error {
-    InputError {
-        file: file.display().to_string(),
-        line: None,
-        key: (!key.is_empty()).then(|| key.to_string()),
-        message: message.into(),
-    }
+    InputError::new(
+        file.display().to_string(),
+        None,
+        (!key.is_empty()).then(|| key.to_string()),
+        &message.into(),
+    )
     .into()
 }
 

@@ -45,22 +45,24 @@ impl LoadedCase {
 
     /// An input error for a parameter error, with the line of its key.
     pub fn locate(&self, e: &ParamError) -> InputError {
-        InputError {
-            file: self.label(),
-            line: line_of_path(&self.text, &e.key),
-            key: Some(e.key.clone()),
-            message: e.message.clone(),
-        }
+        InputError::new(
+            self.label(),
+            line_of_path(&self.text, &e.key),
+            Some(e.key.clone()),
+            &e.message,
+        )
     }
 }
 
 /// Reads and parses a case file.
 pub fn load(path: &Path) -> Result<LoadedCase, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| InputError {
-        file: path.display().to_string(),
-        line: None,
-        key: None,
-        message: format!("cannot read the case file: {e}"),
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(
+            path.display().to_string(),
+            None,
+            None,
+            &format!("cannot read the case file: {e}"),
+        )
     })?;
     let case = parse(&text, &path.display().to_string())?;
     Ok(LoadedCase {
@@ -76,20 +78,21 @@ pub fn parse(text: &str, file: &str) -> Result<Case, InputError> {
         .lines()
         .all(|l| l.trim().is_empty() || l.trim_start().starts_with('#'));
     if blank {
-        return Err(InputError {
-            file: file.to_string(),
-            line: None,
-            key: None,
-            message: "the case file is empty; a case needs at least [run], [domain] and \
-                      [particles] (see cases/box_free.toml)"
-                .into(),
-        });
+        return Err(InputError::new(
+            file,
+            None,
+            None,
+            "the case file is empty; a case needs at least [run], [domain] and [particles] \
+             (see cases/box_free.toml)",
+        ));
     }
-    let mut root = DeTable::parse(text).map_err(|e| InputError {
-        file: file.to_string(),
-        line: e.span().map(|s| line_of(text, s.start)),
-        key: None,
-        message: format!("invalid TOML: {}", e.message().trim()),
+    let mut root = DeTable::parse(text).map_err(|e| {
+        InputError::new(
+            file,
+            e.span().map(|s| line_of(text, s.start)),
+            None,
+            &format!("invalid TOML: {}", e.message().trim()),
+        )
     })?;
     type_first(root.get_mut());
     let given = root.get_ref().clone();
@@ -100,15 +103,15 @@ pub fn parse(text: &str, file: &str) -> Result<Case, InputError> {
     if let Ok(toml::Value::Table(read)) = toml::Value::try_from(&case)
         && let Some((key, span, given, kept)) = cut_array(&given, &read, "")
     {
-        return Err(InputError {
-            file: file.to_string(),
-            line: Some(line_of(text, span.start)),
-            key: Some(key),
-            message: format!(
+        return Err(InputError::new(
+            file,
+            Some(line_of(text, span.start)),
+            Some(key),
+            &format!(
                 "has {given} elements, but it takes {kept}{}",
                 if kept == 3 { " (x, y, z)" } else { "" }
             ),
-        });
+        ));
     }
     Ok(case)
 }
@@ -266,12 +269,7 @@ fn from_serde(text: &str, file: &str, message: &str, span: Option<Range<usize>>)
             path = Some(full);
         }
     }
-    InputError {
-        file: file.to_string(),
-        line,
-        key: path.filter(|p| !p.is_empty()),
-        message,
-    }
+    InputError::new(file, line, path.filter(|p| !p.is_empty()), &message)
 }
 
 fn join(p: &str, k: &str) -> String {
