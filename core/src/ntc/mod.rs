@@ -231,6 +231,115 @@ struct AttemptRule {
     max_attempts: f64,
 }
 
+/// A block's result: its events, its attempts, and the first of its cells that asked for
+/// more than `max_attempts` a particle (cell, particles, expected attempts).
+type Block = (EventLog, usize, Option<(usize, usize, f64)>);
+
+/// What the trials of every cell of a step read: the cells' lists (`order[start[c]..
+/// start[c + 1]]`), their volumes, the attempt rule, the cross-section's bound of a new
+/// cell, and the keys of the streams.
+struct Cells<'a> {
+    start: &'a [u32],
+    order: &'a [u32],
+    /// 1 / fluid volume of each cell (1/m^3); empty where every cell is whole.
+    inv_volume: &'a [f64],
+    /// 1 / volume of a whole cell (1/m^3).
+    full: f64,
+    rule: AttemptRule,
+    cross_section: &'a dyn CrossSection,
+    /// The largest radius of a species (m).
+    r_max: f64,
+    seed: u64,
+    step: u64,
+    /// Whether pair events are kept.
+    keep: bool,
+}
+
+impl Cells<'_> {
+    /// The trials of the cells of block `blk` (cells `blk * CELL_BLOCK` on), whose
+    /// running maxima and remainders are `sgm` and `rem`.
+    fn block<S: PairSelection, A: Acceptance>(
+        &self,
+        plugs: &Trials<'_, S, A>,
+        col: &Columns<'_>,
+        blk: usize,
+        (sgm, rem): (&mut [f64], &mut [f32]),
+    ) -> Block {
+        let Self {
+            start,
+            order,
+            inv_volume,
+            full,
+            rule,
+            cross_section,
+            r_max,
+            seed,
+            step,
+            keep,
+        } = *self;
+        let vel = col.vel;
+        let mut log = EventLog {
+            keep_pairs: keep,
+            ..Default::default()
+        };
+        let mut scratch = Scratch::default();
+        let mut attempts_total = 0usize;
+        let mut overflow = None;
+        for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
+            let c = blk * CELL_BLOCK + o;
+            if c + PREFETCH < start.len() - 1 {
+                let ahead =
+                    start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize;
+                plugs.prefetch(&col, &order[ahead]);
+            }
+            let first = start[c] as usize;
+            let list = &order[first..start[c + 1] as usize];
+            let nc = list.len();
+            if nc < 2 {
+                continue;
+            }
+            if *sg_max == 0.0 {
+                // SAFETY: each particle index belongs to exactly one cell.
+                let vmax = list
+                    .iter()
+                    .map(|&i| unsafe { vel.get(i as usize) }.norm())
+                    .fold(0.0, f64::max);
+                *sg_max = cross_section.bound(r_max, 2.0 * vmax);
+                if *sg_max == 0.0 {
+                    continue;
+                }
+            }
+            let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
+            let inv_v = inv_volume.get(c).copied().unwrap_or(full);
+            let attempts = match rule.count(nc, inv_v, *sg_max, rem, &mut rng) {
+                Ok(a) => a,
+                Err(expected) => {
+                    overflow = Some((c, nc, expected));
+                    break;
+                }
+            };
+            attempts_total += attempts;
+            if attempts == 0 {
+                continue;
+            }
+            let mut normals = || stream(seed, step, Purpose::Normals, c as u64);
+            // SAFETY: each particle index belongs to exactly one cell, and
+            // each cell to one task.
+            unsafe {
+                plugs.cell(
+                    &col,
+                    (list, first, attempts),
+                    sg_max,
+                    (&mut rng, &mut normals),
+                    &mut scratch,
+                    &mut log,
+                );
+            }
+        }
+        (log, attempts_total, overflow)
+    }
+}
+
 impl AttemptRule {
     /// The attempts of a cell of `nc` particles, 1 / volume `inv_v` (1/m^3) and running
     /// maximum `sg_max` (m^3/s): 0.5 nc (nc - 1) F (sigma g)_max dt / V plus the carried
@@ -431,8 +540,9 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
         Ok(())
     }
 
-    /// One step: sort by cell, then collision trials in every cell.
-    pub fn step(&mut self, ctx: &mut StepCtx<'_>, p: &mut Particles) -> Result<(), RunError> {
+    /// The cell grid, made at the first step, with the running maxima and remainders of a
+    /// checkpoint where the run resumed from one.
+    fn ensure_grid(&mut self, ctx: &StepCtx<'_>) -> Result<(), RunError> {
         if self.grid.is_none() {
             self.init_grid(ctx)?;
             if let Some((sg, rem)) = self.restored.take() {
@@ -445,6 +555,32 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
                 self.rem = rem;
             }
         }
+        Ok(())
+    }
+
+    /// The error of a cell `c` of `nc` particles that asked for `expected` attempts, more
+    /// than `max_attempts` a particle.
+    fn too_many_attempts(
+        &self,
+        ctx: &StepCtx<'_>,
+        grid: &CellGrid,
+        (c, nc, expected): (usize, usize, f64),
+    ) -> RunError {
+        let n = grid.dims();
+        let at = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
+        RunError::new(format!(
+            "dsmc_ntc: cell {at:?} of {n:?} asks for {expected:.3e} collision attempts in \
+             step {} (t = {:e} s) for its {nc} particles, more than max_attempts = {} a \
+             particle: the step of {:e} s is far too long for the cell's collision rate \
+             (F = {}, (sigma g)_max = {:.3e} m^3/s); shorten dt, or raise \
+             max_attempts if the step really needs them",
+            ctx.step, ctx.time, self.max_attempts, ctx.dt, self.factor, self.sg_max[c],
+        ))
+    }
+
+    /// One step: sort by cell, then collision trials in every cell.
+    pub fn step(&mut self, ctx: &mut StepCtx<'_>, p: &mut Particles) -> Result<(), RunError> {
+        self.ensure_grid(ctx)?;
         let grid = self.grid.clone().expect("grid");
         Work::add(&ctx.env.work.cell_list_builds, 1);
         let clock = std::time::Instant::now();
@@ -495,23 +631,24 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
             t_end,
             beside,
         };
-        let cross_section = self.cross_section.as_ref();
-        let rule = AttemptRule {
-            remainder: self.remainder,
-            factor: self.factor,
-            dt,
-            max_attempts: self.max_attempts,
+        let cells = Cells {
+            start: &self.start,
+            order: &self.order,
+            inv_volume: &self.inv_volume,
+            full: 1.0 / grid.volume,
+            rule: AttemptRule {
+                remainder: self.remainder,
+                factor: self.factor,
+                dt,
+                max_attempts: self.max_attempts,
+            },
+            cross_section: self.cross_section.as_ref(),
+            r_max,
+            seed,
+            step,
+            keep,
         };
-        let factor = self.factor;
-        let full = 1.0 / grid.volume;
-        let inv_volume = &self.inv_volume;
-        let order = &self.order;
-        let start = &self.start;
         let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
-        let max_attempts = self.max_attempts;
-        // a block's result: its events, its attempts, and the first of its cells that asked
-        // for more than max_attempts a particle (cell, particles, expected attempts)
-        type Block = (EventLog, usize, Option<(usize, usize, f64)>);
         let mut trials = |p: &mut Particles| -> Vec<Block> {
             let vel = Disjoint::new(&mut p.vel);
             let omega = Disjoint::new(&mut p.omega);
@@ -526,67 +663,7 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
                 .par_chunks_mut(CELL_BLOCK)
                 .zip(rem_all.par_chunks_mut(CELL_BLOCK))
                 .enumerate()
-                .map(|(blk, (sgm, rem))| {
-                    let mut log = EventLog {
-                        keep_pairs: keep,
-                        ..Default::default()
-                    };
-                    let mut scratch = Scratch::default();
-                    let mut attempts_total = 0usize;
-                    let mut overflow = None;
-                    for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
-                        let c = blk * CELL_BLOCK + o;
-                        if c + PREFETCH < start.len() - 1 {
-                            let ahead =
-                                start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize;
-                            plugs.prefetch(&col, &order[ahead]);
-                        }
-                        let first = start[c] as usize;
-                        let list = &order[first..start[c + 1] as usize];
-                        let nc = list.len();
-                        if nc < 2 {
-                            continue;
-                        }
-                        if *sg_max == 0.0 {
-                            // SAFETY: each particle index belongs to exactly one cell.
-                            let vmax = list
-                                .iter()
-                                .map(|&i| unsafe { vel.get(i as usize) }.norm())
-                                .fold(0.0, f64::max);
-                            *sg_max = cross_section.bound(r_max, 2.0 * vmax);
-                            if *sg_max == 0.0 {
-                                continue;
-                            }
-                        }
-                        let mut rng = stream(seed, step, Purpose::Collisions, c as u64);
-                        let inv_v = inv_volume.get(c).copied().unwrap_or(full);
-                        let attempts = match rule.count(nc, inv_v, *sg_max, rem, &mut rng) {
-                            Ok(a) => a,
-                            Err(expected) => {
-                                overflow = Some((c, nc, expected));
-                                break;
-                            }
-                        };
-                        attempts_total += attempts;
-                        if attempts == 0 {
-                            continue;
-                        }
-                        let mut normals = || stream(seed, step, Purpose::Normals, c as u64);
-                        // SAFETY: each particle index belongs to exactly one cell, and
-                        // each cell to one task.
-                        unsafe {
-                            plugs.cell(
-                                &col,
-                                (list, first, attempts),
-                                sg_max,
-                                (&mut rng, &mut normals),
-                                &mut scratch,
-                                &mut log,
-                            );
-                        }
-                    }
-                    (log, attempts_total, overflow)
-                })
+                .map(|(blk, (sgm, rem))| cells.block(&plugs, &col, blk, (sgm, rem)))
                 .collect()
         };
         let mut results = match plan {
@@ -599,7 +676,7 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
                     species: !single,
                     id: false,
                 };
-                let out = p.permute_local_beside(order, window, chunks, uses, trials);
+                let out = p.permute_local_beside(cells.order, window, chunks, uses, trials);
                 identity(&mut self.order);
                 out
             }
@@ -617,17 +694,8 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
                 }
             });
         }
-        if let Some((c, nc, expected)) = results.iter().find_map(|r| r.2) {
-            let n = grid.dims();
-            let at = [c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]];
-            return Err(RunError::new(format!(
-                "dsmc_ntc: cell {at:?} of {n:?} asks for {expected:.3e} collision attempts in \
-                 step {} (t = {:e} s) for its {nc} particles, more than max_attempts = {} a \
-                 particle: the step of {dt:e} s is far too long for the cell's collision rate \
-                 (F = {factor}, (sigma g)_max = {:.3e} m^3/s); shorten dt, or raise \
-                 max_attempts if the step really needs them",
-                ctx.step, ctx.time, max_attempts, self.sg_max[c],
-            )));
+        if let Some(over) = results.iter().find_map(|r| r.2) {
+            return Err(self.too_many_attempts(ctx, &grid, over));
         }
         let mut attempts = 0;
         for (log, a, _) in &results {
