@@ -175,40 +175,11 @@ impl Scene {
     pub fn build(case: &Case, case_dir: &Path, check_only: bool) -> Result<Scene, ParamError> {
         let top = info_before_build(case);
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
-        let run = ctx0.child("run");
-        let dt = run.positive("dt", case.run.dt.si())?;
-        if case.run.steps == 0 {
-            return Err(run.error("steps", "must be at least 1, got 0"));
-        }
-        let every = case.output.every.unwrap_or(1);
-        if every == 0 {
-            return Err(ctx0
-                .child("output")
-                .error("every", "must be at least 1, got 0"));
-        }
+        let (dt, every) = run_keys(case, &ctx0)?;
         let gas_cfg = case.gas.as_ref().expect("resolved case");
         let has_gas = gas_cfg.typetag_name() != "none";
 
-        // Species.
-        let configs = case.species_configs();
-        if case.particles.is_some() && !case.species.is_empty() {
-            return Err(ctx0.error(
-                "species",
-                "give either [particles] (one species) or [[species]] (several), not both",
-            ));
-        }
-        if configs.is_empty() {
-            return Err(ctx0.error(
-                "particles",
-                "missing: a case needs [particles] (or [[species]]) with a material, a diameter and a fill or inflow",
-            ));
-        }
-        let mut list = Vec::new();
-        for (k, (path, s)) in configs.iter().enumerate() {
-            let c = ctx0.child(path);
-            list.push(species_of(&c, s, k, configs.len())?);
-        }
-        let species = SpeciesTable::new(list);
+        let (configs, species) = species_table(case, &ctx0)?;
         let mut info = SceneInfo {
             dt,
             steps: case.run.steps,
@@ -232,18 +203,7 @@ impl Scene {
         let gas = gas_cfg.build(&ctx("gas"))?;
         let free_stream = gas.as_ref().map(|g| g.free_stream());
         if let Some(g) = &free_stream {
-            let u = g.velocity.norm();
-            if u.is_nan() || u > SPEED_MAX {
-                return Err(ctx("gas").error(
-                    "",
-                    format!(
-                        "its free-stream speed {} m/s is not below {} m/s (past the fastest \
-                         meteors): check the gas velocity or Mach number",
-                        crate::units::shown(u),
-                        crate::units::shown(SPEED_MAX)
-                    ),
-                ));
-            }
+            check_free_stream(&ctx("gas"), g)?;
         }
         let (drag, heat, radiation) = forces(case, &ctx, gas.is_some(), &configs)?;
         let integrator = case
@@ -275,39 +235,11 @@ impl Scene {
             injectors: Vec::new(),
             free: None,
         };
-        let mut sources = Vec::new();
-        for (k, (path, s)) in configs.iter().enumerate() {
-            let c = ctx(path);
-            let temperature = match s.temperature {
-                Some(t) => c.positive("temperature", t.si())?,
-                None => free_stream.map_or(DEFAULT_TEMPERATURE, |g| g.temperature),
-            };
-            let fill = match &s.fill {
-                Some(f) => Some(sources_of.fill(&c.child("fill"), k, f)?),
-                None => None,
-            };
-            let inflow = match &s.inflow {
-                Some(f) => Some(sources_of.inflow(&c.child("inflow"), k, f, temperature)?),
-                None => None,
-            };
-            let file = match &s.file {
-                None => None,
-                Some(name) => Some(sources_of.file(&c, k, name)?),
-            };
-            if fill.is_none() && inflow.is_none() && file.is_none() {
-                return Err(c.error(
-                    "fill",
-                    "missing: a species needs an initial `fill`, a `file` or an `inflow`",
-                ));
-            }
-            sources.push(Source {
-                species: k as u16,
-                temperature,
-                fill,
-                inflow,
-                file,
-            });
-        }
+        let sources = configs
+            .iter()
+            .enumerate()
+            .map(|(k, (path, s))| sources_of.source(&ctx(path), k, s))
+            .collect::<Result<Vec<_>, _>>()?;
         let SourcesBuilder {
             total,
             injectors,
@@ -316,46 +248,15 @@ impl Scene {
         } = sources_of;
 
         // The particles placed at the start must fit in memory, estimated before any is
-        // allocated
+        // allocated, and the fills below random close packing
         let first_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
-        let start = total + first_step;
-        if let Some((limit, source)) = memory_limit() {
-            let need = start * PEAK_BYTES_PER_PARTICLE;
-            if need > limit {
-                let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
-                return Err(ctx(&configs[k].0).error(
-                    if sources[k].fill.is_some() {
-                        "fill.volume_fraction"
-                    } else {
-                        ""
-                    },
-                    format!(
-                        "the run starts with {start:.3e} computational particles, which need \
-                         about {need:.3e} bytes at the peak ({PEAK_BYTES_PER_PARTICLE} a \
-                         particle), more than the {limit:.3e} bytes of memory available \
-                         ({source}); lower the volume fraction, raise the factor F of the \
-                         collision method, or shrink the domain"
-                    ),
-                ));
-            }
-        }
-
-        // The fill at the contact radius (radius times sqrt(F) for probe particles) must
-        // fit below random close packing: checked here, where `dusty check` sees it, as
-        // the fill itself would at the first step.
-        let scale = detector.contact_scale();
-        let covered: f64 = sources
-            .iter()
-            .filter_map(|s| {
-                let f = s.fill?;
-                let r = species.get(s.species).radius * scale;
-                Some(f.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-            })
-            .sum();
-        if let Err(e) = crate::fill::check_packing(covered / free_volume) {
-            let k = sources.iter().position(|s| s.fill.is_some()).unwrap_or(0);
-            return Err(ctx(&configs[k].0).child("fill").error("volume_fraction", e));
-        }
+        let fills = Fills {
+            configs: &configs,
+            sources: &sources,
+            species: &species,
+        };
+        fills.check_memory(&ctx, total + first_step)?;
+        fills.check_packing(&ctx, detector.contact_scale(), free_volume)?;
 
         // Diagnostics, which may normalise by the free stream.
         info.free_stream = free;
@@ -553,6 +454,143 @@ fn forces<'a>(
     Ok((drag, heat, radiation))
 }
 
+/// The `[run]` and `[output]` keys that every scene needs: the step dt (s) and the steps
+/// between outputs.
+fn run_keys(case: &Case, ctx0: &BuildCtx) -> Result<(f64, u64), ParamError> {
+    let run = ctx0.child("run");
+    let dt = run.positive("dt", case.run.dt.si())?;
+    if case.run.steps == 0 {
+        return Err(run.error("steps", "must be at least 1, got 0"));
+    }
+    let every = case.output.every.unwrap_or(1);
+    if every == 0 {
+        return Err(ctx0
+            .child("output")
+            .error("every", "must be at least 1, got 0"));
+    }
+    Ok((dt, every))
+}
+
+/// The species of `[particles]` or `[[species]]` (one of them, not both): their tables
+/// with their paths, and the species table.
+#[allow(clippy::type_complexity)]
+fn species_table<'c>(
+    case: &'c Case,
+    ctx0: &BuildCtx,
+) -> Result<(Vec<(String, &'c SpeciesConfig)>, SpeciesTable), ParamError> {
+    let configs = case.species_configs();
+    if case.particles.is_some() && !case.species.is_empty() {
+        return Err(ctx0.error(
+            "species",
+            "give either [particles] (one species) or [[species]] (several), not both",
+        ));
+    }
+    if configs.is_empty() {
+        return Err(ctx0.error(
+            "particles",
+            "missing: a case needs [particles] (or [[species]]) with a material, a diameter and a fill or inflow",
+        ));
+    }
+    let mut list = Vec::new();
+    for (k, (path, s)) in configs.iter().enumerate() {
+        let c = ctx0.child(path);
+        list.push(species_of(&c, s, k, configs.len())?);
+    }
+    Ok((configs, SpeciesTable::new(list)))
+}
+
+/// Refuses a gas whose free-stream speed is not a number or beyond [`SPEED_MAX`].
+fn check_free_stream(c: &BuildCtx, g: &crate::plugin::GasState) -> Result<(), ParamError> {
+    let u = g.velocity.norm();
+    if u.is_nan() || u > SPEED_MAX {
+        return Err(c.error(
+            "",
+            format!(
+                "its free-stream speed {} m/s is not below {} m/s (past the fastest \
+                 meteors): check the gas velocity or Mach number",
+                crate::units::shown(u),
+                crate::units::shown(SPEED_MAX)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The species' sources, for the checks of what the run starts with.
+struct Fills<'a, 'c> {
+    configs: &'a [(String, &'c SpeciesConfig)],
+    sources: &'a [Source],
+    species: &'a SpeciesTable,
+}
+
+impl Fills<'_, '_> {
+    /// The table of the first species with a fill (the first species if none has one).
+    fn first_fill(&self) -> usize {
+        self.sources
+            .iter()
+            .position(|s| s.fill.is_some())
+            .unwrap_or(0)
+    }
+
+    /// Refuses a start of `start` computational particles that would not fit in memory,
+    /// estimated before any is allocated ([`PEAK_BYTES_PER_PARTICLE`] a particle).
+    fn check_memory<'b>(
+        &self,
+        ctx: &impl Fn(&str) -> BuildCtx<'b>,
+        start: f64,
+    ) -> Result<(), ParamError> {
+        if let Some((limit, source)) = memory_limit() {
+            let need = start * PEAK_BYTES_PER_PARTICLE;
+            if need > limit {
+                let k = self.first_fill();
+                return Err(ctx(&self.configs[k].0).error(
+                    if self.sources[k].fill.is_some() {
+                        "fill.volume_fraction"
+                    } else {
+                        ""
+                    },
+                    format!(
+                        "the run starts with {start:.3e} computational particles, which need \
+                         about {need:.3e} bytes at the peak ({PEAK_BYTES_PER_PARTICLE} a \
+                         particle), more than the {limit:.3e} bytes of memory available \
+                         ({source}); lower the volume fraction, raise the factor F of the \
+                         collision method, or shrink the domain"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses fills that, at the contact radius (radius times `scale` = sqrt(F) for
+    /// probe particles), cover more of the `free_volume` (m^3) than random close packing:
+    /// checked here, where `dusty check` sees it, as the fill itself would at the first
+    /// step.
+    fn check_packing<'b>(
+        &self,
+        ctx: &impl Fn(&str) -> BuildCtx<'b>,
+        scale: f64,
+        free_volume: f64,
+    ) -> Result<(), ParamError> {
+        let covered: f64 = self
+            .sources
+            .iter()
+            .filter_map(|s| {
+                let f = s.fill?;
+                let r = self.species.get(s.species).radius * scale;
+                Some(f.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            })
+            .sum();
+        if let Err(e) = crate::fill::check_packing(covered / free_volume) {
+            let k = self.first_fill();
+            return Err(ctx(&self.configs[k].0)
+                .child("fill")
+                .error("volume_fraction", e));
+        }
+        Ok(())
+    }
+}
+
 /// What the tables' builders see before any is built: the case's limit on particles and
 /// whether it has an obstacle; the rest is filled in as the scene is built.
 fn info_before_build(case: &Case) -> SceneInfo {
@@ -592,6 +630,45 @@ struct SourcesBuilder<'a> {
     injectors: Vec<Injector>,
     /// The first inflow's free stream of particles.
     free: Option<FreeStream>,
+}
+
+impl SourcesBuilder<'_> {
+    /// The source of species `k` from its table `s` (at `c`): its temperature (K; the
+    /// free stream's, or the default, when not given) and its fill, inflow and file, one
+    /// at least.
+    fn source(&mut self, c: &BuildCtx, k: usize, s: &SpeciesConfig) -> Result<Source, ParamError> {
+        let temperature = match s.temperature {
+            Some(t) => c.positive("temperature", t.si())?,
+            None => self
+                .free_stream
+                .map_or(DEFAULT_TEMPERATURE, |g| g.temperature),
+        };
+        let fill = match &s.fill {
+            Some(f) => Some(self.fill(&c.child("fill"), k, f)?),
+            None => None,
+        };
+        let inflow = match &s.inflow {
+            Some(f) => Some(self.inflow(&c.child("inflow"), k, f, temperature)?),
+            None => None,
+        };
+        let file = match &s.file {
+            None => None,
+            Some(name) => Some(self.file(c, k, name)?),
+        };
+        if fill.is_none() && inflow.is_none() && file.is_none() {
+            return Err(c.error(
+                "fill",
+                "missing: a species needs an initial `fill`, a `file` or an `inflow`",
+            ));
+        }
+        Ok(Source {
+            species: k as u16,
+            temperature,
+            fill,
+            inflow,
+            file,
+        })
+    }
 }
 
 /// The volume fraction `phi` of a fill or an inflow, checked to lie in (0, random close

@@ -288,9 +288,8 @@ impl Cells<'_> {
         for (o, (sg_max, rem)) in sgm.iter_mut().zip(rem.iter_mut()).enumerate() {
             let c = blk * CELL_BLOCK + o;
             if c + PREFETCH < start.len() - 1 {
-                let ahead =
-                    start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize;
-                plugs.prefetch(&col, &order[ahead]);
+                let ahead = start[c + PREFETCH] as usize..start[c + PREFETCH + 1] as usize;
+                plugs.prefetch(col, &order[ahead]);
             }
             let first = start[c] as usize;
             let list = &order[first..start[c + 1] as usize];
@@ -327,7 +326,7 @@ impl Cells<'_> {
             // each cell to one task.
             unsafe {
                 plugs.cell(
-                    &col,
+                    col,
                     (list, first, attempts),
                     sg_max,
                     (&mut rng, &mut normals),
