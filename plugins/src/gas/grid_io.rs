@@ -336,61 +336,15 @@ impl<'a> Tokens<'a> {
     }
 }
 
-/// Parses legacy VTK, ASCII: `STRUCTURED_POINTS` (DIMENSIONS, ORIGIN, SPACING) or
-/// `RECTILINEAR_GRID` (DIMENSIONS, X/Y/Z_COORDINATES), then `POINT_DATA` with `SCALARS`
-/// (a LOOKUP_TABLE line after each), `VECTORS` and `FIELD` arrays. An axisymmetric field
-/// uses x along the axis, y as r, and one node along z.
-pub fn parse_vtk(text: &str, geometry: Geometry) -> Result<GridData, String> {
-    let mut lines = text.lines();
-    let first = lines.next().unwrap_or_default();
-    if !first
-        .trim_start()
-        .to_ascii_lowercase()
-        .starts_with("# vtk datafile")
-    {
-        return Err("line 1: not a legacy VTK file (`# vtk DataFile Version ...`)".into());
-    }
-    let _title = lines.next();
-    let format = lines.next().unwrap_or_default().trim();
-    if !format.eq_ignore_ascii_case("ascii") {
-        return Err(format!(
-            "line 3: `{format}`: only ASCII legacy VTK is read; convert binary files to ASCII"
-        ));
-    }
-    let items = text
-        .lines()
-        .enumerate()
-        .skip(3)
-        .flat_map(|(n, l)| l.split_whitespace().map(move |t| (n + 1, t)))
-        .collect();
-    let mut tk = Tokens { items, at: 0 };
-    tk.keyword("DATASET")?;
-    let (ln, kind) = tk.next("a dataset type")?;
-    let kind = kind.to_ascii_uppercase();
-    tk.keyword("DIMENSIONS")?;
-    let dims: Vec<usize> = (0..3)
-        .map(|_| tk.number::<usize>("DIMENSIONS"))
-        .collect::<Result<_, _>>()?;
-    if dims.contains(&0) {
-        return Err(format!("line {ln}: DIMENSIONS must be positive"));
-    }
-    // every node needs at least one value per field: a file cannot hold more nodes than
-    // it has numbers (and a bad header must not make us allocate for them)
-    let left = tk.items.len().saturating_sub(tk.at);
-    let nodes = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
-    if nodes.is_none_or(|n| n > left) || dims.iter().any(|&d| d > left) {
-        return Err(format!(
-            "line {ln}: DIMENSIONS {} {} {} promise more nodes than the {left} values the file holds",
-            dims[0], dims[1], dims[2]
-        ));
-    }
-    if geometry == Geometry::Axisymmetric && dims[2] != 1 {
-        return Err(format!(
-            "line {ln}: an axisymmetric field has one node along z (DIMENSIONS nx nr 1), got {}",
-            dims[2]
-        ));
-    }
-    let coords: [Vec<f64>; 3] = match kind.as_str() {
+/// The node coordinates of a `STRUCTURED_POINTS` or `RECTILINEAR_GRID` dataset (`kind`,
+/// named on line `ln`) of `dims` nodes, read from its header.
+fn vtk_coords(
+    tk: &mut Tokens<'_>,
+    kind: &str,
+    dims: &[usize],
+    ln: usize,
+) -> Result<[Vec<f64>; 3], String> {
+    Ok(match kind {
         "STRUCTURED_POINTS" => {
             let (mut origin, mut spacing) = (None, None);
             while origin.is_none() || spacing.is_none() {
@@ -432,29 +386,18 @@ pub fn parse_vtk(text: &str, geometry: Geometry) -> Result<GridData, String> {
                 "line {ln}: dataset `{other}`: use STRUCTURED_POINTS or RECTILINEAR_GRID"
             ));
         }
-    };
-    for (a, c) in coords.iter().enumerate() {
-        if c.windows(2)
-            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-        {
-            return Err(format!(
-                "the coordinates along axis {} must increase strictly (SPACING > 0)",
-                ["x", "y", "z"][a]
-            ));
-        }
-    }
-    let n: usize = dims.iter().product();
-    let ln = tk.keyword("POINT_DATA")?;
-    let np: usize = tk.number("POINT_DATA")?;
-    if np != n {
-        return Err(format!(
-            "line {ln}: POINT_DATA {np}, but the grid has {n} nodes"
-        ));
-    }
-    let mut data = GridData {
-        coords,
-        ..Default::default()
-    };
+    })
+}
+
+/// Reads the `POINT_DATA` arrays of `n` nodes (`SCALARS`, `VECTORS`, `FIELD`) into
+/// `data`: its density and pressure where given, and the temperature and velocity that
+/// every field needs.
+fn vtk_point_data(
+    tk: &mut Tokens<'_>,
+    n: usize,
+    geometry: Geometry,
+    data: &mut GridData,
+) -> Result<(), String> {
     let mut temperature = None;
     let mut velocity: Option<[Vec<f64>; 3]> = None;
     let mut put = |name: &str, comps: usize, vals: Vec<f64>, ln: usize| -> Result<(), String> {
@@ -542,6 +485,87 @@ pub fn parse_vtk(text: &str, geometry: Geometry) -> Result<GridData, String> {
     }
     data.temperature = temperature.ok_or("no `temperature` array")?;
     data.velocity = velocity.ok_or("no `velocity` VECTORS array")?;
+    Ok(())
+}
+
+/// Parses legacy VTK, ASCII: `STRUCTURED_POINTS` (DIMENSIONS, ORIGIN, SPACING) or
+/// `RECTILINEAR_GRID` (DIMENSIONS, X/Y/Z_COORDINATES), then `POINT_DATA` with `SCALARS`
+/// (a LOOKUP_TABLE line after each), `VECTORS` and `FIELD` arrays. An axisymmetric field
+/// uses x along the axis, y as r, and one node along z.
+pub fn parse_vtk(text: &str, geometry: Geometry) -> Result<GridData, String> {
+    let mut lines = text.lines();
+    let first = lines.next().unwrap_or_default();
+    if !first
+        .trim_start()
+        .to_ascii_lowercase()
+        .starts_with("# vtk datafile")
+    {
+        return Err("line 1: not a legacy VTK file (`# vtk DataFile Version ...`)".into());
+    }
+    let _title = lines.next();
+    let format = lines.next().unwrap_or_default().trim();
+    if !format.eq_ignore_ascii_case("ascii") {
+        return Err(format!(
+            "line 3: `{format}`: only ASCII legacy VTK is read; convert binary files to ASCII"
+        ));
+    }
+    let items = text
+        .lines()
+        .enumerate()
+        .skip(3)
+        .flat_map(|(n, l)| l.split_whitespace().map(move |t| (n + 1, t)))
+        .collect();
+    let mut tk = Tokens { items, at: 0 };
+    tk.keyword("DATASET")?;
+    let (ln, kind) = tk.next("a dataset type")?;
+    let kind = kind.to_ascii_uppercase();
+    tk.keyword("DIMENSIONS")?;
+    let dims: Vec<usize> = (0..3)
+        .map(|_| tk.number::<usize>("DIMENSIONS"))
+        .collect::<Result<_, _>>()?;
+    if dims.contains(&0) {
+        return Err(format!("line {ln}: DIMENSIONS must be positive"));
+    }
+    // every node needs at least one value per field: a file cannot hold more nodes than
+    // it has numbers (and a bad header must not make us allocate for them)
+    let left = tk.items.len().saturating_sub(tk.at);
+    let nodes = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+    if nodes.is_none_or(|n| n > left) || dims.iter().any(|&d| d > left) {
+        return Err(format!(
+            "line {ln}: DIMENSIONS {} {} {} promise more nodes than the {left} values the file holds",
+            dims[0], dims[1], dims[2]
+        ));
+    }
+    if geometry == Geometry::Axisymmetric && dims[2] != 1 {
+        return Err(format!(
+            "line {ln}: an axisymmetric field has one node along z (DIMENSIONS nx nr 1), got {}",
+            dims[2]
+        ));
+    }
+    let coords = vtk_coords(&mut tk, &kind, &dims, ln)?;
+    for (a, c) in coords.iter().enumerate() {
+        if c.windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(format!(
+                "the coordinates along axis {} must increase strictly (SPACING > 0)",
+                ["x", "y", "z"][a]
+            ));
+        }
+    }
+    let n: usize = dims.iter().product();
+    let ln = tk.keyword("POINT_DATA")?;
+    let np: usize = tk.number("POINT_DATA")?;
+    if np != n {
+        return Err(format!(
+            "line {ln}: POINT_DATA {np}, but the grid has {n} nodes"
+        ));
+    }
+    let mut data = GridData {
+        coords,
+        ..Default::default()
+    };
+    vtk_point_data(&mut tk, n, geometry, &mut data)?;
     Ok(data)
 }
 
