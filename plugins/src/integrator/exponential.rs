@@ -307,6 +307,97 @@ impl ParticleIntegrator for Exponential {
     }
 }
 
+/// The body acceleration (m/s^2) of a particle of species `sp` at velocity `v0` (m/s) in
+/// the gas state `s`: gravity `g`, plus the lift 3/4 (rho_g / rho_p) (W/2 - omega) x
+/// (u - v0) where `omega` gives half the gas vorticity W/2 and the particle's spin (rad/s).
+#[inline]
+fn body_acceleration(
+    g: Vec3,
+    s: &GasState,
+    sp: &Species,
+    v0: Vec3,
+    omega: Option<(&Vec3, &Vec3)>,
+) -> Vec3 {
+    match omega {
+        Some((half_vorticity, omega)) => {
+            let rel = half_vorticity - omega;
+            g + 0.75 * s.density / sp.material.density * rel.cross(&(s.velocity - v0))
+        }
+        None => g,
+    }
+}
+
+/// The spin (rad/s) after `dt` (s) of a particle spinning at `omega`, relaxing to half the
+/// gas vorticity `target` at the rate k_w = 60 mu / (rho_p d^2) (1/s), exactly.
+#[inline]
+fn spin_step(s: &GasState, sp: &Species, target: &Vec3, omega: Vec3, dt: f64) -> Vec3 {
+    let kw = 60.0 * s.viscosity / (sp.material.density * sp.diameter * sp.diameter);
+    target + (-kw * dt).exp() * (omega - target)
+}
+
+/// Free flight (no gas) by `dt(i)` (s) under the body acceleration `g` (m/s^2): x1 = x0 +
+/// dt (v0 + dt g / 2), v1 = v0 + dt g. Without gravity or segments the velocities are not
+/// written back (a quarter of the memory traffic of the stage).
+fn free_flight(
+    batch: BatchMut<'_>,
+    g: Vec3,
+    dt: impl Fn(usize) -> f64,
+    mut segments: Option<&mut [Segment]>,
+) {
+    if g == Vec3::zeros() && segments.is_none() {
+        for (i, (x, v)) in batch.pos.iter_mut().zip(batch.vel.iter()).enumerate() {
+            *x += dt(i) * v;
+        }
+        return;
+    }
+    for i in 0..batch.len() {
+        let (x0, v0, dt) = (batch.pos[i], batch.vel[i], dt(i));
+        batch.pos[i] = x0 + dt * (v0 + 0.5 * dt * g);
+        batch.vel[i] = v0 + dt * g;
+        if let Some(s) = segments.as_deref_mut() {
+            s[i] = Segment {
+                r0: x0,
+                r1: v0,
+                r2: 0.5 * g,
+            };
+        }
+    }
+}
+
+/// The Nusselt correlation's inputs of a particle of species `sp` at velocity `v` (m/s) and
+/// temperature `tp` (K) in the gas state `s`.
+#[inline]
+fn heat_input(s: &GasState, sp: &Species, v: &Vec3, tp: Option<f64>) -> HeatInput {
+    let d = drag_input(s, sp, v, tp);
+    HeatInput {
+        re: d.re,
+        mach: d.mach,
+        prandtl: s.prandtl,
+    }
+}
+
+/// The temperature (K) after `dt` (s) of a particle at `t0` (K) with Nusselt number `nu`
+/// in the gas state `s`: the exact solution of the linear convective exchange, T_g +
+/// exp(-z) (T0 - T_g) with z = pi d k Nu dt / (m c_p), plus the radiation at the start
+/// temperature, eps sigma pi d^2 (T_env^4 - T0^4) dt phi1(z) / (m c_p); never below 0.
+#[inline]
+fn heat_step(env: &ForceEnv<'_>, sp: &Species, s: &GasState, nu: f64, t0: f64, dt: f64) -> f64 {
+    let mcp = sp.mass * sp.material.heat_capacity;
+    let kt = std::f64::consts::PI * sp.diameter * s.conductivity * nu / mcp;
+    let z = kt * dt;
+    let mut t1 = s.temperature + (-z).exp() * (t0 - s.temperature);
+    if let Some(r) = env.radiation {
+        let qr = sp.material.emissivity
+            * SIGMA_SB
+            * std::f64::consts::PI
+            * sp.diameter
+            * sp.diameter
+            * (r.environment_temperature.powi(4) - t0.powi(4));
+        t1 += qr / mcp * dt * phi1(z);
+    }
+    t1.max(0.0)
+}
+
 impl Exponential {
     /// Advances particle i of `batch` by `dt(i)` (s).
     fn advance_by(
@@ -319,26 +410,7 @@ impl Exponential {
         let n = batch.len();
         let g = env.acceleration;
         let Some(gas) = env.gas else {
-            // Free flight; without gravity the velocities are not written back (a
-            // quarter of the memory traffic of the stage)
-            if g == Vec3::zeros() && segments.is_none() {
-                for (i, (x, v)) in batch.pos.iter_mut().zip(batch.vel.iter()).enumerate() {
-                    *x += dt(i) * v;
-                }
-                return;
-            }
-            for i in 0..n {
-                let (x0, v0, dt) = (batch.pos[i], batch.vel[i], dt(i));
-                batch.pos[i] = x0 + dt * (v0 + 0.5 * dt * g);
-                batch.vel[i] = v0 + dt * g;
-                if let Some(s) = segments.as_deref_mut() {
-                    s[i] = Segment {
-                        r0: x0,
-                        r1: v0,
-                        r2: 0.5 * g,
-                    };
-                }
-            }
+            free_flight(batch, g, dt, segments);
             return;
         };
         let heat = !batch.temp.is_empty();
@@ -361,12 +433,8 @@ impl Exponential {
         if !stokes {
             let inputs: Vec<DragInput> = (0..n)
                 .map(|i| {
-                    drag_input(
-                        state(i),
-                        env.species.get(batch.species[i]),
-                        &batch.vel[i],
-                        tp(i),
-                    )
+                    let sp = env.species.get(batch.species[i]);
+                    drag_input(state(i), sp, &batch.vel[i], tp(i))
                 })
                 .collect();
             env.drag_correction(&inputs, &mut f);
@@ -385,17 +453,8 @@ impl Exponential {
         if heat {
             let inputs: Vec<HeatInput> = (0..n)
                 .map(|i| {
-                    let d = drag_input(
-                        state(i),
-                        env.species.get(batch.species[i]),
-                        &batch.vel[i],
-                        tp(i),
-                    );
-                    HeatInput {
-                        re: d.re,
-                        mach: d.mach,
-                        prandtl: state(i).prandtl,
-                    }
+                    let sp = env.species.get(batch.species[i]);
+                    heat_input(state(i), sp, &batch.vel[i], tp(i))
                 })
                 .collect();
             nu.resize(n, 2.0);
@@ -404,14 +463,9 @@ impl Exponential {
         let exact = uniform.is_some() && stokes;
         let lift = env.lift && !batch.omega.is_empty();
         // the body acceleration of each particle (with the lift at the start, if any)
-        let accel =
-            |s: &GasState, sp: &Species, v0: Vec3, omega: Option<(&Vec3, &Vec3)>| match omega {
-                Some((half_vorticity, omega)) if lift => {
-                    let rel = half_vorticity - omega;
-                    g + 0.75 * s.density / sp.material.density * rel.cross(&(s.velocity - v0))
-                }
-                _ => g,
-            };
+        let accel = |s: &GasState, sp: &Species, v0: Vec3, omega: Option<(&Vec3, &Vec3)>| {
+            body_acceleration(g, s, sp, v0, omega.filter(|_| lift))
+        };
         // the predictors of a block of particles, and the gas and drag at their ends in
         // one call each (a call a particle would cost a virtual call and a shared
         // counter's update each); only the steps that must be halved sample particle by
@@ -484,29 +538,13 @@ impl Exponential {
                     };
                 }
                 if heat {
-                    let t0 = batch.temp[i];
-                    let mcp = sp.mass * sp.material.heat_capacity;
-                    let kt = std::f64::consts::PI * sp.diameter * s.conductivity * nu[i] / mcp;
-                    let z = kt * dt;
-                    let mut t1 = s.temperature + (-z).exp() * (t0 - s.temperature);
-                    if let Some(r) = env.radiation {
-                        let qr = sp.material.emissivity
-                            * SIGMA_SB
-                            * std::f64::consts::PI
-                            * sp.diameter
-                            * sp.diameter
-                            * (r.environment_temperature.powi(4) - t0.powi(4));
-                        t1 += qr / mcp * dt * phi1(z);
-                    }
-                    batch.temp[i] = t1.max(0.0);
+                    batch.temp[i] = heat_step(env, sp, s, nu[i], batch.temp[i], dt);
                 }
             }
         }
         for (i, target) in half_vorticity.iter().enumerate() {
-            let s = state(i);
             let sp = env.species.get(batch.species[i]);
-            let kw = 60.0 * s.viscosity / (sp.material.density * sp.diameter * sp.diameter);
-            batch.omega[i] = target + (-kw * dt(i)).exp() * (batch.omega[i] - target);
+            batch.omega[i] = spin_step(state(i), sp, target, batch.omega[i], dt(i));
         }
     }
 }
