@@ -206,67 +206,76 @@ impl Simulation {
         crate::parallel::awake(|| self.stages())
     }
 
+    /// The particles the inflow faces bring in this step (none at a steady start): each
+    /// face's rate times dt plus its carried fraction, rounded down, at uniform points of
+    /// the face, each moved back by a uniform fraction of the step along its velocity (it
+    /// crosses the face within the step). Refused before any enters if they would pass
+    /// `max_particles`.
+    fn inflow(&mut self) -> Result<(), RunError> {
+        let scene = &self.scene;
+        if scene.injectors.is_empty() || self.steady_start {
+            return Ok(());
+        }
+        let (dt, t0) = (scene.dt, self.time());
+        let particles = &mut self.particles;
+        use rand::RngExt;
+        // what this step brings in must fit under max_particles, checked before any
+        // particle enters (the store is then as the last step left it)
+        let entering: f64 = scene
+            .injectors
+            .iter()
+            .zip(&self.inflow_carry)
+            .map(|(inj, c)| (inj.rate * dt + c).floor())
+            .sum();
+        if particles.len() as f64 + entering > scene.max_particles as f64 {
+            return Err(RunError::new(format!(
+                "step {} (t = {t0:e} s): the inflow would bring the particles held from {} \
+                 to {:.0}, more than [run] max_particles = {}; lower the inflow's volume \
+                 fraction, raise the factor F of the collision method, shrink the domain, \
+                 or {}",
+                self.step,
+                particles.len(),
+                particles.len() as f64 + entering,
+                scene.max_particles,
+                crate::scene::RAISE_MAX_PARTICLES
+            )));
+        }
+        for (k, inj) in scene.injectors.iter().enumerate() {
+            let expected = inj.rate * dt + self.inflow_carry[k];
+            let count = expected.floor();
+            self.inflow_carry[k] = expected - count;
+            let mut rng =
+                crate::rng::stream(scene.seed, self.step, crate::rng::Purpose::Inflow, k as u64);
+            particles.reserve(count as usize);
+            for _ in 0..count as usize {
+                let u = [rng.random::<f64>(), rng.random::<f64>()];
+                let p = scene.domain.face_point(inj.axis, inj.upper, u);
+                // it crosses the face at a uniform time within the step
+                let tau = dt * rng.random::<f64>();
+                particles.push(crate::particles::ParticleState {
+                    pos: p - tau * inj.velocity,
+                    vel: inj.velocity,
+                    omega: Vec3::zeros(),
+                    temp: inj.temperature,
+                    species: inj.species,
+                });
+            }
+            self.counts.injected += count as u64;
+        }
+        Ok(())
+    }
+
     /// The stages of a step: advance, collisions, boundaries, diagnostics.
     fn stages(&mut self) -> Result<(), RunError> {
         let dt = self.scene.dt;
         let t0 = self.time();
         self.log.clear();
+        let clock = std::time::Instant::now();
+        // 1. inflow
+        self.inflow()?;
         let scene = &mut self.scene;
         let particles = &mut self.particles;
         let work = &self.work;
-
-        let clock = std::time::Instant::now();
-        // 1. inflow
-        if !scene.injectors.is_empty() && !self.steady_start {
-            use rand::RngExt;
-            // what this step brings in must fit under max_particles, checked before any
-            // particle enters (the store is then as the last step left it)
-            let entering: f64 = scene
-                .injectors
-                .iter()
-                .zip(&self.inflow_carry)
-                .map(|(inj, c)| (inj.rate * dt + c).floor())
-                .sum();
-            if particles.len() as f64 + entering > scene.max_particles as f64 {
-                return Err(RunError::new(format!(
-                    "step {} (t = {t0:e} s): the inflow would bring the particles held from {} \
-                     to {:.0}, more than [run] max_particles = {}; lower the inflow's volume \
-                     fraction, raise the factor F of the collision method, shrink the domain, \
-                     or {}",
-                    self.step,
-                    particles.len(),
-                    particles.len() as f64 + entering,
-                    scene.max_particles,
-                    crate::scene::RAISE_MAX_PARTICLES
-                )));
-            }
-            for (k, inj) in scene.injectors.iter().enumerate() {
-                let expected = inj.rate * dt + self.inflow_carry[k];
-                let count = expected.floor();
-                self.inflow_carry[k] = expected - count;
-                let mut rng = crate::rng::stream(
-                    scene.seed,
-                    self.step,
-                    crate::rng::Purpose::Inflow,
-                    k as u64,
-                );
-                particles.reserve(count as usize);
-                for _ in 0..count as usize {
-                    let u = [rng.random::<f64>(), rng.random::<f64>()];
-                    let p = scene.domain.face_point(inj.axis, inj.upper, u);
-                    // it crosses the face at a uniform time within the step
-                    let tau = dt * rng.random::<f64>();
-                    particles.push(crate::particles::ParticleState {
-                        pos: p - tau * inj.velocity,
-                        vel: inj.velocity,
-                        omega: Vec3::zeros(),
-                        temp: inj.temperature,
-                        species: inj.species,
-                    });
-                }
-                self.counts.injected += count as u64;
-            }
-        }
         let n = particles.len();
         // 2. advance
         let needs = scene.detector.needs();
