@@ -136,49 +136,8 @@ pub fn run_with(
         path: dir.clone(),
         source: e,
     };
-    let resume_error = |e: String| {
-        Error::Run(crate::error::RunError::new(format!(
-            "cannot resume from {}: {e}",
-            out_dir.join("checkpoint.json").display()
-        )))
-    };
-    // the text of the run's case.toml, which every checkpoint names by its hash
-    let case_toml = match &control.resume {
-        Some(c) => {
-            c.check_origin(&source_text).map_err(resume_error)?;
-            source_text
-        }
-        None => resolved_toml,
-    };
-    let how = match control.resume {
-        Some(_) => crate::output::Claim::Resume,
-        None => crate::output::Claim::Fresh {
-            case_toml: &case_toml,
-            force: control.force,
-        },
-    };
-    let out = crate::output::claim(&out_dir, how).map_err(|e| match e {
-        crate::output::ClaimError::Io(action, path, source) => Error::Io {
-            action,
-            path,
-            source,
-        },
-        crate::output::ClaimError::Refused(m) => Error::Run(crate::error::RunError::new(m)),
-    })?;
-    // read while the folder is this run's
-    if control.resume.is_some()
-        && let Some(s) = finished_summary(&out_dir)
-    {
-        return Err(resume_error(format!(
-            "the run in {} is finished ({s}): there is nothing to resume, and its outputs \
-             stay as they are",
-            out_dir.display()
-        )));
-    }
-    if control.resume.is_none() {
-        out.write("case.toml", case_toml.as_bytes())
-            .map_err(|e| io(e, &out_dir.join("case.toml")))?;
-    }
+    let resume_error = |e: String| resume_error(&out_dir, e);
+    let (out, case_toml) = take_folder(control, &out_dir, source_text, resolved_toml)?;
 
     let mut sim = Simulation::new(scene)?;
     if let Some(c) = &control.resume {
@@ -207,31 +166,7 @@ pub fn run_with(
         }
         let mut summary = summary(sim, &case, wall());
         if let Some(m) = summary.as_object_mut() {
-            if let Some(k) = resumed_at {
-                m.insert("resumed_at_step".into(), json!(k));
-            }
-            match end {
-                End::Done => {}
-                End::Interrupted => {
-                    m.insert("interrupted".into(), json!(true));
-                }
-                End::Failed(e) => {
-                    m.insert(
-                        "failed".into(),
-                        json!({
-                            "step": sim.step,
-                            "time": sim.time(),
-                            "error": e.message,
-                            "outputs": format!(
-                                "the diagnostics and counts hold the run up to t = {:e} s ({} whole \
-                                 steps); particles, kinetic_energy_final and momentum_final are the \
-                                 state where step {} stopped",
-                                sim.time(), sim.step, sim.step
-                            ),
-                        }),
-                    );
-                }
-            }
+            mark_end(m, sim, end, resumed_at);
         }
         let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
         out.write("summary.json", text.as_bytes())
@@ -282,6 +217,100 @@ pub fn run_with(
         summary,
         warnings,
     })
+}
+
+/// The error of a run that cannot resume from the checkpoint in `out_dir`.
+fn resume_error(out_dir: &std::path::Path, e: String) -> Error {
+    Error::Run(crate::error::RunError::new(format!(
+        "cannot resume from {}: {e}",
+        out_dir.join("checkpoint.json").display()
+    )))
+}
+
+/// Takes the output folder for the run: a fresh run's (empty, or its own earlier outputs,
+/// or any with `force`), writing its `case.toml` (the `resolved` text); or, resuming, the
+/// folder whose `case.toml` (`source_text`) the checkpoint was written for and whose run
+/// is not finished. Gives the folder and the text of the run's `case.toml`.
+fn take_folder(
+    control: &RunControl<'_>,
+    out_dir: &std::path::Path,
+    source_text: String,
+    resolved: String,
+) -> Result<(crate::output::RunFolder, String), Error> {
+    let out_dir = out_dir.to_path_buf();
+    let resume_error = |e: String| resume_error(&out_dir, e);
+    // the text of the run's case.toml, which every checkpoint names by its hash
+    let case_toml = match &control.resume {
+        Some(c) => {
+            c.check_origin(&source_text).map_err(resume_error)?;
+            source_text
+        }
+        None => resolved,
+    };
+    let how = match control.resume {
+        Some(_) => crate::output::Claim::Resume,
+        None => crate::output::Claim::Fresh {
+            case_toml: &case_toml,
+            force: control.force,
+        },
+    };
+    let out = crate::output::claim(&out_dir, how).map_err(|e| match e {
+        crate::output::ClaimError::Io(action, path, source) => Error::Io {
+            action,
+            path,
+            source,
+        },
+        crate::output::ClaimError::Refused(m) => Error::Run(crate::error::RunError::new(m)),
+    })?;
+    // read while the folder is this run's
+    if control.resume.is_some()
+        && let Some(s) = finished_summary(&out_dir)
+    {
+        return Err(resume_error(format!(
+            "the run in {} is finished ({s}): there is nothing to resume, and its outputs \
+             stay as they are",
+            out_dir.display()
+        )));
+    }
+    if control.resume.is_none() {
+        out.write("case.toml", case_toml.as_bytes())
+            .map_err(|source| Error::Io {
+                action: "cannot write",
+                path: out_dir.join("case.toml"),
+                source,
+            })?;
+    }
+    Ok((out, case_toml))
+}
+
+/// Marks in a run's summary `m` how it ended (`interrupted`, or `failed` with the step,
+/// the time, the error and what the outputs hold) and the step it resumed from.
+fn mark_end(m: &mut Map<String, Value>, sim: &Simulation, end: End<'_>, resumed_at: Option<u64>) {
+    if let Some(k) = resumed_at {
+        m.insert("resumed_at_step".into(), json!(k));
+    }
+    match end {
+        End::Done => {}
+        End::Interrupted => {
+            m.insert("interrupted".into(), json!(true));
+        }
+        End::Failed(e) => {
+            m.insert(
+                "failed".into(),
+                json!({
+                    "step": sim.step,
+                    "time": sim.time(),
+                    "error": e.message,
+                    "outputs": format!(
+                        "the diagnostics and counts hold the run up to t = {:e} s ({} whole \
+                         steps); particles, kinetic_energy_final and momentum_final are the \
+                         state where step {} stopped",
+                        sim.time(), sim.step, sim.step
+                    ),
+                }),
+            );
+        }
+    }
 }
 
 /// What the `summary.json` in `dir` says of a finished run ("200 steps"), if it is there
