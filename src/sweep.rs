@@ -899,6 +899,111 @@ fn read_sweep(path: &Path) -> Result<SweepFile, Error> {
     })
 }
 
+/// A job checked before any runs: its case text, the label its errors carry, its
+/// resolved case, its options and its run folder (the texts empty for a job read from a
+/// finished run).
+type Checked = (String, String, String, RunOptions, PathBuf);
+
+/// What the check of a sweep's jobs reads: the sweep file, its case file and case, and the
+/// sweep's output folder.
+struct Checking<'a> {
+    path: &'a Path,
+    case_path: &'a PathBuf,
+    base: &'a Table,
+    out_dir: &'a Path,
+}
+
+impl Checking<'_> {
+    /// The case of the text (its errors labelled `label`), as if read from the case file.
+    fn load(&self, text: &str, label: &str) -> Result<LoadedCase, Error> {
+        Ok(LoadedCase {
+            case: dusty::input::parse(text, label)?,
+            path: self.case_path.clone(),
+            text: text.to_string(),
+        })
+    }
+
+    /// Checks job `i` (preparing its case, or reading the finished run it is taken from,
+    /// whose seed it then gets).
+    fn check(&self, i: usize, job: &mut Job) -> Result<Checked, Error> {
+        if let Some(d) = &job.from {
+            // the run folder keeps the case resolved (every default filled in): compare
+            // with the sweep's case resolved alike
+            let text = toml::to_string(self.base)
+                .map_err(|e| RunError::new(format!("cannot write a case: {e}")))?;
+            let opts = RunOptions {
+                out: Some(d.clone()),
+                seed: None,
+            };
+            let prepared = runner::prepare(
+                self.load(&text, &self.case_path.display().to_string())?,
+                &opts,
+                true,
+            )?;
+            let resolved: Table = prepared
+                .resolved_toml
+                .parse()
+                .map_err(|e: toml::de::Error| RunError::new(format!("the resolved case: {e}")))?;
+            job.seed = finished_run(self.path, &job.key, d, &resolved, self.case_path)?;
+            let opts = RunOptions {
+                out: Some(d.clone()),
+                seed: Some(job.seed),
+            };
+            let run_dir =
+                self.out_dir
+                    .join("runs")
+                    .join(format!("{i:03}_{}_s{}", slug(&job.name), job.seed));
+            return Ok((String::new(), String::new(), String::new(), opts, run_dir));
+        }
+        let mut t = self.base.clone();
+        if let Some(c) = &job.collisions {
+            t.insert("collisions".into(), Value::Table(c.clone()));
+        }
+        let text =
+            toml::to_string(&t).map_err(|e| RunError::new(format!("cannot write a case: {e}")))?;
+        // errors name the case, the run and the sweep file, without a line: the case
+        // text here is the sweep's rewrite of the file
+        let label = format!(
+            "{}, as run `{}`{} of sweep {} ({})",
+            self.case_path.display(),
+            job.name,
+            if job.parameters.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", job.parameters)
+            },
+            self.path.display(),
+            job.key
+        );
+        let relabel = |e: Error| match e {
+            Error::Input(mut i) => {
+                i.file = label.clone();
+                i.line = None;
+                Error::Input(i)
+            }
+            other => other,
+        };
+        let run_dir = self.out_dir.join("runs").join(format!(
+            "{i:03}_{}_{}s{}",
+            slug(&job.name),
+            if job.parameters.is_empty() {
+                String::new()
+            } else {
+                format!("{}_", slug(&job.parameters))
+            },
+            job.seed
+        ));
+        let opts = RunOptions {
+            out: Some(run_dir.clone()),
+            seed: Some(job.seed),
+        };
+        let resolved = runner::prepare(self.load(&text, &label).map_err(relabel)?, &opts, true)
+            .map_err(relabel)?
+            .resolved_toml;
+        Ok((text, label, resolved, opts, run_dir))
+    }
+}
+
 fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepReport, Error> {
     dusty::init();
     let SweepFile {
@@ -915,89 +1020,18 @@ fn sweep_or_check(path: &Path, out: Option<&Path>, mode: Mode) -> Result<SweepRe
         Path::to_path_buf,
     );
     // check every job before running any
-    let load = |text: &str, label: &str| -> Result<LoadedCase, Error> {
-        Ok(LoadedCase {
-            case: dusty::input::parse(text, label)?,
-            path: case_path.clone(),
-            text: text.to_string(),
-        })
+    let sweep = Checking {
+        path,
+        case_path: &case_path,
+        base: &base,
+        out_dir: &out_dir,
     };
-    let mut cases = Vec::new();
-    for (i, job) in jobs.iter_mut().enumerate() {
-        if let Some(d) = &job.from {
-            // the run folder keeps the case resolved (every default filled in): compare
-            // with the sweep's case resolved alike
-            let text = toml::to_string(&base)
-                .map_err(|e| RunError::new(format!("cannot write a case: {e}")))?;
-            let opts = RunOptions {
-                out: Some(d.clone()),
-                seed: None,
-            };
-            let prepared =
-                runner::prepare(load(&text, &case_path.display().to_string())?, &opts, true)?;
-            let resolved: Table = prepared
-                .resolved_toml
-                .parse()
-                .map_err(|e: toml::de::Error| RunError::new(format!("the resolved case: {e}")))?;
-            job.seed = finished_run(path, &job.key, d, &resolved, &case_path)?;
-            let opts = RunOptions {
-                out: Some(d.clone()),
-                seed: Some(job.seed),
-            };
-            let run_dir =
-                out_dir
-                    .join("runs")
-                    .join(format!("{i:03}_{}_s{}", slug(&job.name), job.seed));
-            cases.push((String::new(), String::new(), String::new(), opts, run_dir));
-            continue;
-        }
-        let mut t = base.clone();
-        if let Some(c) = &job.collisions {
-            t.insert("collisions".into(), Value::Table(c.clone()));
-        }
-        let text =
-            toml::to_string(&t).map_err(|e| RunError::new(format!("cannot write a case: {e}")))?;
-        // errors name the case, the run and the sweep file, without a line: the case
-        // text here is the sweep's rewrite of the file
-        let label = format!(
-            "{}, as run `{}`{} of sweep {} ({})",
-            case_path.display(),
-            job.name,
-            if job.parameters.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", job.parameters)
-            },
-            path.display(),
-            job.key
-        );
-        let relabel = |e: Error| match e {
-            Error::Input(mut i) => {
-                i.file = label.clone();
-                i.line = None;
-                Error::Input(i)
-            }
-            other => other,
-        };
-        let run_dir = out_dir.join("runs").join(format!(
-            "{i:03}_{}_{}s{}",
-            slug(&job.name),
-            if job.parameters.is_empty() {
-                String::new()
-            } else {
-                format!("{}_", slug(&job.parameters))
-            },
-            job.seed
-        ));
-        let opts = RunOptions {
-            out: Some(run_dir.clone()),
-            seed: Some(job.seed),
-        };
-        let resolved = runner::prepare(load(&text, &label).map_err(relabel)?, &opts, true)
-            .map_err(relabel)?
-            .resolved_toml;
-        cases.push((text, label, resolved, opts, run_dir));
-    }
+    let cases = jobs
+        .iter_mut()
+        .enumerate()
+        .map(|(i, job)| sweep.check(i, job))
+        .collect::<Result<Vec<_>, _>>()?;
+    let load = |text: &str, label: &str| sweep.load(text, label);
 
     let n = jobs.len();
     let Mode::Run { resume } = mode else {
