@@ -446,7 +446,10 @@ struct Group {
     first_dir: Option<PathBuf>,
 }
 
-fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+/// The runs of `sweep.csv` in `dir` grouped by method and parameters (means over seeds),
+/// the error metrics (`err_*` columns), and the noise floor of each metric.
+#[allow(clippy::type_complexity)]
+fn read_groups(dir: &Path) -> std::io::Result<(Vec<Group>, Vec<String>, BTreeMap<String, f64>)> {
     let (head, rows) = read_csv(&dir.join("sweep.csv")).ok_or_else(|| {
         std::io::Error::other(format!("cannot read {}", dir.join("sweep.csv").display()))
     })?;
@@ -524,80 +527,95 @@ fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
             *v /= n as f64;
         }
     }
-    let mut written = Vec::new();
-    for m in &metrics {
-        let pts: Vec<(usize, f64, f64)> = groups
-            .iter()
-            .enumerate()
-            .filter_map(|(k, g)| {
-                let e = g.errors.get(m).copied()?;
-                (e.is_finite() && e > 0.0 && g.wall > 0.0).then_some((k, g.wall, e))
-            })
-            .collect();
-        if pts.is_empty() {
-            continue;
-        }
-        let mut by_method: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-        for &(k, t, e) in &pts {
-            by_method
-                .entry(groups[k].method.clone())
-                .or_default()
-                .push((t, e));
-        }
-        let mut series: Vec<Series> = by_method
-            .into_iter()
-            .map(|(label, mut points)| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series {
-                    label,
-                    points,
-                    kind: Kind::Line,
-                }
-            })
-            .collect();
-        // Pareto front: sorted by time, each point more accurate than all faster ones
-        let mut sorted: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
-        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut front = Vec::new();
-        let mut best = f64::INFINITY;
-        for (t, e) in sorted {
-            if e < best {
-                best = e;
-                front.push((t, e));
-            }
-        }
-        series.push(Series {
-            label: "Pareto front".into(),
-            points: front,
-            kind: Kind::Front,
-        });
-        if let Some(&fl) = floor.get(m) {
-            let (t0, t1) = pts
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
-            series.push(Series {
-                label: "noise floor (reference seeds)".into(),
-                points: vec![(t0, fl), (t1, fl)],
-                kind: Kind::Floor,
-            });
-        }
-        let what = m.trim_start_matches("err_").replace('_', " ");
-        written.extend(save(
-            &Figure {
-                name: format!("error_vs_time_{}", m.trim_start_matches("err_")),
-                title: format!("Error in {what} against run time"),
-                x_label: "wall time per run (s)".into(),
-                y_label: format!("relative error in {what}"),
-                log_x: true,
-                log_y: true,
-                series,
-                y_names: Vec::new(),
-            },
-            dir,
-        )?);
+    Ok((groups, metrics, floor))
+}
+
+/// The figure of the error in metric `m` against the run time: a line per method through
+/// its groups (the mean over seeds of each set of parameters), the Pareto front, and the
+/// noise floor of the reference seeds where the sweep has one.
+fn error_figure(
+    m: &str,
+    groups: &[Group],
+    floor: &BTreeMap<String, f64>,
+    dir: &Path,
+) -> std::io::Result<Vec<PathBuf>> {
+    let pts: Vec<(usize, f64, f64)> = groups
+        .iter()
+        .enumerate()
+        .filter_map(|(k, g)| {
+            let e = g.errors.get(m).copied()?;
+            (e.is_finite() && e > 0.0 && g.wall > 0.0).then_some((k, g.wall, e))
+        })
+        .collect();
+    if pts.is_empty() {
+        return Ok(Vec::new());
     }
     let mut by_method: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for g in &groups {
+    for &(k, t, e) in &pts {
+        by_method
+            .entry(groups[k].method.clone())
+            .or_default()
+            .push((t, e));
+    }
+    let mut series: Vec<Series> = by_method
+        .into_iter()
+        .map(|(label, mut points)| {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series {
+                label,
+                points,
+                kind: Kind::Line,
+            }
+        })
+        .collect();
+    // Pareto front: sorted by time, each point more accurate than all faster ones
+    let mut sorted: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for (t, e) in sorted {
+        if e < best {
+            best = e;
+            front.push((t, e));
+        }
+    }
+    series.push(Series {
+        label: "Pareto front".into(),
+        points: front,
+        kind: Kind::Front,
+    });
+    if let Some(&fl) = floor.get(m) {
+        let (t0, t1) = pts
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        series.push(Series {
+            label: "noise floor (reference seeds)".into(),
+            points: vec![(t0, fl), (t1, fl)],
+            kind: Kind::Floor,
+        });
+    }
+    let what = m.trim_start_matches("err_").replace('_', " ");
+    Ok(save(
+        &Figure {
+            name: format!("error_vs_time_{}", m.trim_start_matches("err_")),
+            title: format!("Error in {what} against run time"),
+            x_label: "wall time per run (s)".into(),
+            y_label: format!("relative error in {what}"),
+            log_x: true,
+            log_y: true,
+            series,
+            y_names: Vec::new(),
+        },
+        dir,
+    )?
+    .to_vec())
+}
+
+/// The figure of the run time against the probe factor F: a line per method and set of
+/// its other parameters, where the sweep varies F.
+fn factor_figure(groups: &[Group], dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut by_method: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for g in groups {
         if let Some(f) = g.factor {
             // one curve per method and set of its other parameters
             let rest: Vec<&str> = g
@@ -625,7 +643,7 @@ fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
                 }
             })
             .collect();
-        written.extend(save(
+        return Ok(save(
             &Figure {
                 name: "time_vs_factor".into(),
                 title: "Run time against the probe factor F".into(),
@@ -637,8 +655,19 @@ fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
                 y_names: Vec::new(),
             },
             dir,
-        )?);
+        )?
+        .to_vec());
     }
+    Ok(Vec::new())
+}
+
+fn sweep_figures(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let (groups, metrics, floor) = read_groups(dir)?;
+    let mut written = Vec::new();
+    for m in &metrics {
+        written.extend(error_figure(m, &groups, &floor, dir)?);
+    }
+    written.extend(factor_figure(&groups, dir)?);
     let runs: Vec<(String, PathBuf)> = groups
         .iter()
         .filter_map(|g| {
