@@ -218,6 +218,21 @@ pub struct Dem<C = PolynomialContact, B = FastestAsBig, E = Collide> {
     images_sorted: bool,
 }
 
+/// One particle's partner search: the particle `i` and step time `t` (s) it searches
+/// from, the pass (`half`: each pair once), the partner it skips, its contact radius (m),
+/// box and box test, and whether the store holds rotated images.
+#[derive(Clone, Copy)]
+struct Query {
+    i: usize,
+    t: f64,
+    half: bool,
+    skip: usize,
+    rci: f64,
+    bi: Box32,
+    box_test: BoxTest,
+    imaged: bool,
+}
+
 /// Which partners a prediction considers.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Partners {
@@ -846,161 +861,220 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             Partners::Half => (true, usize::MAX),
             Partners::AllBut(s) => (false, s),
         };
-        let mut tests = 0;
-        let imaged = !self.link.is_empty();
-        let ci = self.meta[i].count;
-        let event = |s: f64, j: u32| Event {
-            t: s,
-            i: i as u32,
-            j,
-            ci,
-            cj: self.meta[j as usize].count,
-        };
-        let found = &mut sc.found;
-        let rci = self.contact_radius(p, i);
         let bi = self.bx[i];
-        let box_test = BoxTest::new(g, &bi);
-        // small partners: cells meeting the box grown by half a cell; in the half pass a
-        // small particle takes the small ones after it, a big one all small ones
+        let q = Query {
+            i,
+            t,
+            half,
+            skip,
+            rci: self.contact_radius(p, i),
+            bi,
+            box_test: BoxTest::new(g, &bi),
+            imaged: !self.link.is_empty(),
+        };
+        let mut tests = self.find_small(sc, p, paths, g, &q);
+        // big partners (in the half pass, small-big pairs are found from the big side)
+        if self.bigs > 0 && (!half || self.meta[i].big) {
+            tests += self.find_big(&mut sc.found, p, paths, g, &q);
+        }
+        tests
+    }
+
+    /// The event of `q`'s particle with `j` at step time `s`, with both event counters.
+    #[inline(always)]
+    fn event(&self, q: &Query, s: f64, j: u32) -> Event {
+        Event {
+            t: s,
+            i: q.i as u32,
+            j,
+            ci: self.meta[q.i].count,
+            cj: self.meta[j as usize].count,
+        }
+    }
+
+    /// The small partners of `q`'s particle: those in the cells that meet its box grown by
+    /// half a cell (in the half pass a small particle takes the small ones after it, a big
+    /// one all small ones); their contacts added to `sc.found`; the pairs tested.
+    #[inline(always)]
+    fn find_small(
+        &self,
+        sc: &mut Scratch,
+        p: &Particles,
+        paths: &StepPaths,
+        g: &StepGeom,
+        q: &Query,
+    ) -> usize {
+        let Query {
+            i,
+            t,
+            half,
+            skip,
+            rci,
+            bi,
+            box_test,
+            imaged,
+        } = *q;
+        let mut tests = 0;
+        let found = &mut sc.found;
         let after = half && !self.meta[i].big;
-        {
-            let [xs, ys] = std::array::from_fn(|k| {
-                let hw = 0.5 * self.grid.width[k];
-                self.grid
-                    .span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
-            });
-            let [nx, ny] = [self.grid.n[0], self.grid.n[1]];
-            let hw = 0.5 * self.grid.width[2];
-            let (zr, nr) = self.grid.z_runs(bi.lo[2] as f64 - hw, bi.hi[2] as f64 + hw);
-            let nz = self.grid.n[2];
-            // the runs of the store to read, their boxes asked of the cache at once (in
-            // the event phase they are cold, and read one after another each would stall)
-            let runs = &mut sc.runs;
-            runs.clear();
-            if !half {
-                // the cell starts of every column asked of the cache at once (in the event
-                // phase they are cold, and the loop below would wait on each in turn; in
-                // the first pass they are read in order)
-                for x in walk(xs, nx) {
-                    for y in walk(ys, ny) {
-                        let col = self.grid.column(x, y) * nz;
-                        for &(z0, z1) in &zr[..nr] {
-                            prefetch(self.cell_start[col + z0..].as_ptr());
-                            prefetch(self.cell_start[col + z1 + 1..].as_ptr());
-                        }
-                    }
-                }
-            }
+        let [xs, ys] = std::array::from_fn(|k| {
+            let hw = 0.5 * self.grid.width[k];
+            self.grid
+                .span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
+        });
+        let [nx, ny] = [self.grid.n[0], self.grid.n[1]];
+        let hw = 0.5 * self.grid.width[2];
+        let (zr, nr) = self.grid.z_runs(bi.lo[2] as f64 - hw, bi.hi[2] as f64 + hw);
+        let nz = self.grid.n[2];
+        // the runs of the store to read, their boxes asked of the cache at once (in
+        // the event phase they are cold, and read one after another each would stall)
+        let runs = &mut sc.runs;
+        runs.clear();
+        if !half {
+            // the cell starts of every column asked of the cache at once (in the event
+            // phase they are cold, and the loop below would wait on each in turn; in
+            // the first pass they are read in order)
             for x in walk(xs, nx) {
                 for y in walk(ys, ny) {
                     let col = self.grid.column(x, y) * nz;
                     for &(z0, z1) in &zr[..nr] {
-                        let a = self.cell_start[col + z0] as usize;
-                        let b = self.cell_start[col + z1 + 1] as usize;
-                        let a = if after { a.max(i + 1) } else { a };
-                        if a < b {
-                            // in the first pass the boxes are read in store order, and the
-                            // hardware's prefetcher has them
-                            if !half {
-                                let lo = self.bx[a..b].as_ptr();
-                                let hi = self.bx[b - 1..b].as_ptr();
-                                let mut q = lo as usize & !63;
-                                while q < hi as usize + size_of::<Box32>() {
-                                    prefetch(q as *const u8);
-                                    q += 64;
-                                }
-                            }
-                            runs.push((a as u32, b as u32));
-                        }
+                        prefetch(self.cell_start[col + z0..].as_ptr());
+                        prefetch(self.cell_start[col + z1 + 1..].as_ptr());
                     }
-                }
-            }
-            // the boxes first: most candidates end there, without the loads of their
-            // paths or flags; the paths of those left are asked of the cache while the
-            // other boxes are tested, and solved after
-            let cand = &mut sc.cand;
-            // every box of the runs tested without a branch on the outcome (which axis
-            // parts a pair is random, and a branch on it was mispredicted about once a
-            // test): the candidate is written after the ones found, whose count grows by
-            // one where the boxes overlap (the list keeps its longest length, so that it
-            // is not refilled each prediction)
-            let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
-            if cand.len() < total {
-                cand.resize(total, Candidate::default());
-            }
-            let mut found_boxes = 0usize;
-            for &(a, b) in runs.iter() {
-                let run_start = found_boxes;
-                let (a, b) = (a as usize, b as usize);
-                for (j, bj) in (a..b).zip(&self.bx[a..b]) {
-                    found_boxes += box_test.test(bj, j as u32, &mut cand[found_boxes]);
-                }
-                // `i` itself and `skip` are tested with the rest (a comparison a box
-                // less) and taken out of the run's few candidates after
-                let own = (a..b).contains(&i);
-                let skipped = skip != i && (a..b).contains(&skip);
-                tests += b - a - own as usize - skipped as usize;
-                if own || skipped {
-                    let mut kept = run_start;
-                    for r in run_start..found_boxes {
-                        let j = cand[r].j as usize;
-                        cand[kept] = cand[r];
-                        kept += (j != i && j != skip) as usize;
-                    }
-                    found_boxes = kept;
-                }
-                // the paths of the run's candidates asked of the cache while the other
-                // runs are tested
-                for c in &cand[run_start..found_boxes] {
-                    let j = c.j as usize;
-                    let seg = paths.segments[j..].as_ptr();
-                    prefetch(seg);
-                    prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
-                    prefetch(self.meta[j..].as_ptr());
-                }
-            }
-            for c in &cand[..found_boxes] {
-                let (j, image) = (c.j as usize, c.image);
-                if self.meta[j].big || (imaged && self.unpaired(i, j)) {
-                    continue;
-                }
-                if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
-                    found.push(event(s, j as u32));
                 }
             }
         }
-        // big partners (in the half pass, small-big pairs are found from the big side)
-        if self.bigs > 0 && (!half || self.meta[i].big) {
-            let g3 = &self.big_grid;
-            let spans: [(usize, usize); 3] = std::array::from_fn(|k| {
-                let hw = 0.5 * g3.width[k];
-                g3.span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
-            });
-            for x in walk(spans[0], g3.n[0]) {
-                for y in walk(spans[1], g3.n[1]) {
-                    for z in walk(spans[2], g3.n[2]) {
-                        let c = g3.index([x, y, z]);
-                        if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
+        for x in walk(xs, nx) {
+            for y in walk(ys, ny) {
+                let col = self.grid.column(x, y) * nz;
+                for &(z0, z1) in &zr[..nr] {
+                    let a = self.cell_start[col + z0] as usize;
+                    let b = self.cell_start[col + z1 + 1] as usize;
+                    let a = if after { a.max(i + 1) } else { a };
+                    if a < b {
+                        // in the first pass the boxes are read in store order, and the
+                        // hardware's prefetcher has them
+                        if !half {
+                            let lo = self.bx[a..b].as_ptr();
+                            let hi = self.bx[b - 1..b].as_ptr();
+                            let mut q = lo as usize & !63;
+                            while q < hi as usize + size_of::<Box32>() {
+                                prefetch(q as *const u8);
+                                q += 64;
+                            }
+                        }
+                        runs.push((a as u32, b as u32));
+                    }
+                }
+            }
+        }
+        // the boxes first: most candidates end there, without the loads of their
+        // paths or flags; the paths of those left are asked of the cache while the
+        // other boxes are tested, and solved after
+        let cand = &mut sc.cand;
+        // every box of the runs tested without a branch on the outcome (which axis
+        // parts a pair is random, and a branch on it was mispredicted about once a
+        // test): the candidate is written after the ones found, whose count grows by
+        // one where the boxes overlap (the list keeps its longest length, so that it
+        // is not refilled each prediction)
+        let total: usize = runs.iter().map(|&(a, b)| (b - a) as usize).sum();
+        if cand.len() < total {
+            cand.resize(total, Candidate::default());
+        }
+        let mut found_boxes = 0usize;
+        for &(a, b) in runs.iter() {
+            let run_start = found_boxes;
+            let (a, b) = (a as usize, b as usize);
+            for (j, bj) in (a..b).zip(&self.bx[a..b]) {
+                found_boxes += box_test.test(bj, j as u32, &mut cand[found_boxes]);
+            }
+            // `i` itself and `skip` are tested with the rest (a comparison a box
+            // less) and taken out of the run's few candidates after
+            let own = (a..b).contains(&i);
+            let skipped = skip != i && (a..b).contains(&skip);
+            tests += b - a - own as usize - skipped as usize;
+            if own || skipped {
+                let mut kept = run_start;
+                for r in run_start..found_boxes {
+                    let j = cand[r].j as usize;
+                    cand[kept] = cand[r];
+                    kept += (j != i && j != skip) as usize;
+                }
+                found_boxes = kept;
+            }
+            // the paths of the run's candidates asked of the cache while the other
+            // runs are tested
+            for c in &cand[run_start..found_boxes] {
+                let j = c.j as usize;
+                let seg = paths.segments[j..].as_ptr();
+                prefetch(seg);
+                prefetch((seg as *const u8).wrapping_add(size_of::<Segment>() - 1));
+                prefetch(self.meta[j..].as_ptr());
+            }
+        }
+        for c in &cand[..found_boxes] {
+            let (j, image) = (c.j as usize, c.image);
+            if self.meta[j].big || (imaged && self.unpaired(i, j)) {
+                continue;
+            }
+            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
+                found.push(self.event(q, s, j as u32));
+            }
+        }
+        tests
+    }
+
+    /// The big partners of `q`'s particle, in the big cells that meet its box grown by
+    /// half a big cell; their contacts added to `found`; the pairs tested.
+    #[inline(always)]
+    fn find_big(
+        &self,
+        found: &mut Vec<Event>,
+        p: &Particles,
+        paths: &StepPaths,
+        g: &StepGeom,
+        q: &Query,
+    ) -> usize {
+        let Query {
+            i,
+            t,
+            half,
+            skip,
+            rci,
+            bi,
+            box_test,
+            imaged,
+        } = *q;
+        let mut tests = 0;
+        let g3 = &self.big_grid;
+        let spans: [(usize, usize); 3] = std::array::from_fn(|k| {
+            let hw = 0.5 * g3.width[k];
+            g3.span(k, bi.lo[k] as f64 - hw, bi.hi[k] as f64 + hw)
+        });
+        for x in walk(spans[0], g3.n[0]) {
+            for y in walk(spans[1], g3.n[1]) {
+                for z in walk(spans[2], g3.n[2]) {
+                    let c = g3.index([x, y, z]);
+                    if self.big_occupied[c / 64] & (1 << (c % 64)) == 0 {
+                        continue;
+                    }
+                    let mut next = self.big_head[c];
+                    while next != NONE {
+                        let j = next as usize;
+                        next = self.big_next[j];
+                        if j == i || j == skip || (half && j < i) {
                             continue;
                         }
-                        let mut next = self.big_head[c];
-                        while next != NONE {
-                            let j = next as usize;
-                            next = self.big_next[j];
-                            if j == i || j == skip || (half && j < i) {
-                                continue;
-                            }
-                            if imaged && self.unpaired(i, j) {
-                                continue;
-                            }
-                            tests += 1;
-                            let mut big = Candidate::default();
-                            if box_test.test(&self.bx[j], j as u32, &mut big) == 0 {
-                                continue;
-                            }
-                            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
-                                found.push(event(s, j as u32));
-                            }
+                        if imaged && self.unpaired(i, j) {
+                            continue;
+                        }
+                        tests += 1;
+                        let mut big = Candidate::default();
+                        if box_test.test(&self.bx[j], j as u32, &mut big) == 0 {
+                            continue;
+                        }
+                        if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
+                            found.push(self.event(q, s, j as u32));
                         }
                     }
                 }
