@@ -15,19 +15,7 @@ use proptest::prelude::*;
 use std::path::Path;
 
 fn info() -> SceneInfo {
-    SceneInfo {
-        dt: 1e-6,
-        steps: 1,
-        species: Default::default(),
-        bounds: None,
-        has_gas: false,
-        has_obstacle: false,
-        free_stream: None,
-        steady: false,
-        angular_fraction: 1.0,
-        max_particles: 100_000_000,
-        obstacle: None,
-    }
+    SceneInfo::new(1e-6, 1)
 }
 
 fn model(table: &str) -> Box<dyn CollisionModel> {

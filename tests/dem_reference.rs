@@ -8,6 +8,7 @@
 //! 1e-12 where a chain has one or two links (`first_collisions_agree_to_rounding`).
 
 mod common;
+use common::boxes::PeriodicBox;
 use common::{scratch, write_case};
 use dusty::Vec3;
 use dusty::event_loop::linear_eps;
@@ -136,26 +137,20 @@ fn dusty_run(
     let l = sys.l;
     let phi = n as f64 * std::f64::consts::PI * D.powi(3) / 6.0 / l.powi(3);
     let dt = t_end / steps as f64;
-    let text = format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-
-[domain]
-type = "periodic_box"
-size = [{l:e}, {l:e}, {l:e}]
-
-[particles]
-material = {{ density = 1000.0, heat_capacity = 1000.0 }}
-diameter = {D:e}
-fill = {{ volume_fraction = {phi:e}, speed = 1.0 }}
-
-[collisions]
-type = "dem_exact"
-model = {{ type = "hard_sphere", restitution = {e:e} }}
-"#
-    );
+    // the box of `common::boxes` (its density is not the reference's unit mass: equal
+    // spheres collide alike whatever their mass)
+    let b = PeriodicBox {
+        size: l,
+        diameter: D,
+        phi,
+        speed: 1.0,
+        dt,
+        steps,
+        every: 1_000_000,
+    };
+    let det =
+        format!("type = \"dem_exact\"\nmodel = {{ type = \"hard_sphere\", restitution = {e:e} }}");
+    let text = b.case(&det, "");
     let dir = scratch(name);
     let path = write_case(&dir, "case.toml", &text);
     let mut sim = common::simulation(&path, &dir.join("out"));

@@ -17,17 +17,8 @@ fn field(table: &str, dir: &Path) -> Result<Box<dyn GasField>, String> {
     let v: toml::Value = toml::from_str::<toml::Table>(table).unwrap().into();
     let cfg = Plugin::<dyn GasFieldConfig>::from_value(v).map_err(|e| e.to_string())?;
     let info = SceneInfo {
-        dt: 1e-7,
-        steps: 1,
-        species: Default::default(),
-        bounds: None,
         has_gas: true,
-        has_obstacle: false,
-        free_stream: None,
-        steady: false,
-        angular_fraction: 1.0,
-        max_particles: 100_000_000,
-        obstacle: None,
+        ..SceneInfo::new(1e-7, 1)
     };
     cfg.build(&BuildCtx::new("gas", dir, &info, false))
         .map(|f| f.expect("a gas"))

@@ -14,17 +14,8 @@ fn body(table: &str, dir: &Path) -> std::sync::Arc<dyn Obstacle> {
     let v: toml::Value = toml::from_str::<toml::Table>(table).unwrap().into();
     let cfg = Plugin::<dyn ObstacleConfig>::from_value(v).unwrap();
     let info = SceneInfo {
-        dt: 1e-7,
-        steps: 1,
-        species: Default::default(),
-        bounds: None,
-        has_gas: false,
         has_obstacle: true,
-        free_stream: None,
-        steady: false,
-        angular_fraction: 1.0,
-        max_particles: 100_000_000,
-        obstacle: None,
+        ..SceneInfo::new(1e-7, 1)
     };
     cfg.build(&BuildCtx::new("obstacle", dir, &info, false))
         .unwrap()

@@ -16,19 +16,7 @@ fn sampler(table: &str) -> Box<dyn NormalSampler> {
     dusty::init();
     let v: toml::Value = toml::from_str::<toml::Table>(table).unwrap().into();
     let cfg = Plugin::<dyn NormalSamplerConfig>::from_value(v).unwrap();
-    let info = SceneInfo {
-        dt: 1.0,
-        steps: 1,
-        species: Default::default(),
-        bounds: None,
-        has_gas: false,
-        has_obstacle: false,
-        free_stream: None,
-        steady: false,
-        angular_fraction: 1.0,
-        max_particles: 100_000_000,
-        obstacle: None,
-    };
+    let info = SceneInfo::new(1.0, 1);
     cfg.build(&BuildCtx::new(
         "collisions.sampler",
         Path::new("."),

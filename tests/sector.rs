@@ -95,6 +95,45 @@ bands = 9
     }
 }
 
+/// A wedge of `angle_deg` about the x axis, `x = [0, len]`, of outer `radius` (m), periodic
+/// along x and reflecting outside, filled at volume fraction `phi` with spheres of diameter
+/// `d` (m) at speed `v` (m/s) in isotropic directions; `steps` steps of `dt` (s), one
+/// output at the end; `collisions` the body of its `[collisions]` table.
+fn wedge_case(
+    angle_deg: f64,
+    (dt, steps): (f64, u64),
+    (d, phi, v): (f64, f64, f64),
+    (len, radius): (f64, f64),
+    collisions: &str,
+) -> String {
+    format!(
+        r#"
+[run]
+dt = {dt:e}
+steps = {steps}
+seed = 1
+
+[domain]
+type = "sector"
+angle = "{angle_deg} deg"
+x = [0, {len:e}]
+radius = {radius:e}
+faces = {{ x_min = "periodic", x_max = "periodic", outer = "reflect" }}
+
+[particles]
+material = {{ density = 3987.0, heat_capacity = 753.0 }}
+diameter = {d:e}
+fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
+
+[collisions]
+{collisions}
+
+[output]
+every = {steps}
+"#
+    )
+}
+
 /// DSMC in a 60 deg wedge, periodic in x, with a reflecting outer cylinder, filled with
 /// equal-speed particles: the collision frequency per particle must be kinetic theory's
 /// nu = n pi d^2 (4/3) v at n = N / (Phi / 2 R^2 L). Cells of 1 mm tile the wedge's
@@ -110,34 +149,12 @@ fn dsmc_in_a_wedge_collides_at_the_kinetic_theory_rate() {
     let nu = n * PI * d * d * 4.0 * v / 3.0;
     let dt = 0.5 * d / v;
     let steps = (0.25 / nu / dt).round() as u64;
-    let text = format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-seed = 1
-
-[domain]
-type = "sector"
-angle = "60 deg"
-x = [0, {len:e}]
-radius = {radius:e}
-faces = {{ x_min = "periodic", x_max = "periodic", outer = "reflect" }}
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
-
-[collisions]
-type = "dsmc_ntc"
-sampler = {{ type = "bird" }}
-cell_size = 1e-3
-model = {{ type = "hard_sphere", restitution = 1.0 }}
-
-[output]
-every = {steps}
-"#
+    let text = wedge_case(
+        60.0,
+        (dt, steps),
+        (d, phi, v),
+        (len, radius),
+        "type = \"dsmc_ntc\"\nsampler = { type = \"bird\" }\ncell_size = 1e-3\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
     );
     let dir = scratch("sector_dsmc");
     let path = write_case(&dir, "case.toml", &text);
@@ -497,32 +514,12 @@ fn dem_in_a_wedge_collides_at_the_kinetic_theory_rate_on_any_thread_count() {
     let nu = n * PI * d * d * 4.0 * v / 3.0;
     let dt = 0.5 * d / v;
     let steps = (0.5 / nu / dt).round() as u64;
-    let text = format!(
-        r#"
-[run]
-dt = {dt:e}
-steps = {steps}
-seed = 1
-
-[domain]
-type = "sector"
-angle = "30 deg"
-x = [0, {len:e}]
-radius = {radius:e}
-faces = {{ x_min = "periodic", x_max = "periodic", outer = "reflect" }}
-
-[particles]
-material = {{ density = 3987.0, heat_capacity = 753.0 }}
-diameter = {d:e}
-fill = {{ volume_fraction = {phi:e}, speed = {v:e} }}
-
-[collisions]
-type = "dem_exact"
-model = {{ type = "hard_sphere", restitution = 1.0 }}
-
-[output]
-every = {steps}
-"#
+    let text = wedge_case(
+        30.0,
+        (dt, steps),
+        (d, phi, v),
+        (len, radius),
+        "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }",
     );
     let dir = scratch("sector_dem_rate");
     let path = write_case(&dir, "case.toml", &text);

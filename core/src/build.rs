@@ -84,6 +84,28 @@ pub struct SceneInfo {
     pub obstacle: Option<std::sync::Arc<dyn crate::plugin::Obstacle>>,
 }
 
+impl SceneInfo {
+    /// A scene of `steps` steps of `dt` (s) of which nothing else is known yet: no
+    /// species, domain, gas, obstacle or inflow, not steady, a full turn, and the default
+    /// `max_particles` ([`crate::input::MAX_PARTICLES`]). The rest is set with the
+    /// struct update syntax: `SceneInfo { has_gas: true, ..SceneInfo::new(1e-7, 1) }`.
+    pub fn new(dt: f64, steps: u64) -> Self {
+        Self {
+            dt,
+            steps,
+            species: SpeciesTable::default(),
+            bounds: None,
+            has_gas: false,
+            has_obstacle: false,
+            free_stream: None,
+            steady: false,
+            max_particles: crate::input::MAX_PARTICLES,
+            angular_fraction: 1.0,
+            obstacle: None,
+        }
+    }
+}
+
 /// Context handed to `build`: where in the case file the config sits, and the scene so far.
 #[derive(Clone, Debug)]
 pub struct BuildCtx<'a> {
@@ -254,17 +276,8 @@ mod tests {
 
     fn info(dt: f64, steps: u64, steady: bool) -> SceneInfo {
         SceneInfo {
-            dt,
-            steps,
-            species: Default::default(),
-            bounds: None,
-            has_gas: false,
-            has_obstacle: false,
-            free_stream: None,
             steady,
-            angular_fraction: 1.0,
-            max_particles: 100_000_000,
-            obstacle: None,
+            ..SceneInfo::new(dt, steps)
         }
     }
 

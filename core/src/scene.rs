@@ -595,17 +595,9 @@ impl Fills<'_, '_> {
 /// whether it has an obstacle; the rest is filled in as the scene is built.
 fn info_before_build(case: &Case) -> SceneInfo {
     SceneInfo {
-        dt: 0.0,
-        steps: 0,
-        species: SpeciesTable::default(),
-        bounds: None,
-        has_gas: false,
         has_obstacle: case.obstacle.is_some(),
-        free_stream: None,
-        steady: false,
-        angular_fraction: 1.0,
         max_particles: case.run.max_particles,
-        obstacle: None,
+        ..SceneInfo::new(0.0, 0)
     }
 }
 

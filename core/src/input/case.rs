@@ -74,8 +74,11 @@ fn default_seed() -> u64 {
     1
 }
 
+/// The default of `[run] max_particles`: 1e8 computational particles.
+pub const MAX_PARTICLES: u64 = 100_000_000;
+
 fn default_max_particles() -> u64 {
-    100_000_000
+    MAX_PARTICLES
 }
 
 /// One species: `[particles]` or an entry of `[[species]]`.
