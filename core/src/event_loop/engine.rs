@@ -906,13 +906,12 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     ) -> usize {
         let Query {
             i,
-            t,
             half,
             skip,
-            rci,
             bi,
             box_test,
             imaged,
+            ..
         } = *q;
         let mut tests = 0;
         let found = &mut sc.found;
@@ -1017,7 +1016,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             if self.meta[j].big || (imaged && self.unpaired(i, j)) {
                 continue;
             }
-            if let Some(s) = self.contact(p, paths, g, i, j, rci, t, image) {
+            if let Some(s) = self.contact(p, paths, g, q, j, image) {
                 found.push(self.event(q, s, j as u32));
             }
         }
@@ -1037,13 +1036,12 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     ) -> usize {
         let Query {
             i,
-            t,
             half,
             skip,
-            rci,
             bi,
             box_test,
             imaged,
+            ..
         } = *q;
         let mut tests = 0;
         let g3 = &self.big_grid;
@@ -1073,7 +1071,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                         if box_test.test(&self.bx[j], j as u32, &mut big) == 0 {
                             continue;
                         }
-                        if let Some(s) = self.contact(p, paths, g, i, j, rci, t, big.image) {
+                        if let Some(s) = self.contact(p, paths, g, q, j, big.image) {
                             found.push(self.event(q, s, j as u32));
                         }
                     }
@@ -1083,21 +1081,19 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         tests
     }
 
-    /// The contact time of `i` and `j` after step time `t`, given the periodic `image`
-    /// of `j` whose box overlaps that of `i` (`overlap`).
-    #[allow(clippy::too_many_arguments)]
+    /// The contact time of `q`'s particle i and `j` after `q`'s step time t, given the
+    /// periodic `image` of `j` whose box overlaps that of i.
     #[inline(always)]
     fn contact(
         &self,
         p: &Particles,
         paths: &StepPaths,
         g: &StepGeom,
-        i: usize,
+        q: &Query,
         j: usize,
-        rci: f64,
-        t: f64,
         image: [f32; 3],
     ) -> Option<f64> {
+        let (i, rci, t) = (q.i, q.rci, q.t);
         let shift = Vec3::from_fn(|k, _| -(image[k] as f64) * g.period[k]);
         let (si, sj) = (&paths.segments[i], &paths.segments[j]);
         let (ui, uj) = (t - self.meta[i].t0, t - self.meta[j].t0);
