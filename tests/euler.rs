@@ -139,6 +139,28 @@ fn a_flow_that_does_not_converge_is_an_error_with_the_remedy() {
     assert!(caches(&dir).is_empty());
 }
 
+/// The flow is solved last, once every other table of the case is built: an error in
+/// `[collisions]` (built after `[gas]`) is reported before the solve, which would itself
+/// have failed here (30 iterations do not converge), and no cache is written.
+#[test]
+fn an_input_error_after_the_gas_table_is_reported_before_the_flow_is_solved() {
+    let dir = scratch("euler_error_before_solve");
+    let _ = std::fs::remove_dir_all(dir.join(".dusty_cache"));
+    let text = case(40, 30).replace("factor = 10000", "factor = -1");
+    let path = write_case(&dir, "case.toml", &text);
+    let out = dusty_out(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("collisions.factor"), "{err}");
+    assert!(!err.contains("did not converge"), "{err}");
+    assert!(caches(&dir).is_empty());
+}
+
 /// The conical flow of Taylor and Maccoll (Anderson, *Modern Compressible Flow*, 3rd ed.,
 /// section 10.4) about a cone of half-angle `cone` (rad) at Mach `m`, gamma = 1.4: the
 /// shock angle beta (found by bisection so that the integrated flow meets the surface at

@@ -200,12 +200,13 @@ impl Scene {
         info.obstacle = obstacle.as_ref().map(|o| o.body.clone());
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
 
-        let gas = gas_cfg.build(&ctx("gas"))?;
-        let free_stream = gas.as_ref().map(|g| g.free_stream());
+        // a field to be solved is solved last, once every other table is checked
+        let gas_plan = gas_cfg.plan(&ctx("gas"))?;
+        let free_stream = gas_plan.free_stream();
         if let Some(g) = &free_stream {
             check_free_stream(&ctx("gas"), g)?;
         }
-        let (drag, heat, radiation) = forces(case, &ctx, gas.is_some(), &configs)?;
+        let (drag, heat, radiation) = forces(case, &ctx, free_stream.is_some(), &configs)?;
         let integrator = case
             .integrator
             .as_ref()
@@ -270,6 +271,7 @@ impl Scene {
             .enumerate()
             .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
             .collect::<Result<Vec<_>, _>>()?;
+        let gas = gas_plan.field(&ctx("gas"))?;
 
         let mut scene = Scene {
             warnings: Vec::new(),

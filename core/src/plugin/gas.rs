@@ -53,5 +53,56 @@ pub trait GasFieldConfig: fmt::Debug + Send + Sync {
     /// Builds the field; `None` means that the scene has no gas (vacuum): the step then
     /// computes no drag and no heat exchange and samples nothing.
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError>;
+
+    /// What the scene builds first: the field, or, where it must be solved (a CFD solve,
+    /// minutes), what will solve it. The scene solves it once every other table of the
+    /// case has been built and checked, so that no input error waits on a solve. By
+    /// default the field itself ([`GasFieldConfig::build`]).
+    fn plan(&self, ctx: &BuildCtx) -> Result<GasPlan, ParamError> {
+        Ok(match self.build(ctx)? {
+            Some(g) => GasPlan::Ready(g),
+            None => GasPlan::Vacuum,
+        })
+    }
+}
+
+/// A gas field to be solved: its parameters are checked, its free stream known.
+pub trait GasSolve: fmt::Debug + Send {
+    /// The free stream of the field to come.
+    fn free_stream(&self) -> GasState;
+
+    /// Solves the field; errors at `ctx` (the `[gas]` table).
+    fn solve(self: Box<Self>, ctx: &BuildCtx) -> Result<Box<dyn GasField>, ParamError>;
+}
+
+/// What [`GasFieldConfig::plan`] gives.
+#[derive(Debug)]
+pub enum GasPlan {
+    /// No gas (vacuum).
+    Vacuum,
+    /// The field, built.
+    Ready(Box<dyn GasField>),
+    /// The field, to be solved.
+    Solve(Box<dyn GasSolve>),
+}
+
+impl GasPlan {
+    /// The free stream of the field (built or to be solved); `None` in vacuum.
+    pub fn free_stream(&self) -> Option<GasState> {
+        match self {
+            GasPlan::Vacuum => None,
+            GasPlan::Ready(g) => Some(g.free_stream()),
+            GasPlan::Solve(s) => Some(s.free_stream()),
+        }
+    }
+
+    /// The field, solved now where it is to be solved; `None` in vacuum.
+    pub fn field(self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+        match self {
+            GasPlan::Vacuum => Ok(None),
+            GasPlan::Ready(g) => Ok(Some(g)),
+            GasPlan::Solve(s) => s.solve(ctx).map(Some),
+        }
+    }
 }
 super::plugin_kind!(GasFieldConfig, GasField);

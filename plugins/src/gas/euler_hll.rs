@@ -22,7 +22,7 @@ use super::uniform::UniformGas;
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
-use dusty_core::plugin::{GasField, GasFieldConfig, Obstacle};
+use dusty_core::plugin::{GasField, GasFieldConfig, GasPlan, GasSolve, GasState, Obstacle};
 use dusty_core::units::{Length, Ratio};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -342,13 +342,30 @@ impl Prepared {
         ))
     }
 
-    /// The free stream as a uniform field (what `dusty check` stands in for the flow).
-    fn free_stream(&self) -> Box<dyn GasField> {
+    /// The free stream's state.
+    fn free_state(&self) -> GasState {
         let (t, p, _, u) = self.free;
         let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
         let v = Vec3::new(u, 0.0, 0.0);
-        let state = air::perfect_gas(t, p, v, gamma, r_gas, air::PRANDTL, air::sutherland(t));
-        Box::new(UniformGas { state })
+        air::perfect_gas(t, p, v, gamma, r_gas, air::PRANDTL, air::sutherland(t))
+    }
+
+    /// The free stream as a uniform field (what `dusty check` stands in for the flow).
+    fn free_stream(&self) -> Box<dyn GasField> {
+        Box::new(UniformGas {
+            state: self.free_state(),
+        })
+    }
+
+    /// The field of the cache file.
+    fn cached(&self, ctx: &BuildCtx) -> Result<Box<dyn GasField>, ParamError> {
+        let data = read_grid(&self.file, Geometry::Axisymmetric).map_err(|e| {
+            ctx.error(
+                "",
+                format!("the cached field is unreadable ({e}): delete it"),
+            )
+        })?;
+        Ok(self.field(data))
     }
 
     /// Solves the flow to the residual asked; checks that the grid holds the bow shock.
@@ -479,25 +496,25 @@ impl SolveFailure {
     }
 }
 
-/// Builds the field: the cached solution where there is one, the free stream for `dusty
-/// check`, else the solution, solved now and cached.
-#[typetag::serde(name = "euler_hll")]
-impl GasFieldConfig for EulerHllConfig {
-    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
-        let prep = self.prepare(ctx)?;
-        if prep.file.is_file() {
-            let data = read_grid(&prep.file, Geometry::Axisymmetric).map_err(|e| {
-                ctx.error(
-                    "",
-                    format!("the cached field is unreadable ({e}): delete it"),
-                )
-            })?;
-            return Ok(Some(prep.field(data)));
-        }
-        if ctx.check_only {
-            return Ok(Some(prep.free_stream()));
-        }
-        let sol = prep.solve().map_err(|f| f.error(ctx, &prep))?;
+/// A flow whose parameters are checked, to be solved once the whole case is.
+struct Pending(Prepared);
+
+impl std::fmt::Debug for Pending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "euler_hll solve, cached in {}", self.0.file.display())
+    }
+}
+
+impl GasSolve for Pending {
+    fn free_stream(&self) -> GasState {
+        self.0.free_state()
+    }
+
+    /// Solves the flow, writes it to the cache and reads it back (the field is the
+    /// cached one, so a run and its repetition from the cache are the same bits).
+    fn solve(self: Box<Self>, ctx: &BuildCtx) -> Result<Box<dyn GasField>, ParamError> {
+        let prep = &self.0;
+        let sol = prep.solve().map_err(|f| f.error(ctx, prep))?;
         prep.write(&sol).map_err(|e| {
             ctx.error(
                 "",
@@ -505,7 +522,27 @@ impl GasFieldConfig for EulerHllConfig {
             )
         })?;
         let data = read_grid(&prep.file, Geometry::Axisymmetric).map_err(|e| ctx.error("", e))?;
-        Ok(Some(prep.field(data)))
+        Ok(prep.field(data))
+    }
+}
+
+/// The field: the cached solution where there is one, the free stream for `dusty check`,
+/// else the solution, solved (and cached) when the scene has built everything else.
+#[typetag::serde(name = "euler_hll")]
+impl GasFieldConfig for EulerHllConfig {
+    fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
+        self.plan(ctx)?.field(ctx)
+    }
+
+    fn plan(&self, ctx: &BuildCtx) -> Result<GasPlan, ParamError> {
+        let prep = self.prepare(ctx)?;
+        if prep.file.is_file() {
+            return Ok(GasPlan::Ready(prep.cached(ctx)?));
+        }
+        if ctx.check_only {
+            return Ok(GasPlan::Ready(prep.free_stream()));
+        }
+        Ok(GasPlan::Solve(Box::new(Pending(prep))))
     }
 }
 dusty_core::register_plugin!(
