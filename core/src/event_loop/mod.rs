@@ -1,6 +1,6 @@
 //! The event loop of the discrete element method: exact contact times on the particles'
 //! path polynomials, one chronological event queue per step with lazy invalidation.
-//! `engine.rs` runs a step ([`Dem`]; the rotated images of a `sector` in `engine/images.rs`), `plug.rs` declares its plug points (contact
+//! `engine.rs` runs a step ([`Dem`]; the rotated images of a `sector` in `engine/images.rs`, the hits on the body and the faces in `engine/bounds.rs`), `plug.rs` declares its plug points (contact
 //! prediction, the broad phase's cell size, what a pair event does), `contact.rs` solves
 //! contact times, `broad_phase.rs` holds the grid of the paths' boxes, `queue.rs` orders a
 //! step's events. The collision plugins `dem_exact` and `dem_probe` (crate
