@@ -530,6 +530,21 @@ fn read_groups(dir: &Path) -> std::io::Result<(Vec<Group>, Vec<String>, BTreeMap
     Ok((groups, metrics, floor))
 }
 
+/// A line per label through its points, sorted along x.
+fn lines(by_label: BTreeMap<String, Vec<(f64, f64)>>) -> Vec<Series> {
+    by_label
+        .into_iter()
+        .map(|(label, mut points)| {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series {
+                label,
+                points,
+                kind: Kind::Line,
+            }
+        })
+        .collect()
+}
+
 /// The figure of the error in metric `m` against the run time: a line per method through
 /// its groups (the mean over seeds of each set of parameters), the Pareto front, and the
 /// noise floor of the reference seeds where the sweep has one.
@@ -557,17 +572,7 @@ fn error_figure(
             .or_default()
             .push((t, e));
     }
-    let mut series: Vec<Series> = by_method
-        .into_iter()
-        .map(|(label, mut points)| {
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series {
-                label,
-                points,
-                kind: Kind::Line,
-            }
-        })
-        .collect();
+    let mut series = lines(by_method);
     // Pareto front: sorted by time, each point more accurate than all faster ones
     let mut sorted: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -632,17 +637,7 @@ fn factor_figure(groups: &[Group], dir: &Path) -> std::io::Result<Vec<PathBuf>> 
         }
     }
     if !by_method.is_empty() {
-        let series = by_method
-            .into_iter()
-            .map(|(label, mut points)| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series {
-                    label,
-                    points,
-                    kind: Kind::Line,
-                }
-            })
-            .collect();
+        let series = lines(by_method);
         return Ok(save(
             &Figure {
                 name: "time_vs_factor".into(),

@@ -1037,15 +1037,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         g: &StepGeom,
         q: &Query,
     ) -> usize {
-        let Query {
-            i,
-            half,
-            skip,
-            bi,
-            box_test,
-            imaged,
-            ..
-        } = *q;
+        let (i, half, skip, imaged) = (q.i, q.half, q.skip, q.imaged);
+        let (bi, box_test) = (&q.bi, &q.box_test);
         let mut tests = 0;
         let g3 = &self.big_grid;
         let spans: [(usize, usize); 3] = std::array::from_fn(|k| {
