@@ -146,7 +146,7 @@ fn alive(pid: u32) -> bool {
     !proc.is_dir() || proc.join(pid.to_string()).exists()
 }
 
-/// The first words of every `case.toml` dusty writes ([`crate::runner::resolved_text`]).
+/// The first words of every `case.toml` dusty writes ([`crate::input::resolved_text`]).
 pub const CASE_HEADER: &str = "# Resolved by dusty";
 
 /// Whether the text is the `case.toml` of a dusty run (its first line says so).

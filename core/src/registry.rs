@@ -278,12 +278,7 @@ where
             Some(other) => {
                 // `type` is not the first key (the case loader puts it first; other
                 // sources may not): collect the table and go the slow way.
-                let mut t = toml::Table::new();
-                t.insert(other.to_string(), map.next_value::<toml::Value>()?);
-                while let Some((k, v)) = map.next_entry::<String, toml::Value>()? {
-                    t.insert(k, v);
-                }
-                Plugin::from_value(toml::Value::Table(t)).map_err(A::Error::custom)
+                crate::input::plugin_from_unordered_map(other, map)
             }
         }
     }
@@ -322,14 +317,14 @@ impl<'de, A: MapAccess<'de>> MapAccess<'de> for Prepend<A> {
     }
 }
 
-fn missing_type(kind: Kind) -> String {
+pub(crate) fn missing_type(kind: Kind) -> String {
     format!(
         "missing key `type`; choose a {kind}: {}",
         names(kind).join(", ")
     )
 }
 
-fn check_name<E: de::Error>(kind: Kind, name: &str) -> Result<(), E> {
+pub(crate) fn check_name<E: de::Error>(kind: Kind, name: &str) -> Result<(), E> {
     if names(kind).contains(&name) {
         Ok(())
     } else {
@@ -349,52 +344,8 @@ fn rewrite<E: de::Error>(kind: Kind, name: &str, e: E) -> E {
     }
 }
 
-impl<T: ?Sized + PluginConfig> Plugin<T>
-where
-    for<'de> Box<T>: Deserialize<'de>,
-{
-    /// The plugin from a TOML value: a table with `type`, or a bare name.
-    pub fn from_value(v: toml::Value) -> Result<Self, String> {
-        let table = match v {
-            toml::Value::String(name) => {
-                let mut t = toml::Table::new();
-                t.insert("type".into(), toml::Value::String(name));
-                t
-            }
-            toml::Value::Table(t) => t,
-            other => {
-                return Err(format!(
-                    "expected a {} (a table with `type = \"...\"`, or a name), found {}",
-                    T::KIND,
-                    other.type_str()
-                ));
-            }
-        };
-        let name = match table.get("type") {
-            Some(toml::Value::String(s)) => s.clone(),
-            Some(other) => {
-                return Err(format!(
-                    "`type` of a {} must be a name, found {}",
-                    T::KIND,
-                    other.type_str()
-                ));
-            }
-            None => return Err(missing_type(T::KIND)),
-        };
-        check_name::<toml::de::Error>(T::KIND, &name).map_err(|e| e.message().to_string())?;
-        Box::<T>::deserialize(table)
-            .map(Plugin)
-            .map_err(|e| plugin_message(T::KIND, &name, e.message()))
-    }
-
-    /// The plugin named `name` with all its defaults (for defaults of the case file).
-    pub fn default_named(name: &str) -> Result<Self, String> {
-        Self::from_value(toml::Value::String(name.to_string()))
-    }
-}
-
 /// Rewrites serde's messages about a plugin's own keys so that they name the plugin.
-fn plugin_message(kind: Kind, name: &str, msg: &str) -> String {
+pub(crate) fn plugin_message(kind: Kind, name: &str, msg: &str) -> String {
     let whose = format!("{kind} `{name}`");
     if let Some(rest) = msg.strip_prefix("unknown field `") {
         let (key, tail) = rest.split_once('`').unwrap_or((rest, ""));

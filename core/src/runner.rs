@@ -5,7 +5,7 @@
 //! (`energy.csv`, `collision_angles.csv`, ...), and `summary.json` last.
 
 use crate::error::Error;
-use crate::input::{Case, LoadedCase};
+use crate::input::{Case, LoadedCase, resolved_text};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use serde_json::{Map, Value, json};
@@ -80,17 +80,6 @@ pub fn prepare(
         resolved_toml,
         source_text: loaded.text,
     })
-}
-
-/// The resolved case as TOML, with a header comment.
-pub fn resolved_text(case: &Case, source: &str) -> String {
-    let body = toml::to_string(case)
-        .unwrap_or_else(|e| format!("# the resolved case could not be written: {e}\n"));
-    format!(
-        "{} {VERSION} from {source}: every default filled in, numbers in SI.\n\
-         # Running this file again gives the same results.\n\n{body}",
-        crate::output::CASE_HEADER
-    )
 }
 
 /// What a finished run reports.
