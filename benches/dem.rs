@@ -66,6 +66,14 @@ fn main() {
     if let Some(t) = list_arg("--travel") {
         cases = cases.iter().map(|c| (c.0, t[0])).collect();
     }
+    if std::env::args().any(|a| a == "--regions") {
+        for (phi, travel) in cases {
+            for &n in &sizes {
+                pool.install(|| regions(phi, n, travel));
+            }
+        }
+        return;
+    }
     for (phi, travel) in cases {
         let mut base = 0.0;
         for &n in &sizes {
@@ -124,5 +132,104 @@ fn main() {
                 );
             });
         }
+    }
+}
+
+/// The event loop behind the simulation's detector.
+fn engine(sim: &mut Simulation) -> &mut dusty::event_loop::Dem {
+    let det: &mut dyn std::any::Any = sim.scene.detector.as_mut();
+    det.downcast_mut().expect("dem_exact runs the event loop")
+}
+
+/// The decompositions of the study: regions per axis.
+const BLOCKS: [[usize; 3]; 9] = [
+    [1, 1, 1],
+    [2, 1, 1],
+    [2, 2, 1],
+    [2, 2, 2],
+    [4, 1, 1],
+    [4, 2, 2],
+    [16, 1, 1],
+    [4, 4, 4],
+    [8, 4, 4],
+];
+
+/// `--regions`: records the events of a few steps after the warm-up and schedules them
+/// under the conservative rule of `dusty::event_loop::regions` for several decompositions:
+/// the events that wait on another region (boundary), belong to two (shared) or have a
+/// big particle, the busiest region's events over the mean, the speed-up of the event
+/// phase on 2, 16 and 64 threads and on one thread a region (no cost for the waiting
+/// itself), and the whole step's speed-up on 2 threads if all but the events halved.
+fn regions(phi: f64, n: f64, travel: f64) {
+    use dusty::event_loop::regions::schedule;
+    let (warm, recorded) = (10, if n >= 1e6 { 2 } else { 5 });
+    let mut sim = build(phi, n, travel, warm + recorded);
+    for _ in 0..warm {
+        sim.step().unwrap();
+    }
+    engine(&mut sim).record_events();
+    for _ in 0..recorded {
+        sim.step().unwrap();
+    }
+    let steps = engine(&mut sim).take_events();
+    let (before, events): (f64, f64) = steps
+        .iter()
+        .fold((0.0, 0.0), |(a, b), s| (a + s.seconds[0], b + s.seconds[1]));
+    let f = events / (before + events);
+    let s0 = &steps[0];
+    let cells = std::array::from_fn::<_, 3, _>(|k| (s0.length[k] / s0.cell[k]).round());
+    println!(
+        "phi {phi}, {} particles, {recorded} steps: grid {:?} cells, events {:.0} % of the step on one thread",
+        sim.particles.len(),
+        cells,
+        100.0 * f
+    );
+    println!(
+        "{:>8} {:>7} {:>9} {:>8} {:>7} {:>7} {:>7} | {:>6} {:>6} {:>6} {:>6} | {:>7}",
+        "blocks",
+        "regions",
+        "events",
+        "boundary",
+        "shared",
+        "big",
+        "busiest",
+        "x2",
+        "x16",
+        "x64",
+        "xR",
+        "step x2"
+    );
+    for b in BLOCKS {
+        let r = b.iter().product::<usize>();
+        if (0..3).any(|k| cells[k] < 3.0 * b[k] as f64) {
+            continue;
+        }
+        let at = |threads: usize| schedule(&steps, b, threads);
+        let s = at(r);
+        let pct = |x: usize| 100.0 * x as f64 / s.events.max(1) as f64;
+        let fair = s.events as f64 / r as f64;
+        let x = |p: usize| {
+            if p <= r {
+                format!("{:.2}", at(p).speed_up())
+            } else {
+                "-".into()
+            }
+        };
+        let two = if r >= 2 { at(2).speed_up() } else { 1.0 };
+        let step = 1.0 / ((1.0 - f) / 2.0 + f / two);
+        println!(
+            "{:>8} {r:>7} {:>9} {:>7.1}% {:>6.1}% {:>6.1}% {:>7.2} | {:>6} {:>6} {:>6} {:>6.2} | {:>7.2}",
+            format!("{}x{}x{}", b[0], b[1], b[2]),
+            s.events,
+            pct(s.boundary),
+            pct(s.shared),
+            pct(s.big),
+            s.busiest as f64 / fair,
+            x(2),
+            x(16),
+            x(64),
+            s.speed_up(),
+            step
+        );
     }
 }

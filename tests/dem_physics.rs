@@ -389,22 +389,36 @@ fn an_elastic_gas_in_a_reflecting_box_keeps_its_energy_and_stays_inside() {
     }
 }
 
-/// The first pass of a step runs on several threads where the store holds at least 4096
-/// particles, and its contacts and hits are queued in the order one thread finds them:
-/// a run is the same bits on one thread and on two. A gas of 11423 particles in a closed
-/// box of 0.4 mm with a sphere of 0.1 mm radius at its centre (pair contacts, face
-/// crossings and hits on the sphere all found in the parallel pass), 15 steps of a
-/// diameter of travel (81789 pair collisions, 1788 wall hits): every pair event of every
-/// step and every particle's end state compared bit for bit. (It caught a parallel pass
-/// that left out the first chunk's wall hits: the same pairs, other wall counts.)
-#[test]
-fn a_dem_run_is_the_same_bits_on_one_and_two_threads() {
-    let extra = "[obstacle]\ntype = \"sphere\"\nradius = 1e-4\ncenter = [2e-4, 2e-4, 2e-4]\n\
-                 wall = { type = \"restitution\", normal = 0.5, tangential = 1.0 }\n\n\
-                 [[diagnostics]]\ntype = \"collision_angles\"\n";
-    let text = reflecting_box(4e-4, 0.1, 10.0, 1e-6, 15, extra);
-    let dir = scratch("dem_threads");
-    let path = write_case(&dir, "case.toml", &text);
+/// What a run leaves, bit for bit: every pair and wall event of every step (Debug prints
+/// an f64 as the shortest text that reads back to its bits) and every particle's end state,
+/// with the particles at the end and the pair and wall collisions.
+#[derive(PartialEq)]
+struct Bits {
+    particles: usize,
+    pairs: u64,
+    walls: u64,
+    trace: Vec<String>,
+}
+
+impl std::fmt::Debug for Bits {
+    /// The counts only (the trace runs to megabytes).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} particles, {} pair and {} wall collisions, {} lines",
+            self.particles,
+            self.pairs,
+            self.walls,
+            self.trace.len()
+        )
+    }
+}
+
+/// Runs the case `text` on 1, 2, 3 and 4 threads (more threads than this machine's cores
+/// too) and checks that each run leaves the bits of the one-thread run; returns them.
+fn same_bits_on_one_to_four_threads(text: &str, name: &str) -> Bits {
+    let dir = scratch(name);
+    let path = write_case(&dir, "case.toml", text);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -412,35 +426,103 @@ fn a_dem_run_is_the_same_bits_on_one_and_two_threads() {
             .unwrap();
         pool.install(|| {
             let mut sim = simulation(&path, &dir.join(format!("out{threads}")));
-            let n = sim.particles.len();
             let mut trace = Vec::new();
             while !sim.done() {
                 sim.step().unwrap();
-                // Debug prints an f64 as the shortest text that reads back to its bits
-                trace.extend(sim.log().pairs.iter().map(|e| format!("{e:?}")));
+                let log = sim.log();
+                trace.extend(log.pairs.iter().map(|e| format!("{e:?}")));
+                trace.extend(log.walls.iter().map(|e| format!("{e:?}")));
             }
             let p = &sim.particles;
             for i in 0..p.len() {
                 trace.push(format!("{} {:?} {:?}", p.id.get(i), p.pos[i], p.vel[i]));
             }
-            (
-                n,
-                sim.counts.pair_collisions,
-                sim.counts.wall_collisions,
+            Bits {
+                particles: p.len(),
+                pairs: sim.counts.pair_collisions,
+                walls: sim.counts.wall_collisions,
                 trace,
-            )
+            }
         })
     };
-    let (one, two) = (run(1), run(2));
-    let (n, pairs, walls, _) = &one;
-    assert!(*n >= 4096, "{n} particles: the parallel pass would not run");
+    let one = run(1);
+    for threads in 2..=4 {
+        let other = run(threads);
+        assert_eq!(
+            (one.particles, one.pairs, one.walls),
+            (other.particles, other.pairs, other.walls),
+            "{name}: 1 and {threads} threads"
+        );
+        assert!(
+            one == other,
+            "{name}: the runs on 1 and {threads} threads differ"
+        );
+    }
+    one
+}
+
+/// The first pass of a step runs on several threads where the store holds at least 4096
+/// particles, and its contacts and hits are queued in the order one thread finds them:
+/// a run is the same bits on one thread and on two, three and four. A gas of 11423
+/// particles in a closed box of 0.4 mm with a sphere of 0.1 mm radius at its centre (pair
+/// contacts, face crossings and hits on the sphere all found in the parallel pass), 15
+/// steps of a diameter of travel (81789 pair collisions, 1788 wall hits). (It caught a
+/// parallel pass that left out the first chunk's wall hits: the same pairs, other wall
+/// counts.)
+#[test]
+fn a_dem_run_is_the_same_bits_on_one_to_four_threads() {
+    let extra = "[obstacle]\ntype = \"sphere\"\nradius = 1e-4\ncenter = [2e-4, 2e-4, 2e-4]\n\
+                 wall = { type = \"restitution\", normal = 0.5, tangential = 1.0 }\n\n\
+                 [[diagnostics]]\ntype = \"collision_angles\"\n";
+    let text = reflecting_box(4e-4, 0.1, 10.0, 1e-6, 15, extra);
+    let b = same_bits_on_one_to_four_threads(&text, "dem_threads");
     assert!(
-        *pairs > 40000 && *walls > 900,
-        "{pairs} pair and {walls} wall collisions"
+        b.particles >= 4096,
+        "{} particles: the parallel pass would not run",
+        b.particles
     );
-    assert_eq!(one.1, two.1);
-    assert_eq!(one.2, two.2);
-    assert!(one.3 == two.3, "the runs differ");
+    assert!(b.pairs > 40000 && b.walls > 900, "{b:?}");
+}
+
+/// The periodic box at volume fractions 0.05 (elastic) and 0.26 (e = 0.5, the TC model
+/// on): the same bits on one to four threads, with over 4096 particles (the parallel
+/// first pass) and over one collision a particle.
+#[test]
+fn the_periodic_box_is_the_same_bits_on_one_to_four_threads() {
+    let inelastic = "type = \"dem_exact\"\ntc = \"1 ns\"\n\
+                     model = { type = \"hard_sphere\", restitution = 0.5 }";
+    let elastic = "type = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 1.0 }";
+    for (phi, size, collisions, name) in [
+        (0.05, 5e-4, elastic, "dem_threads_005"),
+        (0.26, 3e-4, inelastic, "dem_threads_026"),
+    ] {
+        let text = case((size, 1e-5, phi, 100.0), (1e-7, 8), collisions, "");
+        let b = same_bits_on_one_to_four_threads(&text, name);
+        assert!(b.particles >= 4096, "{name}: {} particles", b.particles);
+        assert!(b.pairs > b.particles as u64, "{name}: {b:?}");
+    }
+}
+
+/// The ready-made dense stress case (phi 0.3, 4584 particles, 10 steps) and the sphere
+/// scene of `sphere_m6_dem.toml` (probe DEM behind a Mach 6 shock layer, inflow, hits on
+/// the body; 120 steps, the surface sampled from 6 us): the same bits on one to four
+/// threads.
+#[test]
+fn the_dense_stress_case_and_the_sphere_scene_are_the_same_bits_on_one_to_four_threads() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let dense = std::fs::read_to_string(root.join("stress/dense.toml")).unwrap();
+    let b = same_bits_on_one_to_four_threads(&dense, "dem_threads_dense");
+    assert!(b.particles >= 4096 && b.pairs > b.particles as u64, "{b:?}");
+    let sphere = std::fs::read_to_string(root.join("sphere_m6_dem.toml"))
+        .unwrap()
+        .replace("steps = 2000", "steps = 120")
+        .replace("start = \"110 us\"", "start = \"6 us\"");
+    assert!(sphere.contains("steps = 120") && sphere.contains("\"6 us\""));
+    let b = same_bits_on_one_to_four_threads(&sphere, "dem_threads_sphere");
+    assert!(
+        b.particles >= 4096 && b.pairs > 100 && b.walls > 100,
+        "{b:?}"
+    );
 }
 
 /// What a pair event does is a plug point of the event loop (`Dem::with_plug_points`): an

@@ -59,6 +59,7 @@ use super::plug::{
     CellSizing, Collide, ContactPrediction, EventAction, FastestAsBig, PolynomialContact,
 };
 use super::queue::TimeQueue;
+use super::regions::{Reach, StepTrace, TracedEvent};
 use crate::Vec3;
 use crate::error::RunError;
 use crate::error::StateError;
@@ -219,6 +220,9 @@ pub struct Dem<C = PolynomialContact, B = FastestAsBig, E = Collide> {
     rot: (f64, f64),
     image_margin: f64,
     images_sorted: bool,
+    /// The processed events of each step with their particles' reaches, where
+    /// [`Dem::record_events`] asked for them (`None`: nothing is recorded).
+    trace: Option<Vec<StepTrace>>,
 }
 
 /// One particle's partner search: the particle `i` and step time `t` (s) it searches
@@ -303,6 +307,58 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             rot: (0.0, 1.0),
             image_margin: 0.0,
             images_sorted: false,
+            trace: None,
+        }
+    }
+
+    /// From now on, records each step's processed events with their particles' reaches
+    /// ([`super::regions`]), for the study of a decomposition; [`Dem::take_events`] takes
+    /// them. Recording changes no result.
+    pub fn record_events(&mut self) {
+        self.trace.get_or_insert_with(Vec::new);
+    }
+
+    /// The steps recorded since [`Dem::record_events`] or the last call (recording goes on).
+    pub fn take_events(&mut self) -> Vec<StepTrace> {
+        self.trace.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// The reach of particle `i` (m): its home cell grown by half a cell, in the big grid
+    /// for a big particle.
+    fn reach(&self, i: usize) -> Reach {
+        let big = self.meta[i].big;
+        let (grid, home) = if big {
+            (&self.big_grid, self.big_home[i])
+        } else {
+            (&self.grid, self.home[i])
+        };
+        let c = grid.decode(home as usize);
+        let w = Vec3::from(grid.width);
+        let corner = self.origin + Vec3::from_fn(|k, _| c[k] as f64 * w[k]);
+        Reach {
+            lo: corner - 0.5 * w,
+            hi: corner + 1.5 * w,
+            big,
+        }
+    }
+
+    /// Records the event `ev` of the step where recording is on.
+    fn trace_event(&mut self, ev: &Event) {
+        if self.trace.is_none() {
+            return;
+        }
+        let e = TracedEvent {
+            t: ev.t,
+            a: self.reach(ev.i as usize),
+            b: (ev.j < FACE).then(|| self.reach(ev.j as usize)),
+        };
+        let big_width = self.big_grid.width;
+        if let Some(step) = self.trace.as_mut().and_then(|t| t.last_mut()) {
+            step.events.push(e);
+            // the big grid may have grown in the step
+            for (w, b) in step.big_cell.iter_mut().zip(big_width) {
+                *w = w.max(b);
+            }
         }
     }
 
@@ -375,6 +431,20 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         // home cells (big particles after every cell), the store sorted by them
         self.sort_by_home(ctx, p, paths, (&size, &geom), (imaged, max_extent));
         let t_setup = clock.elapsed().as_secs_f64();
+        if self.trace.is_some() {
+            let bigs = (0..n).filter(|&i| self.meta[i].big).map(|i| self.reach(i));
+            let step = StepTrace {
+                origin: self.origin,
+                length: self.grid.length,
+                periodic: self.grid.periodic,
+                cell: self.grid.width,
+                big_cell: self.big_grid.width,
+                bigs: bigs.collect(),
+                events: Vec::new(),
+                seconds: [0.0; 2],
+            };
+            self.trace.get_or_insert_default().push(step);
+        }
         // 2. initial predictions: every pair once
         // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
         self.queue.reset(ctx.dt, (n / 64).clamp(1, 1 << 20));
@@ -403,6 +473,9 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         let (tests, events, popped) =
             self.events(ctx, p, paths, &geom, (bounded, imaged), tests)?;
         self.add_work(ctx, tests, popped);
+        if let Some(step) = self.trace.as_mut().and_then(|t| t.last_mut()) {
+            step.seconds = [t_initial, clock.elapsed().as_secs_f64() - t_initial];
+        }
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
             eprintln!(
                 "dem step {}: boxes and grid {:.1}, sort and permute {:.1}, set-up {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
@@ -634,6 +707,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 continue;
             }
             events += 1;
+            self.trace_event(&ev);
             // the likely next event's particles, asked of the cache now: events come in
             // time order from anywhere in the box, and each of their particles' fields
             // is a separate miss in a large store
@@ -1384,7 +1458,9 @@ fn too_long(extent: f64, d: f64, l: f64, k: usize, factor: f64, dt: f64) -> RunE
 }
 
 /// The DEM as the collision detector of `dem_exact` and `dem_probe`.
-impl<C: ContactPrediction, B: CellSizing, E: EventAction> CollisionDetector for Dem<C, B, E> {
+impl<C: ContactPrediction + 'static, B: CellSizing + 'static, E: EventAction + 'static>
+    CollisionDetector for Dem<C, B, E>
+{
     /// The state carried between steps: the TC model's last collision time per id
     /// (sorted by id), and the cell grid the step kept (cells per axis, box edges, periodic
     /// axes), so that a resumed run makes the same grid choices and does the same work.

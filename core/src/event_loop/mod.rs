@@ -3,7 +3,7 @@
 //! `engine.rs` runs a step ([`Dem`]; the rotated images of a `sector` in `engine/images.rs`, the hits on the body and the faces in `engine/bounds.rs`), `plug.rs` declares its plug points (contact
 //! prediction, the broad phase's cell size, what a pair event does), `contact.rs` solves
 //! contact times, `broad_phase.rs` holds the grid of the paths' boxes, `queue.rs` orders a
-//! step's events. The collision plugins `dem_exact` and `dem_probe` (crate
+//! step's events, `regions.rs` cuts the box into regions for parallel event processing. The collision plugins `dem_exact` and `dem_probe` (crate
 //! `dusty-plugins`) are configurations of this loop.
 
 mod broad_phase;
@@ -11,6 +11,7 @@ mod contact;
 mod engine;
 pub mod plug;
 mod queue;
+pub mod regions;
 
 pub use broad_phase::path_box;
 pub use contact::{contact_time, curved, curved_eps, linear, linear_eps};

@@ -67,8 +67,9 @@ pub struct DetectorNeeds {
 /// rewrite their end states.
 ///
 /// A detector may reorder the particle store (for memory locality); it must then reorder
-/// the paths alike. Particle ids keep their identity.
-pub trait CollisionDetector: Send + fmt::Debug {
+/// the paths alike. Particle ids keep their identity. (`Any`: a study reaches the engine
+/// behind the box by downcasting, as the `dem` benchmark's `--regions` does.)
+pub trait CollisionDetector: Send + fmt::Debug + std::any::Any {
     /// What it needs of the step loop (default: nothing).
     fn needs(&self) -> DetectorNeeds {
         DetectorNeeds::default()
