@@ -10,6 +10,10 @@
 //! reordering's ring and side table), and the cost
 //! growth per collision from 1e4 particles. Medians of 5 timed runs of a few steps, after
 //! warm-up steps that let the velocities relax from equal speeds.
+//!
+//! `-- --regions` times nothing: it records a few steps' events and schedules them over
+//! decompositions of the box into regions under the rule of parallel event processing
+//! (`dusty::event_loop::regions`, docs/theory.md section 13).
 
 mod common;
 use common::{list_arg, median, reset_peak, resident};
