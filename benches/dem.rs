@@ -12,7 +12,7 @@
 //! warm-up steps that let the velocities relax from equal speeds.
 //!
 //! `-- --regions` times nothing: it records a few steps' events and schedules them over
-//! decompositions of the box into regions under the rule of parallel event processing
+//! decompositions of the box into regions under the dependences between regions
 //! (`dusty::event_loop::regions`, docs/theory.md section 13).
 
 mod common;
@@ -159,7 +159,7 @@ const BLOCKS: [[usize; 3]; 9] = [
 ];
 
 /// `--regions`: records the events of a few steps after the warm-up and schedules them
-/// under the conservative rule of `dusty::event_loop::regions` for several decompositions:
+/// under the dependences of `dusty::event_loop::regions` for several decompositions:
 /// the events that wait on another region (boundary), belong to two (shared) or have a
 /// big particle, the busiest region's events over the mean, the speed-up of the event
 /// phase on 2, 16 and 64 threads and on one thread a region (no cost for the waiting
@@ -234,6 +234,52 @@ fn regions(phi: f64, n: f64, travel: f64) {
             x(64),
             s.speed_up(),
             step
+        );
+    }
+    speculative(&steps, f);
+}
+
+/// The speculative batches of `dusty::event_loop::batches` on the recorded `steps`
+/// (`f`: the event phase's share of a step on one thread): the event phase's speed-up on
+/// 2, 16 and 64 threads for batches of at most 16, 64 and 256 events, with a hand-over of
+/// 1 us a batch, the mean batch and what ends batches; and the measured shares of an event's
+/// cost (update, predictions, queueing, popping).
+fn speculative(steps: &[dusty::event_loop::regions::StepTrace], f: f64) {
+    use dusty::event_loop::batches::batches;
+    let (mut parts, mut phase) = ([0.0f64; 3], 0.0);
+    for s in steps {
+        for e in &s.events {
+            for (part, cost) in parts.iter_mut().zip(e.cost) {
+                *part += cost as f64;
+            }
+        }
+        phase += s.seconds[1] * 1e9;
+    }
+    let pct = |x: f64| 100.0 * x / phase;
+    println!(
+        "speculative batches: an event's cost {:.0} % update, {:.0} % predictions, {:.0} % queueing, {:.0} % popping",
+        pct(parts[0]),
+        pct(parts[1]),
+        pct(parts[2]),
+        pct(phase - parts.iter().sum::<f64>())
+    );
+    println!(
+        "{:>7} {:>7} {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6} | {:>7}",
+        "batch", "mean", "batches", "created", "conflict", "x2", "x16", "x64", "step x2"
+    );
+    for max in [16, 64, 256] {
+        let at = |p: usize| batches(steps, p, max, 1000.0);
+        let two = at(2);
+        println!(
+            "{max:>7} {:>7.1} {:>9} {:>9} {:>9} | {:>6.2} {:>6.2} {:>6.2} | {:>7.2}",
+            two.mean_batch(),
+            two.batches,
+            two.ended_by_creation,
+            two.ended_by_conflict,
+            two.speed_up(),
+            at(16).speed_up(),
+            at(64).speed_up(),
+            1.0 / ((1.0 - f) / 2.0 + f / two.speed_up())
         );
     }
 }

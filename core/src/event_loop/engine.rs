@@ -222,7 +222,18 @@ pub struct Dem<C = PolynomialContact, B = FastestAsBig, E = Collide> {
     images_sorted: bool,
     /// The processed events of each step with their particles' reaches, where
     /// [`Dem::record_events`] asked for them (`None`: nothing is recorded).
-    trace: Option<Vec<StepTrace>>,
+    trace: Option<Box<Recording>>,
+}
+
+/// What [`Dem::record_events`] keeps: the steps recorded, and for the step in progress who
+/// queued each event (the index of the processed event whose predictions queued it) and
+/// when the event in progress began (its costs are measured in three parts).
+#[derive(Debug, Default)]
+struct Recording {
+    steps: Vec<StepTrace>,
+    births: HashMap<(u64, u32, u32), u32>,
+    current: Option<u32>,
+    push_ns: f64,
 }
 
 /// One particle's partner search: the particle `i` and step time `t` (s) it searches
@@ -315,12 +326,15 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     /// ([`super::regions`]), for the study of a decomposition; [`Dem::take_events`] takes
     /// them. Recording changes no result.
     pub fn record_events(&mut self) {
-        self.trace.get_or_insert_with(Vec::new);
+        self.trace.get_or_insert_default();
     }
 
     /// The steps recorded since [`Dem::record_events`] or the last call (recording goes on).
     pub fn take_events(&mut self) -> Vec<StepTrace> {
-        self.trace.as_mut().map(std::mem::take).unwrap_or_default()
+        self.trace
+            .as_mut()
+            .map(|r| std::mem::take(&mut r.steps))
+            .unwrap_or_default()
     }
 
     /// The reach of particle `i` (m): its home cell grown by half a cell, in the big grid
@@ -342,7 +356,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         }
     }
 
-    /// Records the event `ev` of the step where recording is on.
+    /// Records the event `ev` of the step where recording is on, with who queued it; the
+    /// events it queues are then its own.
     fn trace_event(&mut self, ev: &Event) {
         if self.trace.is_none() {
             return;
@@ -351,13 +366,64 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             t: ev.t,
             a: self.reach(ev.i as usize),
             b: (ev.j < FACE).then(|| self.reach(ev.j as usize)),
+            creator: None,
+            cost: [0.0; 3],
         };
         let big_width = self.big_grid.width;
-        if let Some(step) = self.trace.as_mut().and_then(|t| t.last_mut()) {
-            step.events.push(e);
+        let Some(rec) = self.trace.as_deref_mut() else {
+            return;
+        };
+        let creator = rec.births.get(&(ev.t.to_bits(), ev.i, ev.j)).copied();
+        if let Some(step) = rec.steps.last_mut() {
+            rec.current = Some(step.events.len() as u32);
+            rec.push_ns = 0.0;
+            step.events.push(TracedEvent { creator, ..e });
             // the big grid may have grown in the step
             for (w, b) in step.big_cell.iter_mut().zip(big_width) {
                 *w = w.max(b);
+            }
+        }
+    }
+
+    /// Records the costs (ns) of the event in progress: its update (the collision or hit
+    /// and the re-integrations) and its predictions, whose queueing is counted apart.
+    fn trace_cost(&mut self, update_ns: f64, predict_ns: f64) {
+        if let Some(rec) = self.trace.as_deref_mut()
+            && let Some(e) = rec.steps.last_mut().and_then(|s| s.events.last_mut())
+        {
+            e.cost = [
+                update_ns as f32,
+                (predict_ns - rec.push_ns) as f32,
+                rec.push_ns as f32,
+            ];
+        }
+    }
+
+    /// Records the costs of the event in progress from its start `clock` and the end of
+    /// its update `updated` (both `None` where nothing is recorded).
+    fn trace_costs(
+        &mut self,
+        clock: Option<std::time::Instant>,
+        updated: Option<std::time::Duration>,
+    ) {
+        if let (Some(c), Some(u)) = (clock, updated) {
+            let (u, all) = (u.as_secs_f64(), c.elapsed().as_secs_f64());
+            self.trace_cost(u * 1e9, (all - u) * 1e9);
+        }
+    }
+
+    /// Queues the events `found`, remembering who queued them where recording is on.
+    fn queue_found(&mut self, found: &[Event]) {
+        let Some(rec) = self.trace.as_deref_mut() else {
+            self.queue.extend_from(found);
+            return;
+        };
+        let clock = std::time::Instant::now();
+        self.queue.extend_from(found);
+        rec.push_ns += clock.elapsed().as_secs_f64() * 1e9;
+        if let Some(k) = rec.current {
+            for e in found {
+                rec.births.insert((e.t.to_bits(), e.i, e.j), k);
             }
         }
     }
@@ -443,7 +509,10 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 events: Vec::new(),
                 seconds: [0.0; 2],
             };
-            self.trace.get_or_insert_default().push(step);
+            let rec = self.trace.get_or_insert_default();
+            rec.steps.push(step);
+            rec.births.clear();
+            rec.current = None;
         }
         // 2. initial predictions: every pair once
         // buckets of about 20 events at phi = 0.05 (0.3 events a particle)
@@ -473,7 +542,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         let (tests, events, popped) =
             self.events(ctx, p, paths, &geom, (bounded, imaged), tests)?;
         self.add_work(ctx, tests, popped);
-        if let Some(step) = self.trace.as_mut().and_then(|t| t.last_mut()) {
+        if let Some(step) = self.trace.as_mut().and_then(|r| r.steps.last_mut()) {
             step.seconds = [t_initial, clock.elapsed().as_secs_f64() - t_initial];
         }
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
@@ -708,6 +777,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             }
             events += 1;
             self.trace_event(&ev);
+            // (costs measured only where events are recorded)
+            let clock = self.trace.is_some().then(std::time::Instant::now);
             // the likely next event's particles, asked of the cache now: events come in
             // time order from anywhere in the box, and each of their particles' fields
             // is a separate miss in a large store
@@ -732,11 +803,13 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                     self.add_work(ctx, tests, popped);
                     return Err(self.too_many_of_one(ctx, p));
                 }
+                let updated = clock.map(|c| c.elapsed());
                 tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
                 self.predict_bounds(ctx, p, paths, i, ev.t);
                 if imaged {
                     tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
                 }
+                self.trace_costs(clock, updated);
                 continue;
             }
             let j = ev.j as usize;
@@ -745,6 +818,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 self.add_work(ctx, tests, popped);
                 return Err(self.too_many_of_one(ctx, p));
             }
+            let updated = clock.map(|c| c.elapsed());
             tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
             tests += self.predict(p, paths, geom, j, ev.t, Partners::AllBut(i));
             if bounded {
@@ -755,6 +829,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
                 tests += self.sync_image(ctx, p, paths, geom, j, ev.t, bounded);
             }
+            self.trace_costs(clock, updated);
         }
         Ok((tests, events, popped))
     }
@@ -915,7 +990,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         let mut sc = std::mem::take(&mut self.scratch);
         sc.found.clear();
         let tests = self.find(&mut sc, p, paths, g, i, t, who);
-        self.queue.extend_from(&sc.found);
+        self.queue_found(&sc.found);
         self.scratch = sc;
         tests
     }

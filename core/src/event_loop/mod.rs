@@ -3,9 +3,11 @@
 //! `engine.rs` runs a step ([`Dem`]; the rotated images of a `sector` in `engine/images.rs`, the hits on the body and the faces in `engine/bounds.rs`), `plug.rs` declares its plug points (contact
 //! prediction, the broad phase's cell size, what a pair event does), `contact.rs` solves
 //! contact times, `broad_phase.rs` holds the grid of the paths' boxes, `queue.rs` orders a
-//! step's events, `regions.rs` cuts the box into regions for parallel event processing. The collision plugins `dem_exact` and `dem_probe` (crate
+//! step's events, `regions.rs` cuts the box into regions and `batches.rs` models speculative
+//! batches, the two studies of parallel event processing. The collision plugins `dem_exact` and `dem_probe` (crate
 //! `dusty-plugins`) are configurations of this loop.
 
+pub mod batches;
 mod broad_phase;
 mod contact;
 mod engine;

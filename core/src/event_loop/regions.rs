@@ -1,33 +1,28 @@
-//! A spatial decomposition of the event loop into regions, and the schedule that the
-//! conservative rule for processing their events in parallel would give.
+//! A spatial decomposition of the event loop into regions, and the parallelism that the
+//! dependences between regions leave to a step's events (docs/theory.md section 13).
 //!
-//! The rule (the design for processing one step's events on several threads with the
-//! bits of one): the domain's box is cut into `r_x r_y r_z` blocks; a particle belongs to
-//! the block of its home cell's centre. Each region takes its own events in time order.
-//! Within a step a particle's box stays inside its *reach*, its home cell grown by half a
-//! cell (the broad phase's invariant; for a particle in the grid of big particles, its big
-//! cell grown by half a big cell). Two particles can therefore meet only if their reaches
-//! overlap, so a particle whose reach, grown by the widest reach of a partner, lies inside
-//! its own region can meet only particles of that region. An event of region `r` at step
-//! time `t` may be processed when
+//! The domain's box is cut into `r_x r_y r_z` blocks; a particle belongs to the block of its
+//! home cell's centre. Within a step a particle's box stays inside its *reach*, its home
+//! cell grown by half a cell (the broad phase's invariant; for a particle in the grid of big
+//! particles, its big cell grown by half a big cell), so two particles can meet only if
+//! their reaches overlap. A particle *waits on* the regions of the partners it can meet
+//! ([`Decomposition::waits`]). An event at step time `t` computes the bits of the
+//! one-thread loop if, when it is processed,
 //!
-//! 1. every earlier event of `r` is done (region order is time order), and
-//! 2. for each other region `s` that a particle of the event can reach (its reach grown by
-//!    a partner's, see [`Decomposition::waits`]), every event of `s` before `t` is done:
-//!    `s` can then no longer create an event before `t` (an event at `tau` predicts only
-//!    contacts after `tau`), so nothing from `s` can reach this event's particles before
-//!    it.
+//! 1. every earlier event of its particles' regions is done, and
+//! 2. every earlier event of each region it waits on is done.
 //!
-//! An event whose particles belong to two regions is in both queues and is processed once,
-//! when both have come to it. Under this rule each particle sees the same events in the
-//! same order as in the one chronological queue, whatever the timing of the threads, so
-//! the run keeps its bits; the globally earliest event always satisfies the rule, so no
-//! region waits forever.
+//! A region cannot check 2 from its neighbours' queues: an earlier event of a neighbour may
+//! not be predicted yet, and may come through a chain of collisions from anywhere with no
+//! lower bound on the time between links. So an exact parallel method speculates and undoes,
+//! or commits speculative results in the queue's order (theory.md section 13); this module
+//! gives the bound on what either can reach on a decomposition.
 //!
-//! [`schedule`] computes, for a recorded sequence of events (in the one queue's order,
-//! [`super::Dem::record_events`]) and a unit cost an event, when each event would start and
-//! end under the rule with one thread a region and no cost for the waiting itself: an upper
-//! bound of the speed-up of the event phase, and how many events wait on a neighbour.
+//! [`schedule`] takes a recorded sequence of events (in the one queue's order,
+//! [`super::Dem::record_events`]), with every event known in advance, and computes when each
+//! would start and end under 1 and 2 on a given number of threads, with a unit cost an event
+//! and no cost for waiting or undoing: the speed-up of the event phase that the dependences
+//! between regions allow, and how many events wait on another region.
 
 use crate::Vec3;
 
@@ -61,6 +56,12 @@ pub struct TracedEvent {
     pub a: Reach,
     /// The partner's reach (`None` for a hit on the body or a face).
     pub b: Option<Reach>,
+    /// The index, among the step's events, of the event whose predictions queued this one
+    /// (`None`: the step's first pass queued it).
+    pub creator: Option<u32>,
+    /// What processing it cost (ns): its update (the collision or hit and the
+    /// re-integrations), its predictions, and their queueing.
+    pub cost: [f32; 3],
 }
 
 /// The processed events of one step, in the order the chronological queue took them, with
@@ -235,10 +236,10 @@ pub struct Schedule {
     pub events: usize,
     /// Time the events take on one thread (event costs).
     pub serial: f64,
-    /// Time they take under the rule (event costs), summed over the steps (each step's
+    /// Time they take under 1 and 2 (event costs), summed over the steps (each step's
     /// events start when the last step's are done).
     pub parallel: f64,
-    /// Events that a particle's reach makes wait on another region (rule 2 applies).
+    /// Events that a particle's reach makes wait on another region (condition 2 applies).
     pub boundary: usize,
     /// Events with a particle in the grid of big particles.
     pub big: usize,
@@ -259,7 +260,7 @@ impl Schedule {
     }
 }
 
-/// The schedule of the recorded `steps` under the rule of this module's doc, with `blocks`
+/// The schedule of the recorded `steps` under conditions 1 and 2 of this module's doc, with `blocks`
 /// regions per axis, `threads` threads and a cost of one an event, nothing for the waiting
 /// itself. Each event depends on the last earlier event of each region it belongs to or
 /// waits on (a region's events follow one another, so that one being done means all of
@@ -374,6 +375,8 @@ mod tests {
             t: 0.0,
             a: small(a),
             b: Some(small(b)),
+            creator: None,
+            cost: [1.0; 3],
         }
     }
 

@@ -18,7 +18,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         found.clear();
         let queries = self.find_bounds(ctx, p, paths, i, t, &mut found);
         Work::add(&ctx.env.work.wall_queries, queries);
-        self.queue.extend_from(&found);
+        self.queue_found(&found);
         self.scratch.found = found;
     }
 
