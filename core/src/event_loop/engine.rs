@@ -14,8 +14,11 @@
 //!    particles on it runs on every thread of the pool, a chunk of particles a task, each
 //!    chunk's contacts (then its hits on the obstacle and faces) queued in chunk order,
 //!    the same pushes in the same order as on one thread, so the run is the same bits
-//!    whatever the thread count (so are the paths' boxes and home cells of step 1). The
-//!    events of step 3 follow one another and run on one thread.
+//!    whatever the thread count (so are the paths' boxes and home cells of step 1). On
+//!    several threads and from 4096 particles (outside a `sector`), step 3 takes the
+//!    queue's head in speculative batches of events whose particles lie apart, computes
+//!    them on every thread and keeps their results in the queue's order
+//!    (`engine/speculative.rs`): the same bits as one thread.
 //! 3. The earliest event is taken; it is stale if either particle has had an event since
 //!    it was predicted (lazy invalidation). Otherwise the pair is moved to the contact time
 //!    along its paths, the collision model is applied, each particle is re-integrated from
@@ -77,6 +80,7 @@ use std::collections::HashMap;
 
 mod bounds;
 mod images;
+mod speculative;
 
 /// Parameters of the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -223,6 +227,12 @@ pub struct Dem<C = PolynomialContact, B = FastestAsBig, E = Collide> {
     /// The processed events of each step with their particles' reaches, where
     /// [`Dem::record_events`] asked for them (`None`: nothing is recorded).
     trace: Option<Box<Recording>>,
+    /// The results of a speculative batch's events (reused from batch to batch).
+    outcomes: Vec<speculative::Outcome>,
+    /// This step's speculative batches (of two events or more), the events they took, those
+    /// kept, and those done again on one thread (their particle left its cell), for
+    /// `DUSTY_DEM_DEBUG`.
+    batch_counts: [usize; 4],
 }
 
 /// What [`Dem::record_events`] keeps: the steps recorded, and for the step in progress who
@@ -258,6 +268,28 @@ enum Partners {
     Half,
     /// Everyone but this particle.
     AllBut(usize),
+}
+
+/// A collision being applied: the pair's states at contact (positions, velocities before,
+/// temperatures), the normal, what the pair event did, the run's time (s) and the energy
+/// dissipated (J, times the weight).
+struct PairImpact {
+    x: [Vec3; 2],
+    v: [Vec3; 2],
+    temp: [f64; 2],
+    n: Vec3,
+    im: Impact,
+    now: f64,
+    dissipated: f64,
+}
+
+/// A particle integrated to the step end: its end state and its path from the restart.
+struct Rest {
+    x: Vec3,
+    v: Vec3,
+    w: Vec3,
+    temp: f64,
+    seg: Segment,
 }
 
 /// The working lists of a prediction (one set a thread in the parallel first pass).
@@ -319,6 +351,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             image_margin: 0.0,
             images_sorted: false,
             trace: None,
+            outcomes: Vec::new(),
+            batch_counts: [0; 4],
         }
     }
 
@@ -462,6 +496,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         }
         let clock = std::time::Instant::now();
         self.advances = 0;
+        self.batch_counts = [0; 4];
         let dt = ctx.dt;
         let mut bounds = ctx.domain.bounds();
         let imaged = !self.link.is_empty();
@@ -547,7 +582,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         }
         if std::env::var_os("DUSTY_DEM_DEBUG").is_some() {
             eprintln!(
-                "dem step {}: boxes and grid {:.1}, sort and permute {:.1}, set-up {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}",
+                "dem step {}: boxes and grid {:.1}, sort and permute {:.1}, set-up {:.1} ms, predictions {:.1} ms, events {:.1} ms; n {n}, bigs {} (start {}), grid {:?} w {:.3e}, big grid {:?} w {:.3e}, tests {initial_tests} + {}, events {events}, popped {popped}, queue capacity {}, speculative batches {:?} (batches, events taken, kept, done again)",
                 ctx.step,
                 1e3 * t_box,
                 1e3 * (t_setup - t_box),
@@ -561,7 +596,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 self.big_grid.n,
                 self.big_grid.width[0],
                 tests - initial_tests,
-                self.queue.memory_bytes() / size_of::<Event>()
+                self.queue.memory_bytes() / size_of::<Event>(),
+                self.batch_counts
             );
         }
         if self.params.tc > 0.0 {
@@ -749,7 +785,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     }
 
     /// Phase 3 of a step: the events in time order, each applied and its particles'
-    /// next events predicted, until the queue is empty. Returns the pair tests (from
+    /// next events predicted, until the queue is empty (on several threads in speculative
+    /// batches where [`Dem::batches_allowed`], the same bits). Returns the pair tests (from
     /// `tests` on), the events applied and the events popped.
     fn events(
         &mut self,
@@ -761,18 +798,15 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         mut tests: usize,
     ) -> Result<(usize, u64, usize), RunError> {
         let n = p.len();
-        let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
-        // and no particle more than max_events of its own (one trapped between two heavy
-        // particles closing in can collide millions of times while the rest move freely)
-        let per = self.params.max_events.ceil().min(u32::MAX as f64) as u32;
+        let (cap, per) = self.limits(n);
+        if self.batches_allowed(n, imaged) {
+            return self.events_in_batches(ctx, p, paths, geom, bounded, tests);
+        }
         let mut events = 0u64;
         let mut popped = 0usize;
         while let Some(ev) = self.queue.pop() {
             popped += 1;
-            let i = ev.i as usize;
-            // a hit on the obstacle or a face
-            let bound = ev.j >= FACE;
-            if self.meta[i].count != ev.ci || (!bound && self.meta[ev.j as usize].count != ev.cj) {
+            if self.stale(&ev) {
                 continue;
             }
             events += 1;
@@ -792,46 +826,90 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 self.add_work(ctx, tests, popped);
                 return Err(self.collapse_error(ctx, p, format!("more than {cap} collisions")));
             }
-            if bound {
-                if ev.j == WALL {
-                    self.hit_wall(ctx, p, paths, i, ev.t);
-                } else {
-                    let code = (ev.j - FACE) as usize;
-                    self.hit_face(ctx, p, paths, i, ev.t, code / 2, code % 2 == 1);
-                }
-                if self.meta[i].count > per {
+            match self.process(ctx, p, paths, geom, (bounded, imaged), &ev, per, clock) {
+                Ok(t) => tests += t,
+                Err(()) => {
                     self.add_work(ctx, tests, popped);
                     return Err(self.too_many_of_one(ctx, p));
                 }
-                let updated = clock.map(|c| c.elapsed());
-                tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
-                self.predict_bounds(ctx, p, paths, i, ev.t);
-                if imaged {
-                    tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
-                }
-                self.trace_costs(clock, updated);
-                continue;
             }
-            let j = ev.j as usize;
-            self.collide(ctx, p, paths, geom, i, j, ev.t);
-            if self.meta[i].count.max(self.meta[j].count) > per {
-                self.add_work(ctx, tests, popped);
-                return Err(self.too_many_of_one(ctx, p));
+        }
+        Ok((tests, events, popped))
+    }
+
+    /// The most events of a step (collapse) and of one particle in a step, for `n`
+    /// particles.
+    fn limits(&self, n: usize) -> (u64, u32) {
+        let cap = (self.params.max_events * n as f64).clamp(1.0, u64::MAX as f64) as u64;
+        // and no particle more than max_events of its own (one trapped between two heavy
+        // particles closing in can collide millions of times while the rest move freely)
+        let per = self.params.max_events.ceil().min(u32::MAX as f64) as u32;
+        (cap, per)
+    }
+
+    /// Whether `ev` is stale: one of its particles has had an event since it was predicted.
+    #[inline(always)]
+    fn stale(&self, ev: &Event) -> bool {
+        self.meta[ev.i as usize].count != ev.ci
+            || (ev.j < FACE && self.meta[ev.j as usize].count != ev.cj)
+    }
+
+    /// Processes the valid event `ev` at its time: the hit or the collision, then the new
+    /// predictions of its particles; returns the pair tests made, or `Err` where one of its
+    /// particles has had more than `per` events this step. `clock`: the event's start where
+    /// events are recorded.
+    #[allow(clippy::too_many_arguments)]
+    fn process(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        geom: &StepGeom,
+        (bounded, imaged): (bool, bool),
+        ev: &Event,
+        per: u32,
+        clock: Option<std::time::Instant>,
+    ) -> Result<usize, ()> {
+        let i = ev.i as usize;
+        let mut tests = 0;
+        // a hit on the obstacle or a face
+        if ev.j >= FACE {
+            if ev.j == WALL {
+                self.hit_wall(ctx, p, paths, i, ev.t);
+            } else {
+                let code = (ev.j - FACE) as usize;
+                self.hit_face(ctx, p, paths, i, ev.t, code / 2, code % 2 == 1);
+            }
+            if self.meta[i].count > per {
+                return Err(());
             }
             let updated = clock.map(|c| c.elapsed());
             tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
-            tests += self.predict(p, paths, geom, j, ev.t, Partners::AllBut(i));
-            if bounded {
-                self.predict_bounds(ctx, p, paths, i, ev.t);
-                self.predict_bounds(ctx, p, paths, j, ev.t);
-            }
+            self.predict_bounds(ctx, p, paths, i, ev.t);
             if imaged {
                 tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
-                tests += self.sync_image(ctx, p, paths, geom, j, ev.t, bounded);
             }
             self.trace_costs(clock, updated);
+            return Ok(tests);
         }
-        Ok((tests, events, popped))
+        let j = ev.j as usize;
+        self.collide(ctx, p, paths, geom, i, j, ev.t);
+        if self.meta[i].count.max(self.meta[j].count) > per {
+            return Err(());
+        }
+        let updated = clock.map(|c| c.elapsed());
+        tests += self.predict(p, paths, geom, i, ev.t, Partners::AllBut(usize::MAX));
+        tests += self.predict(p, paths, geom, j, ev.t, Partners::AllBut(i));
+        if bounded {
+            self.predict_bounds(ctx, p, paths, i, ev.t);
+            self.predict_bounds(ctx, p, paths, j, ev.t);
+        }
+        if imaged {
+            tests += self.sync_image(ctx, p, paths, geom, i, ev.t, bounded);
+            tests += self.sync_image(ctx, p, paths, geom, j, ev.t, bounded);
+        }
+        self.trace_costs(clock, updated);
+        Ok(tests)
     }
 
     /// The first pass on several threads: the particles in chunks, each chunk's contacts
@@ -1293,18 +1371,19 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         (seg.position(u), v[0], w[0], tp[0])
     }
 
-    /// Collides `i` and `j` at step time `t` and gives both their new paths.
+    /// The collision of `i` and `j` at step time `t`: their states there (j's position in
+    /// its image nearest to i), what the pair event does, and the time of the run (s).
     #[allow(clippy::too_many_arguments)]
-    fn collide(
-        &mut self,
-        ctx: &mut StepCtx<'_>,
-        p: &mut Particles,
-        paths: &mut StepPaths,
+    fn pair_impact(
+        &self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
         g: &StepGeom,
         i: usize,
         j: usize,
         t: f64,
-    ) {
+    ) -> PairImpact {
         let (xi, vi, wi, ti) = self.state_at(ctx, p, paths, i, t);
         let (mut xj, vj, wj, tj) = self.state_at(ctx, p, paths, j, t);
         // the image of j relative to i, from the box centres (as in `pair`)
@@ -1326,34 +1405,97 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             && (now - self.last[i] < self.params.tc || now - self.last[j] < self.params.tc);
         let mut im = [Impact::pair(n, (vi, wi), (vj, wj), (si, sj), elastic)];
         self.action.pair(&mut im);
-        let im = im[0];
-        // the event is built only where a diagnostic keeps it
-        let dissipated = p.weight * im.dissipated;
-        ctx.log.pair_with(dissipated, || {
-            let g_rel = vi - vj;
-            let speed = g_rel.norm();
-            PairEvent {
-                time: now,
-                i,
-                j,
-                id_i: p.id.get(i),
-                id_j: p.id.get(j),
-                position: xi + 0.5 * d,
-                cos_angle: if speed > 0.0 {
-                    n.dot(&g_rel) / speed
-                } else {
-                    1.0
-                },
-                relative_speed: speed,
-                dissipated,
-            }
-        });
-        if self.params.tc > 0.0 {
-            self.last[i] = now;
-            self.last[j] = now;
+        PairImpact {
+            x: [xi, xj],
+            v: [vi, vj],
+            temp: [ti, tj],
+            n,
+            im: im[0],
+            now,
+            dissipated: p.weight * im[0].dissipated,
         }
-        self.restart(ctx, p, paths, i, t, xi, im.v1, im.w1, ti);
-        self.restart(ctx, p, paths, j, t, xj, im.v2, im.w2, tj);
+    }
+
+    /// The record of the collision `c` of `i` and `j`, for the diagnostics.
+    fn pair_event(&self, p: &Particles, c: &PairImpact, i: usize, j: usize) -> PairEvent {
+        let g_rel = c.v[0] - c.v[1];
+        let speed = g_rel.norm();
+        PairEvent {
+            time: c.now,
+            i,
+            j,
+            id_i: p.id.get(i),
+            id_j: p.id.get(j),
+            position: c.x[0] + 0.5 * (c.x[1] - c.x[0]),
+            cos_angle: if speed > 0.0 {
+                c.n.dot(&g_rel) / speed
+            } else {
+                1.0
+            },
+            relative_speed: speed,
+            dissipated: c.dissipated,
+        }
+    }
+
+    /// Collides `i` and `j` at step time `t` and gives both their new paths.
+    #[allow(clippy::too_many_arguments)]
+    fn collide(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        g: &StepGeom,
+        i: usize,
+        j: usize,
+        t: f64,
+    ) {
+        let c = self.pair_impact(ctx, p, paths, g, i, j, t);
+        // the event is built only where a diagnostic keeps it
+        ctx.log
+            .pair_with(c.dissipated, || self.pair_event(p, &c, i, j));
+        if self.params.tc > 0.0 {
+            self.last[i] = c.now;
+            self.last[j] = c.now;
+        }
+        let im = c.im;
+        self.restart(ctx, p, paths, i, t, c.x[0], im.v1, im.w1, c.temp[0]);
+        self.restart(ctx, p, paths, j, t, c.x[1], im.v2, im.w2, c.temp[1]);
+    }
+
+    /// Integrates particle `i` from step time `t` with the given state to the step end:
+    /// its end state and its new path.
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_rest(
+        &self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        i: usize,
+        t: f64,
+        x: Vec3,
+        v: Vec3,
+        w: Vec3,
+        temp: f64,
+    ) -> Rest {
+        let rest = ctx.dt - t;
+        let (mut xa, mut va, mut wa, mut ta) = ([x], [v], [w], [temp]);
+        let mut seg = [Segment::default()];
+        let batch = BatchMut {
+            offset: i,
+            pos: &mut xa,
+            vel: &mut va,
+            omega: if p.omega.is_empty() { &mut [] } else { &mut wa },
+            temp: if p.temp.is_empty() { &mut [] } else { &mut ta },
+            species: std::slice::from_ref(&p.species[i]),
+        };
+        ctx.integrator
+            .advance(&ctx.env, batch, rest, Some(&mut seg));
+        Rest {
+            x: xa[0],
+            v: va[0],
+            w: wa[0],
+            temp: ta[0],
+            seg: seg[0],
+        }
     }
 
     /// Re-integrates particle `i` from step time `t` with the given state to the step end:
@@ -1371,63 +1513,61 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         w: Vec3,
         temp: f64,
     ) {
-        let rest = ctx.dt - t;
-        let (mut xa, mut va, mut wa, mut ta) = ([x], [v], [w], [temp]);
-        let mut seg = [Segment::default()];
-        {
-            let batch = BatchMut {
-                offset: i,
-                pos: &mut xa,
-                vel: &mut va,
-                omega: if p.omega.is_empty() { &mut [] } else { &mut wa },
-                temp: if p.temp.is_empty() { &mut [] } else { &mut ta },
-                species: std::slice::from_ref(&p.species[i]),
-            };
-            ctx.integrator
-                .advance(&ctx.env, batch, rest, Some(&mut seg));
-        }
+        let r = self.integrate_rest(ctx, p, i, t, x, v, w, temp);
         self.advances += 1;
-        p.pos[i] = xa[0];
-        p.vel[i] = va[0];
+        p.pos[i] = r.x;
+        p.vel[i] = r.v;
         if !p.omega.is_empty() {
-            p.omega[i] = wa[0];
+            p.omega[i] = r.w;
             paths.omega0[i] = w;
         }
         if !p.temp.is_empty() {
-            p.temp[i] = ta[0];
+            p.temp[i] = r.temp;
             paths.temp0[i] = temp;
         }
-        paths.segments[i] = seg[0];
+        paths.segments[i] = r.seg;
         self.meta[i].t0 = t;
         self.meta[i].count += 1;
-        self.rebox(p, i, &seg[0], rest);
+        self.rebox(p, i, &r.seg, ctx.dt - t);
+    }
+
+    /// The box of particle `i`'s new path `seg` over the `rest` of the step (grown by its
+    /// contact radius).
+    fn new_box(&self, p: &Particles, i: usize, seg: &Segment, rest: f64) -> Box32 {
+        let rc = self.contact_radius(p, i);
+        let (lo, hi) = path_box(seg, rest, rc);
+        Box32::new(&lo, &hi, &self.origin)
+    }
+
+    /// Whether the box `b` of particle `i` keeps its grid's invariant: inside its home cell
+    /// grown by half a cell (in the big grid for a big particle).
+    fn fits_home(&self, i: usize, b: &Box32) -> bool {
+        if self.meta[i].big {
+            let cc = self.big_grid.decode(self.big_home[i] as usize);
+            self.big_grid.fits(b, cc)
+        } else {
+            let cc = self.grid.decode(self.home[i] as usize);
+            self.grid.fits(b, cc)
+        }
     }
 
     /// The box of particle `i`'s new path `seg` over the `rest` of the step, keeping the
     /// grids' invariants (a box that no longer fits its cell goes to the big grid).
     fn rebox(&mut self, p: &Particles, i: usize, seg: &Segment, rest: f64) {
-        let rc = self.contact_radius(p, i);
-        let (lo, hi) = path_box(seg, rest, rc);
-        let b = Box32::new(&lo, &hi, &self.origin);
+        let b = self.new_box(p, i, seg, rest);
         self.bx[i] = b;
+        if self.fits_home(i, &b) {
+            return;
+        }
         if self.meta[i].big {
             // keep the big grid's invariant
-            let cc = self.big_grid.decode(self.big_home[i] as usize);
-            if !self.big_grid.fits(&b, cc) {
-                self.remove_big(i);
-                if !self.ensure_big_width(i) {
-                    self.insert_big(i);
-                }
-            }
+            self.remove_big(i);
         } else {
-            let cc = self.grid.decode(self.home[i] as usize);
-            if !self.grid.fits(&b, cc) {
-                self.meta[i].big = true;
-                self.bigs += 1;
-                if !self.ensure_big_width(i) {
-                    self.insert_big(i);
-                }
-            }
+            self.meta[i].big = true;
+            self.bigs += 1;
+        }
+        if !self.ensure_big_width(i) {
+            self.insert_big(i);
         }
     }
 

@@ -2,6 +2,7 @@
 //! reflecting faces, found and queued as the pair contacts are, and what they do.
 
 use super::*;
+use crate::events::WallEvent;
 
 impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     /// Queues the first hits of particle `i` after step time `t` on the obstacle and on
@@ -92,9 +93,27 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         queries
     }
 
-    /// Reflects particle `i` at a face of axis `k` at step time `t`: its centre on the
-    /// face, the normal component of its velocity reversed (specular, as the domain
-    /// does), and its new path.
+    /// The state of particle `i` reflected at step time `t` by the face of axis `k`
+    /// (`upper`: the upper one): its centre on the face, its normal velocity reversed.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn face_bounce(
+        &self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+        k: usize,
+        upper: bool,
+    ) -> (Vec3, Vec3, Vec3, f64) {
+        let (mut x, mut v, w, temp) = self.state_at(ctx, p, paths, i, t);
+        x[k] = if upper { self.top[k] } else { self.origin[k] };
+        v[k] = -v[k];
+        (x, v, w, temp)
+    }
+
+    /// Reflects particle `i` at step time `t` by the face of axis `k` and gives it its new
+    /// path.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn hit_face(
         &mut self,
@@ -106,10 +125,63 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         k: usize,
         upper: bool,
     ) {
-        let (mut x, mut v, w, temp) = self.state_at(ctx, p, paths, i, t);
-        x[k] = if upper { self.top[k] } else { self.origin[k] };
-        v[k] = -v[k];
+        let (x, v, w, temp) = self.face_bounce(ctx, p, paths, i, t, k, upper);
         self.restart(ctx, p, paths, i, t, x, v, w, temp);
+    }
+
+    /// The state of particle `i` after its hit on the obstacle at step time `t` (from the
+    /// wall model), with the hit's record.
+    pub(super) fn wall_bounce(
+        &self,
+        ctx: &StepCtx<'_>,
+        p: &Particles,
+        paths: &StepPaths,
+        i: usize,
+        t: f64,
+    ) -> (Vec3, Vec3, Vec3, f64, WallEvent) {
+        let (ob, wall) = (
+            ctx.obstacle.expect("obstacle"),
+            ctx.wall.expect("wall model"),
+        );
+        let (x, v, w, temp) = self.state_at(ctx, p, paths, i, t);
+        let hit = WallHit {
+            s: 0.0,
+            center: x,
+            point: ob.closest_point(&x),
+            normal: ob.normal_at(&x),
+        };
+        let st = ParticleState {
+            pos: x,
+            vel: v,
+            omega: w,
+            temp,
+            species: p.species[i],
+        };
+        let (v2, w2, ev) = walls::bounce(
+            wall,
+            &ctx.env,
+            &st,
+            &hit,
+            ctx.time + t,
+            (i, p.id.get(i)),
+            p.weight,
+        );
+        (x, v2, w2, temp, ev)
+    }
+
+    /// Bounces particle `i` off the obstacle at step time `t`, records the hit and gives
+    /// the particle its new path.
+    pub(super) fn hit_wall(
+        &mut self,
+        ctx: &mut StepCtx<'_>,
+        p: &mut Particles,
+        paths: &mut StepPaths,
+        i: usize,
+        t: f64,
+    ) {
+        let (x, v2, w2, temp, ev) = self.wall_bounce(ctx, p, paths, i, t);
+        ctx.log.wall(ev);
+        self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
 
     /// The first hit of particle `i` on the obstacle after step time `t` (with its real
@@ -146,45 +218,5 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             }
         }
         1
-    }
-
-    /// Bounces particle `i` on the obstacle at step time `t` and gives it its new path.
-    pub(super) fn hit_wall(
-        &mut self,
-        ctx: &mut StepCtx<'_>,
-        p: &mut Particles,
-        paths: &mut StepPaths,
-        i: usize,
-        t: f64,
-    ) {
-        let (ob, wall) = (
-            ctx.obstacle.expect("obstacle"),
-            ctx.wall.expect("wall model"),
-        );
-        let (x, v, w, temp) = self.state_at(ctx, p, paths, i, t);
-        let hit = WallHit {
-            s: 0.0,
-            center: x,
-            point: ob.closest_point(&x),
-            normal: ob.normal_at(&x),
-        };
-        let st = ParticleState {
-            pos: x,
-            vel: v,
-            omega: w,
-            temp,
-            species: p.species[i],
-        };
-        let (v2, w2, ev) = walls::bounce(
-            wall,
-            &ctx.env,
-            &st,
-            &hit,
-            ctx.time + t,
-            (i, p.id.get(i)),
-            p.weight,
-        );
-        ctx.log.wall(ev);
-        self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
 }
