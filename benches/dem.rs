@@ -3,7 +3,8 @@
 //!
 //! `cargo bench --bench dem` (`-- --quick` stops at 1e5 particles; `-- --sizes 1e5 --phi
 //! 0.05 --travel 0.5` for chosen rows; `-- --threads 2` on two threads, where the first
-//! pass of each step runs on both and collisions a second are no longer per core). For
+//! pass of each step runs on both and collisions a second are no longer per core;
+//! `-- --threads 2 --batches` with the events in speculative batches). For
 //! each case: the
 //! step dt (as the mean travel per step over the diameter), collisions per second, ns per
 //! collision, bytes per particle at the step's peak (store, paths, DEM working memory and the
@@ -47,12 +48,20 @@ fn main() {
     // one thread unless asked: the figures are per core (with more, the first
     // pass of each step runs on all of them; the events on one)
     let threads = list_arg("--threads").map_or(1, |t| (t[0] as usize).max(1));
+    // the event phase in speculative batches on several threads (off by default)
+    let batches = std::env::args().any(|a| a == "--batches");
+    dusty::event_loop::set_speculative_batches(batches);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     println!(
-        "dem: elastic periodic box, {threads} thread(s) ({cores} cores on the machine); medians of 5"
+        "dem: elastic periodic box, {threads} thread(s) ({cores} cores on the machine){}; medians of 5",
+        if batches {
+            ", events in speculative batches"
+        } else {
+            ""
+        }
     );
     println!(
         "{:>6} {:>9} {:>7} {:>12} {:>10} {:>10} {:>8} {:>7}",

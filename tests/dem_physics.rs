@@ -415,8 +415,11 @@ impl std::fmt::Debug for Bits {
 }
 
 /// Runs the case `text` on 1, 2, 3 and 4 threads (more threads than this machine's cores
-/// too) and checks that each run leaves the bits of the one-thread run; returns them.
+/// too), the events of the step in speculative batches on several threads, and checks that
+/// each run leaves the bits of the one-thread run; returns them.
 fn same_bits_on_one_to_four_threads(text: &str, name: &str) -> Bits {
+    // (process-wide: any test of this file may then run them; the bits are the same)
+    dusty::event_loop::set_speculative_batches(true);
     let dir = scratch(name);
     let path = write_case(&dir, "case.toml", text);
     let run = |threads: usize| {

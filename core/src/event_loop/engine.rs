@@ -14,8 +14,9 @@
 //!    particles on it runs on every thread of the pool, a chunk of particles a task, each
 //!    chunk's contacts (then its hits on the obstacle and faces) queued in chunk order,
 //!    the same pushes in the same order as on one thread, so the run is the same bits
-//!    whatever the thread count (so are the paths' boxes and home cells of step 1). On
-//!    several threads and from 4096 particles (outside a `sector`), step 3 takes the
+//!    whatever the thread count (so are the paths' boxes and home cells of step 1). Where
+//!    [`set_speculative_batches`] turns them on, on several threads and from 4096
+//!    particles (outside a `sector`), step 3 takes the
 //!    queue's head in speculative batches of events whose particles lie apart, computes
 //!    them on every thread and keeps their results in the queue's order
 //!    (`engine/speculative.rs`): the same bits as one thread.
@@ -81,6 +82,7 @@ use std::collections::HashMap;
 mod bounds;
 mod images;
 mod speculative;
+pub use speculative::set_speculative_batches;
 
 /// Parameters of the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]

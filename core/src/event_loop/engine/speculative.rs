@@ -17,6 +17,17 @@ use super::*;
 use crate::event_loop::regions::Reach;
 use crate::events::WallEvent;
 
+/// Whether the event phase may run in speculative batches (off unless asked for).
+static BATCHES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Turns the speculative batches of the event phase on or off, for the whole process. Off
+/// by default: on the 2-core machines measured they are not yet faster than the events on
+/// one thread (docs/performance.md). The results are the same bits either way, on any
+/// thread count.
+pub fn set_speculative_batches(on: bool) {
+    BATCHES.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// The most events of a batch.
 const MAX_BATCH: usize = 32;
 
@@ -241,11 +252,16 @@ impl Shared {
 }
 
 impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
-    /// Whether a step of `n` particles processes its events in speculative batches: on
-    /// several threads, from [`PARALLEL_MIN`] particles, without rotated images and while
-    /// events are not recorded.
+    /// Whether a step of `n` particles processes its events in speculative batches: where
+    /// [`set_speculative_batches`] turned them on, on several threads, from
+    /// [`PARALLEL_MIN`] particles, without rotated images and while events are not
+    /// recorded.
     pub(super) fn batches_allowed(&self, n: usize, imaged: bool) -> bool {
-        rayon::current_num_threads() > 1 && n >= PARALLEL_MIN && !imaged && self.trace.is_none()
+        BATCHES.load(std::sync::atomic::Ordering::Relaxed)
+            && rayon::current_num_threads() > 1
+            && n >= PARALLEL_MIN
+            && !imaged
+            && self.trace.is_none()
     }
 
     /// The span of the reach `r` for [`Span::meets`]: its centre and half-extent (m).
