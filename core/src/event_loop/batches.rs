@@ -4,7 +4,7 @@
 //!
 //! A batch is gathered from the head of the queue, in its order, while the next event is
 //! already queued and meets no event of the batch: its particles' reaches, grown by a
-//! partner's extent (a small cell, or a big cell where either particle is big), meet no
+//! partner's extent ([`super::regions::Apart`], the engine's own test), meet no
 //! reach of the batch's particles, so that no event of the batch reads what another
 //! writes. The batch's updates and predictions are computed on the threads; the results
 //! are then kept one by one in the queue's order, each queueing its predictions. An event
@@ -16,7 +16,7 @@
 //! creator and its measured costs) through this scheme: the speed-up of the event phase on
 //! a thread count, with a cost for each batch's hand-over to the threads, and the mean batch.
 
-use super::regions::{Reach, StepTrace};
+use super::regions::{Apart, Span, StepTrace, speed_up};
 
 /// What [`batches`] gives.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,33 +39,13 @@ pub struct BatchSchedule {
 impl BatchSchedule {
     /// The speed-up of the event phase: serial time over parallel time.
     pub fn speed_up(&self) -> f64 {
-        if self.parallel > 0.0 {
-            self.serial / self.parallel
-        } else {
-            1.0
-        }
+        speed_up(self.serial, self.parallel)
     }
 
     /// The mean events a batch.
     pub fn mean_batch(&self) -> f64 {
         self.events as f64 / self.batches.max(1) as f64
     }
-}
-
-/// Whether the reaches `a` and `b` come within `grow` (m, per axis) of each other, on the
-/// step's periodic axes through the nearest image.
-fn near(step: &StepTrace, a: &Reach, b: &Reach, grow: [f64; 3]) -> bool {
-    (0..3).all(|k| {
-        let (mut lo, mut hi) = (b.lo[k] - grow[k], b.hi[k] + grow[k]);
-        if step.periodic[k] {
-            // b's image nearest to a, by the centres
-            let l = step.length[k];
-            let shift = l * ((0.5 * (a.lo[k] + a.hi[k]) - 0.5 * (lo + hi)) / l).round();
-            lo += shift;
-            hi += shift;
-        }
-        a.lo[k] <= hi && lo <= a.hi[k]
-    })
 }
 
 /// Replays the recorded `steps` through speculative batches of at most `max_batch` events on
@@ -91,22 +71,15 @@ pub fn batches(
         let work: f64 = ev.iter().map(|e| e.cost.iter().sum::<f32>() as f64).sum();
         let serial = (step.seconds[1] * 1e9).max(work);
         let pop = (serial - work) / n as f64;
-        let bigs = !step.bigs.is_empty() || ev.iter().any(|e| e.a.big);
-        let grow = |x: &Reach, y: &Reach| {
-            if bigs && (x.big || y.big) {
-                step.big_cell
-            } else {
-                step.cell
-            }
-        };
+        let apart = Apart::new(step.cell, step.big_cell, step.length, step.periodic);
+        let spans: Vec<Vec<Span>> = ev
+            .iter()
+            .map(|e| std::iter::once(&e.a).chain(&e.b).map(Span::of).collect())
+            .collect();
         let meets = |x: usize, y: usize| {
-            let (a, b) = (&ev[x], &ev[y]);
-            let pa = std::iter::once(&a.a).chain(a.b.as_ref());
-            pa.into_iter().any(|ra| {
-                std::iter::once(&b.a)
-                    .chain(b.b.as_ref())
-                    .any(|rb| near(step, ra, rb, grow(ra, rb)))
-            })
+            spans[x]
+                .iter()
+                .any(|a| spans[y].iter().any(|b| apart.meets(a, b)))
         };
         let mut first = 0;
         while first < n {
@@ -152,7 +125,7 @@ pub fn batches(
 mod tests {
     use super::*;
     use crate::Vec3;
-    use crate::event_loop::regions::TracedEvent;
+    use crate::event_loop::regions::{Reach, TracedEvent};
 
     /// A unit periodic box with cells of 0.1; events of cost 10 (update), 80 (predictions)
     /// and 10 (queueing) ns at the cells whose lower corners are `at`, `creator` as given;

@@ -46,6 +46,82 @@ impl Reach {
     }
 }
 
+/// A reach as its centre and half-extent per axis (m), and whether its particle is big.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Span {
+    c: [f64; 3],
+    e: [f64; 3],
+    big: bool,
+}
+
+impl Span {
+    /// The span of the reach `r`.
+    pub(crate) fn of(r: &Reach) -> Self {
+        Self {
+            c: (0.5 * (r.lo + r.hi)).into(),
+            e: (0.5 * (r.hi - r.lo)).into(),
+            big: r.big,
+        }
+    }
+}
+
+/// When two reaches lie too near for their particles' events to be computed side by side.
+pub(crate) struct Apart {
+    /// A small partner's extent beyond a reach (m): a small cell.
+    small: [f64; 3],
+    /// Where either particle is big: the larger of a big cell and one and a half small ones.
+    big: [f64; 3],
+    length: [f64; 3],
+    periodic: [bool; 3],
+}
+
+impl Apart {
+    /// The test for grids of cells `cell` and big cells `big_cell` (m) over a box of edges
+    /// `length` (m), periodic on the axes `periodic`.
+    pub(crate) fn new(
+        cell: [f64; 3],
+        big_cell: [f64; 3],
+        length: [f64; 3],
+        periodic: [bool; 3],
+    ) -> Self {
+        Self {
+            small: cell,
+            big: std::array::from_fn(|k| big_cell[k].max(1.5 * cell[k])),
+            length,
+            periodic,
+        }
+    }
+
+    /// Whether the reaches `a` and `b` come within a partner's extent of each other, on
+    /// periodic axes through the nearest image: then an event of one may read what an event
+    /// of the other writes. (A prediction reads the particles whose home cells meet its
+    /// particle's box grown by half a cell, all within its reach grown by that extent.)
+    #[inline]
+    pub(crate) fn meets(&self, a: &Span, b: &Span) -> bool {
+        let grow = if a.big || b.big {
+            &self.big
+        } else {
+            &self.small
+        };
+        (0..3).all(|k| {
+            let mut d = (a.c[k] - b.c[k]).abs();
+            if self.periodic[k] {
+                d = d.min(self.length[k] - d);
+            }
+            d <= a.e[k] + b.e[k] + grow[k]
+        })
+    }
+}
+
+/// Serial time over parallel time (1 where nothing ran in parallel).
+pub(crate) fn speed_up(serial: f64, parallel: f64) -> f64 {
+    if parallel > 0.0 {
+        serial / parallel
+    } else {
+        1.0
+    }
+}
+
 /// One processed event: its step time (s) and the reaches of its particles (one for a hit
 /// on the body or a face).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -185,10 +261,14 @@ impl Decomposition {
     /// The region of a particle: the block of its home cell's centre.
     pub fn owner(&self, r: &Reach) -> usize {
         let c = r.centre();
-        let mut one = Vec::with_capacity(1);
         let [bx, by, bz] = std::array::from_fn(|k| {
-            self.span(k, self.blocks[k], c[k], c[k], &mut one);
-            one[0]
+            let b = self.blocks[k] as i64;
+            let f = ((c[k] - self.origin[k]) * b as f64 / self.length[k]).floor() as i64;
+            if self.periodic[k] {
+                f.rem_euclid(b) as usize
+            } else {
+                f.clamp(0, b - 1) as usize
+            }
         });
         (bx * self.blocks[1] + by) * self.blocks[2] + bz
     }
@@ -252,11 +332,7 @@ pub struct Schedule {
 impl Schedule {
     /// The speed-up of the event phase: serial time over parallel time.
     pub fn speed_up(&self) -> f64 {
-        if self.parallel > 0.0 {
-            self.serial / self.parallel
-        } else {
-            1.0
-        }
+        speed_up(self.serial, self.parallel)
     }
 }
 

@@ -2,7 +2,7 @@
 //! the bits of the one-thread loop (docs/theory.md section 13).
 //!
 //! A batch is taken from the head of the queue, in its order, while the next valid event's
-//! particles lie far enough from the batch's ([`Dem::reaches_meet`]): their reaches, grown
+//! particles lie far enough from the batch's ([`Apart::meets`]): their reaches, grown
 //! by a partner's extent, meet none of the batch's. Then no event of the batch reads a
 //! particle that another writes, and the threads compute the batch's events at once, each
 //! writing only its own particles' state and keeping what it overwrote ([`Outcome`]). The
@@ -14,7 +14,7 @@
 //! collisions, the logs (kept in order), the counters and the queue.
 
 use super::*;
-use crate::event_loop::regions::Reach;
+use crate::event_loop::regions::{Apart, Span};
 use crate::events::WallEvent;
 
 /// Whether the event phase may run in speculative batches (off unless asked for).
@@ -30,46 +30,6 @@ pub fn set_speculative_batches(on: bool) {
 
 /// The most events of a batch.
 const MAX_BATCH: usize = 32;
-
-/// A particle's reach as its centre and half-extent per axis (m), and whether it is big.
-#[derive(Clone, Copy, Debug)]
-struct Span {
-    c: [f64; 3],
-    e: [f64; 3],
-    big: bool,
-}
-
-/// When two reaches lie too near for their events to share a batch.
-struct Apart {
-    /// A small partner's extent beyond a reach (m): a small cell.
-    small: [f64; 3],
-    /// Where either particle is big: the larger of a big cell and one and a half small ones.
-    big: [f64; 3],
-    length: [f64; 3],
-    periodic: [bool; 3],
-}
-
-impl Apart {
-    /// Whether the reaches `a` and `b` come within a partner's extent of each other, on
-    /// periodic axes through the nearest image: then an event of one may read what an event
-    /// of the other writes. (A prediction reads the particles whose home cells meet its
-    /// particle's box grown by half a cell, all within its reach grown by that extent.)
-    #[inline]
-    fn meets(&self, a: &Span, b: &Span) -> bool {
-        let grow = if a.big || b.big {
-            &self.big
-        } else {
-            &self.small
-        };
-        (0..3).all(|k| {
-            let mut d = (a.c[k] - b.c[k]).abs();
-            if self.periodic[k] {
-                d = d.min(self.length[k] - d);
-            }
-            d <= a.e[k] + b.e[k] + grow[k]
-        })
-    }
-}
 
 /// What one particle's event overwrites, kept to undo it.
 #[derive(Clone, Copy, Debug)]
@@ -91,7 +51,6 @@ struct Saved {
 #[derive(Debug, Default)]
 pub(super) struct Outcome {
     saved: [Option<Saved>; 2],
-    found: Vec<Event>,
     pair: Option<(f64, Option<PairEvent>)>,
     wall: Option<WallEvent>,
     tests: usize,
@@ -99,7 +58,8 @@ pub(super) struct Outcome {
     advances: usize,
     /// The event needs the big grid changed: it is done again on one thread.
     serial: bool,
-    /// The working lists of its predictions (kept from batch to batch).
+    /// The working lists of its predictions (kept from batch to batch); `scratch.found`
+    /// holds the events it predicts.
     scratch: Scratch,
 }
 
@@ -107,7 +67,7 @@ pub(super) struct Outcome {
 /// and the engine's per-particle arrays, as pointers.
 ///
 /// Each event of a batch writes only its own particles, which no other event of the batch
-/// reads or writes (the batch's particles lie apart, [`Dem::reaches_meet`]); the store is
+/// reads or writes (the batch's particles lie apart, [`Apart::meets`]); the store is
 /// not resized while a batch runs.
 #[derive(Clone, Copy)]
 struct Shared {
@@ -264,15 +224,6 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             && self.trace.is_none()
     }
 
-    /// The span of the reach `r` for [`Span::meets`]: its centre and half-extent (m).
-    fn span(&self, r: &Reach) -> Span {
-        Span {
-            c: (0.5 * (r.lo + r.hi)).into(),
-            e: (0.5 * (r.hi - r.lo)).into(),
-            big: r.big,
-        }
-    }
-
     /// Phase 3 of a step in speculative batches ([`Dem::events`] on several threads).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn events_in_batches(
@@ -382,17 +333,17 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     }
 
     /// Takes a batch from the head of the queue: its valid events in order while the next
-    /// one's particles lie apart from the batch's ([`Span::meets`]; stale events are dropped
+    /// one's particles lie apart from the batch's ([`Apart::meets`]; stale events are dropped
     /// and counted in `popped`; the event that ends the batch goes back).
     fn gather(&mut self, batch: &mut Vec<Event>, spans: &mut Vec<Span>, popped: &mut usize) {
         batch.clear();
         spans.clear();
-        let reach = Apart {
-            small: self.grid.width,
-            big: std::array::from_fn(|k| self.big_grid.width[k].max(1.5 * self.grid.width[k])),
-            length: self.grid.length,
-            periodic: self.grid.periodic,
-        };
+        let apart = Apart::new(
+            self.grid.width,
+            self.big_grid.width,
+            self.grid.length,
+            self.grid.periodic,
+        );
         while batch.len() < MAX_BATCH {
             let Some(ev) = self.queue.pop() else {
                 break;
@@ -401,9 +352,9 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 *popped += 1;
                 continue;
             }
-            let a = self.span(&self.reach(ev.i as usize));
-            let b = (ev.j < FACE).then(|| self.span(&self.reach(ev.j as usize)));
-            let meets = |r: &Span| spans.iter().any(|x| reach.meets(r, x));
+            let a = Span::of(&self.reach(ev.i as usize));
+            let b = (ev.j < FACE).then(|| Span::of(&self.reach(ev.j as usize)));
+            let meets = |r: &Span| spans.iter().any(|x| apart.meets(r, x));
             if !batch.is_empty() && (meets(&a) || b.as_ref().is_some_and(meets)) {
                 self.queue.push(ev);
                 break;
@@ -455,13 +406,14 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         }
         self.advances += out.advances;
         Work::add(&ctx.env.work.wall_queries, out.wall_queries);
-        self.queue.extend_from(&out.found);
+        self.queue.extend_from(&out.scratch.found);
         out.tests
     }
 
-    /// Computes the event `ev` of a batch into `out`: its hit or collision, written to its
-    /// particles through `sh` (what they held kept in `out`), and its predictions, kept in
-    /// `out`; `out.serial` where a particle's new box leaves its cell.
+    /// Computes the event `ev` of a batch into `out` (cleared first): its hit or collision,
+    /// written to its particles through `sh` (what they held kept in `out`), and its
+    /// predictions, in `sc.found` (the outcome's own lists, lent); `out.serial` where a
+    /// particle's new box leaves its cell.
     #[allow(clippy::too_many_arguments)]
     fn compute(
         &self,
@@ -475,11 +427,12 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         sc: &mut Scratch,
         out: &mut Outcome,
     ) {
-        out.found.clear();
         out.pair = None;
         out.wall = None;
         (out.tests, out.wall_queries, out.advances, out.serial) = (0, 0, 0, false);
+        sc.found.clear();
         let (i, t) = (ev.i as usize, ev.t);
+        let all = Partners::AllBut(usize::MAX);
         // SAFETY: the batch's particles are its events' own (see `Shared`)
         out.saved = [Some(unsafe { sh.save(i) }), None];
         if ev.j >= FACE {
@@ -495,8 +448,8 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
                 out.serial = true;
                 return;
             }
-            out.tests += self.find_into(sc, p, paths, g, i, t, Partners::AllBut(usize::MAX), out);
-            out.wall_queries += self.find_bounds(ctx, p, paths, i, t, &mut out.found);
+            out.tests += self.find(sc, p, paths, g, i, t, all);
+            out.wall_queries += self.find_bounds(ctx, p, paths, i, t, &mut sc.found);
             return;
         }
         let j = ev.j as usize;
@@ -519,31 +472,12 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             out.serial = true;
             return;
         }
-        out.tests += self.find_into(sc, p, paths, g, i, t, Partners::AllBut(usize::MAX), out);
-        out.tests += self.find_into(sc, p, paths, g, j, t, Partners::AllBut(i), out);
+        out.tests += self.find(sc, p, paths, g, i, t, all);
+        out.tests += self.find(sc, p, paths, g, j, t, Partners::AllBut(i));
         if bounded {
-            out.wall_queries += self.find_bounds(ctx, p, paths, i, t, &mut out.found);
-            out.wall_queries += self.find_bounds(ctx, p, paths, j, t, &mut out.found);
+            out.wall_queries += self.find_bounds(ctx, p, paths, i, t, &mut sc.found);
+            out.wall_queries += self.find_bounds(ctx, p, paths, j, t, &mut sc.found);
         }
-    }
-
-    /// [`Dem::find`] for particle `i` from step time `t`, its events added to `out`.
-    #[allow(clippy::too_many_arguments)]
-    fn find_into(
-        &self,
-        sc: &mut Scratch,
-        p: &Particles,
-        paths: &StepPaths,
-        g: &StepGeom,
-        i: usize,
-        t: f64,
-        who: Partners,
-        out: &mut Outcome,
-    ) -> usize {
-        sc.found.clear();
-        let tests = self.find(sc, p, paths, g, i, t, who);
-        out.found.extend_from_slice(&sc.found);
-        tests
     }
 
     /// [`Dem::restart`] through `sh`, without touching the grids: false where the new box
