@@ -67,6 +67,7 @@ fn main() {
             limiter: Limiter::VanAlbada,
             planar: false,
             levels,
+            sources: None,
         };
         let clock = Instant::now();
         let sol = s.solve(40_000, 1e-5, &mut |p| {

@@ -52,6 +52,11 @@ enum Command {
         /// it.
         #[arg(long)]
         threads: Option<usize>,
+        /// Process a DEM step's events in speculative batches on every thread
+        /// (dem_exact, dem_probe; from 4096 particles, not in a sector): the same bits as
+        /// one thread. Off by default: not yet faster on 2 cores (docs/performance.md).
+        #[arg(long)]
+        event_batches: bool,
         /// Seed of the random streams (instead of [run] seed).
         #[arg(long)]
         seed: Option<u64>,
@@ -103,15 +108,19 @@ pub fn main() -> ExitCode {
             force,
             out,
             threads,
+            event_batches,
             seed,
-        } => run(
-            case,
-            resume,
-            checkpoint_every,
-            force,
-            RunOptions { out, seed },
-            threads,
-        ),
+        } => {
+            dusty::event_loop::set_speculative_batches(event_batches);
+            run(
+                case,
+                resume,
+                checkpoint_every,
+                force,
+                RunOptions { out, seed },
+                threads,
+            )
+        }
         Command::Check { case } => check(case),
         Command::Sweep {
             sweep,

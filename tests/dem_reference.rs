@@ -6,6 +6,11 @@
 //! by about (free path / diameter) at each collision along a chain, so the comparison allows
 //! 1e-7 of the run time and 1e-6 of the speeds after chains of several collisions, and
 //! 1e-12 where a chain has one or two links (`first_collisions_agree_to_rounding`).
+//!
+//! Every comparison runs dusty twice: on one thread, and on three threads with the events
+//! in speculative batches from two particles on (`set_speculative_batches_from`, the
+//! parallel path of docs/theory.md section 13). The two must be the same bits, and the
+//! batches must have kept events where the system is large enough to hold particles apart.
 
 mod common;
 use common::boxes::PeriodicBox;
@@ -125,7 +130,9 @@ fn reference(sys: &System, e: f64, t_end: f64) -> (Vec<Collision>, Vec<Vec3>) {
     (out, vel)
 }
 
-/// dusty's `dem_exact` on the same system, in `steps` steps.
+/// dusty's `dem_exact` on the same system, in `steps` steps: on one thread and on three
+/// with speculative batches, which must agree bit for bit. Returns the collisions and the
+/// final velocities.
 fn dusty_run(
     sys: &System,
     e: f64,
@@ -133,6 +140,52 @@ fn dusty_run(
     steps: u64,
     name: &str,
 ) -> (Vec<Collision>, Vec<Vec3>) {
+    dusty_run_batched(sys, e, t_end, steps, name).0
+}
+
+/// [`dusty_run`], also returning how many events the three-thread run kept from its
+/// speculative batches.
+fn dusty_run_batched(
+    sys: &System,
+    e: f64,
+    t_end: f64,
+    steps: u64,
+    name: &str,
+) -> ((Vec<Collision>, Vec<Vec3>), usize) {
+    dusty::event_loop::set_speculative_batches_from(2);
+    let on = |threads: usize, tag: &str| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| dusty_run_once(sys, e, t_end, steps, &format!("{name}_{tag}")))
+    };
+    let (one, none) = on(1, "t1");
+    let (three, kept) = on(3, "t3");
+    assert_eq!(none, 0, "one thread takes no batch");
+    let bits = |r: &(Vec<Collision>, Vec<Vec3>)| {
+        let c: Vec<_> = r.0.iter().map(|c| (c.0.to_bits(), c.1, c.2)).collect();
+        let v: Vec<_> = r.1.iter().map(|v| v.map(f64::to_bits)).collect();
+        (c, v)
+    };
+    assert!(
+        bits(&one) == bits(&three),
+        "one thread against three with speculative batches:\n{:?}\n{:?}",
+        one.0,
+        three.0
+    );
+    (one, kept)
+}
+
+/// One run of `dem_exact` on the system in the current thread pool; returns the
+/// collisions, the final velocities and the events kept from speculative batches.
+fn dusty_run_once(
+    sys: &System,
+    e: f64,
+    t_end: f64,
+    steps: u64,
+    name: &str,
+) -> ((Vec<Collision>, Vec<Vec3>), usize) {
     let n = sys.pos.len();
     let l = sys.l;
     let phi = n as f64 * std::f64::consts::PI * D.powi(3) / 6.0 / l.powi(3);
@@ -161,8 +214,12 @@ fn dusty_run(
         assert_eq!(sim.particles.id.get(i), i as u64);
     }
     let mut out = Vec::new();
+    let mut kept = 0;
     while !sim.done() {
         sim.step().unwrap();
+        let det: &mut dyn std::any::Any = sim.scene.detector.as_mut();
+        let dem: &mut dusty::event_loop::Dem = det.downcast_mut().expect("dem_exact");
+        kept += dem.batch_counts()[2];
         let ids = &sim.particles.id;
         for ev in &sim.log().pairs {
             let (a, b) = (ids.get(ev.i), ids.get(ev.j));
@@ -173,12 +230,13 @@ fn dusty_run(
     for i in 0..n {
         vel[sim.particles.id.get(i) as usize] = sim.particles.vel[i];
     }
-    (out, vel)
+    ((out, vel), kept)
 }
 
-fn compare(sys: &System, e: f64, t_end: f64, steps: u64, tol: f64, name: &str) {
+/// Compares dusty with the reference; returns the events kept from speculative batches.
+fn compare(sys: &System, e: f64, t_end: f64, steps: u64, tol: f64, name: &str) -> usize {
     let (want, vel_ref) = reference(sys, e, t_end);
-    let (got, vel) = dusty_run(sys, e, t_end, steps, name);
+    let ((got, vel), kept) = dusty_run_batched(sys, e, t_end, steps, name);
     let show = || format!("reference {want:?}\n dusty    {got:?}");
     assert_eq!(want.len(), got.len(), "number of collisions\n{}", show());
     for (w, g) in want.iter().zip(&got) {
@@ -197,6 +255,7 @@ fn compare(sys: &System, e: f64, t_end: f64, steps: u64, tol: f64, name: &str) {
             "velocity {a:?} vs {b:?}"
         );
     }
+    kept
 }
 
 proptest! {
@@ -233,7 +292,12 @@ fn a_larger_box_with_many_cells() {
     // 400 particles in a box of 25 diameters: a grid of about 10 cells per axis.
     for seed in 0..3 {
         let sys = system_in(2.5e-3, 400, 77 + seed, 2.0);
-        compare(&sys, 0.8, 3e-4, 12, 1e-7, &format!("dem_ref_large_{seed}"));
+        let kept = compare(&sys, 0.8, 3e-4, 12, 1e-7, &format!("dem_ref_large_{seed}"));
+        // the parallel path was taken: events kept from batches of two or more
+        assert!(
+            kept > 0,
+            "seed {seed}: no event kept from a speculative batch"
+        );
     }
 }
 

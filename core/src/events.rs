@@ -55,6 +55,43 @@ pub struct WallEvent {
     pub dissipated: f64,
 }
 
+/// A particle's change of state at an event of the step (a collision with another
+/// particle, a wall or a reflecting face), per unit mass: what the balance of its exchange
+/// with the gas leaves out ([`crate::exchange`]). Recorded only where the scene measures
+/// that exchange ([`EventLog::keep_kicks`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kick {
+    /// The particle: its id, or, where a detector reorders the store after its events,
+    /// its place in the reordered store until the detector puts the id in.
+    pub id: u64,
+    /// Velocity change v+ - v- (m/s).
+    pub dv: Vec3,
+    /// Change of the specific energy e = |v|^2 / 2 + (I/m) |omega|^2 / 2 + c T (J/kg),
+    /// I/m = d^2 / 10 for a solid sphere.
+    pub de: f64,
+}
+
+impl Kick {
+    /// The kick of particle `id` from velocity and spin (`before`) to (`after`), with
+    /// I/m = `inertia` (m^2) and `c_dtemp` = c (T+ - T-) (J/kg) its change of heat.
+    #[inline]
+    pub fn new(
+        id: u64,
+        before: (Vec3, Vec3),
+        after: (Vec3, Vec3),
+        inertia: f64,
+        c_dtemp: f64,
+    ) -> Self {
+        Kick {
+            id,
+            dv: after.0 - before.0,
+            de: 0.5 * (after.0.norm_squared() - before.0.norm_squared())
+                + 0.5 * inertia * (after.1.norm_squared() - before.1.norm_squared())
+                + c_dtemp,
+        }
+    }
+}
+
 /// The events of the current step. A detector records into it; what is not needed by any
 /// diagnostic is not kept (`keep_pairs`, `keep_walls`), but always counted.
 #[derive(Clone, Debug, Default)]
@@ -67,6 +104,11 @@ pub struct EventLog {
     pub keep_pairs: bool,
     /// Whether wall events are kept.
     pub keep_walls: bool,
+    /// The particles' changes of state at the step's events, where the exchange with the
+    /// gas is measured (`keep_kicks`).
+    pub kicks: Vec<Kick>,
+    /// Whether kicks are recorded.
+    pub keep_kicks: bool,
     /// Counts of this step.
     pub step: StepCounts,
 }
@@ -89,7 +131,16 @@ impl EventLog {
     pub fn clear(&mut self) {
         self.pairs.clear();
         self.walls.clear();
+        self.kicks.clear();
         self.step = StepCounts::default();
+    }
+
+    /// Records a particle's kick, where kicks are kept.
+    #[inline]
+    pub fn kick_with(&mut self, make: impl FnOnce() -> Kick) {
+        if self.keep_kicks {
+            self.kicks.push(make());
+        }
     }
 
     /// Records a pair collision.
@@ -128,6 +179,7 @@ impl EventLog {
     pub fn merge(&mut self, other: &EventLog) {
         self.pairs.extend_from_slice(&other.pairs);
         self.walls.extend_from_slice(&other.walls);
+        self.kicks.extend_from_slice(&other.kicks);
         self.step.pair_collisions += other.step.pair_collisions;
         self.step.wall_collisions += other.step.wall_collisions;
         self.step.dissipated_pairs += other.step.dissipated_pairs;

@@ -19,6 +19,7 @@
 //! - [`event_loop`]: the event-driven DEM loop and its plug points (contact prediction,
 //!   the broad phase's cell size, what a pair event does);
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
+//! - [`exchange`]: what the particles exchange with the gas over a step (two-way coupling);
 //! - [`output`], [`runner`]: atomic output files and a whole run;
 //! - [`ids`]: the particle id column (4 bytes an id while they fit);
 //! - [`parallel`]: keeping the pool's workers awake through a step;
@@ -36,6 +37,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod event_loop;
 pub mod events;
+pub mod exchange;
 pub mod fill;
 pub mod ids;
 pub mod input;

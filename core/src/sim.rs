@@ -12,6 +12,7 @@
 
 use crate::error::RunError;
 use crate::events::{EventLog, RunCounts};
+use crate::exchange::{Exchange, ExchangeMeter};
 use crate::fill::{FillRequest, fill};
 use crate::math::{CHUNK, Vec3};
 use crate::particles::{Particles, Totals};
@@ -45,6 +46,8 @@ pub struct Simulation {
     inflow_carry: Vec<f64>,
     /// The detector placed the particles itself (a steady method): no inflow.
     steady_start: bool,
+    /// Each step's exchange with the gas, where [`Simulation::measure_exchange`] asked.
+    exchange: Option<ExchangeMeter>,
 }
 
 impl Simulation {
@@ -128,6 +131,7 @@ impl Simulation {
             needs,
             inflow_carry: Vec::new(),
             steady_start,
+            exchange: None,
         };
         sim.inflow_carry = (0..sim.scene.injectors.len())
             .map(|k| {
@@ -199,6 +203,28 @@ impl Simulation {
     /// weights are rates (1/s), so sums of F-weighted quantities are rates too.
     pub fn is_steady(&self) -> bool {
         self.steady_start
+    }
+
+    /// From the next step on, measures what every particle exchanges with the gas over
+    /// each step ([`crate::exchange`]; [`Simulation::exchange`] gives the last step's):
+    /// the detectors then record the particles' kicks at their events. Refused with
+    /// radiation, which is not an exchange with the gas.
+    pub fn measure_exchange(&mut self) -> Result<(), RunError> {
+        if self.scene.radiation.is_some() {
+            return Err(RunError::new(
+                "the exchange of momentum and energy with the gas is not measured with                  radiation (its heat goes to the surroundings, not to the gas): leave out                  `radiation` in [forces] for two-way coupling"
+                    .to_string(),
+            ));
+        }
+        self.log.keep_kicks = true;
+        self.exchange.get_or_insert_default();
+        Ok(())
+    }
+
+    /// The last step's exchange with the gas, one entry a particle, where
+    /// [`Simulation::measure_exchange`] asked for it.
+    pub fn exchange(&self) -> Option<&[Exchange]> {
+        self.exchange.as_ref().map(|m| m.last())
     }
 
     /// Runs one step (with the pool's workers kept awake through it: [`crate::parallel`]).
@@ -273,6 +299,9 @@ impl Simulation {
         let clock = std::time::Instant::now();
         // 1. inflow
         self.inflow()?;
+        if let Some(m) = &mut self.exchange {
+            m.start(&self.particles, &self.scene.species);
+        }
         let scene = &mut self.scene;
         let particles = &mut self.particles;
         let work = &self.work;
@@ -327,6 +356,7 @@ impl Simulation {
                 time: t0,
                 dt,
                 keep: self.log.keep_walls,
+                kicks: self.log.keep_kicks,
             };
             let log = crate::walls::walls_in_advection(&stage, particles, &self.paths);
             self.log.merge(&log);
@@ -349,6 +379,11 @@ impl Simulation {
                 .resolve(&mut ctx, particles, &mut self.paths)?;
         }
 
+        if let Some(m) = &mut self.exchange {
+            let kicks = &self.log.kicks;
+            m.finish(particles, &scene.species, kicks, scene.gravity, dt)
+                .map_err(|e| RunError::new(format!("step {}: {e}", self.step)))?;
+        }
         let t_col = clock.elapsed().as_secs_f64();
         // 4. boundaries
         self.left.clear();

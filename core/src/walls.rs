@@ -8,7 +8,7 @@
 //! wall model reflects it; the integrator carries it from s to the step end on a new
 //! path, which is searched for the next hit, and so on.
 
-use crate::events::{EventLog, WallEvent};
+use crate::events::{EventLog, Kick, WallEvent};
 use crate::math::{CHUNK, Vec3};
 use crate::particles::{BatchMut, ParticleState, Particles};
 use crate::plugin::{
@@ -170,6 +170,8 @@ pub struct WallStage<'a> {
     pub dt: f64,
     /// Whether wall events are kept in the log (counts are always kept).
     pub keep: bool,
+    /// Whether the particles' kicks at their hits are kept ([`EventLog::keep_kicks`]).
+    pub kicks: bool,
 }
 
 /// Wall hits during advection: every particle's path over the step is searched for hits
@@ -199,6 +201,7 @@ pub fn walls_in_advection(stage: &WallStage<'_>, p: &mut Particles, paths: &Step
         .collect();
     let mut out = EventLog {
         keep_walls: stage.keep,
+        keep_kicks: stage.kicks,
         ..Default::default()
     };
     for (log, changed) in logs {
@@ -263,6 +266,7 @@ fn chunk_walls(
         .collect();
     let mut found: Vec<(usize, WallHit)> = hits.iter().enumerate().map(|(k, h)| (k, h.1)).collect();
     let mut events: Vec<(usize, WallEvent)> = Vec::new();
+    let mut kicks: Vec<(usize, Kick)> = Vec::new();
     let mut segs = Vec::new();
     let mut s_max = Vec::new();
     for bounce_no in 0..=MAX_BOUNCES {
@@ -301,6 +305,13 @@ fn chunk_walls(
                 // chattering: rest on the surface, moving along it
                 a.vel -= a.vel.dot(&h.normal).min(0.0) * h.normal;
             }
+            if stage.kicks {
+                let i = tracks[k].i;
+                let sp = env.species.get(st.species);
+                let (before, after) = ((st.vel, st.omega), (a.vel, a.omega));
+                let kick = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0);
+                kicks.push((i, kick));
+            }
             after.push(a);
             rest.push(stage.dt - (tracks[k].done + h.s));
         }
@@ -333,13 +344,16 @@ fn chunk_walls(
     }
     // the events in particle order, each particle's in bounce order
     events.sort_by_key(|e| e.0);
+    kicks.sort_by_key(|e| e.0);
     let mut log = EventLog {
         keep_walls: stage.keep,
+        keep_kicks: stage.kicks,
         ..Default::default()
     };
     for (_, ev) in events {
         log.wall(ev);
     }
+    log.kicks.extend(kicks.into_iter().map(|k| k.1));
     let changed = tracks
         .into_iter()
         .filter_map(|t| t.end.map(|e| (t.i, e)))

@@ -16,7 +16,7 @@
 //!    the same pushes in the same order as on one thread, so the run is the same bits
 //!    whatever the thread count (so are the paths' boxes and home cells of step 1). Where
 //!    [`set_speculative_batches`] turns them on, on several threads and from 4096
-//!    particles (outside a `sector`), step 3 takes the
+//!    particles (or [`set_speculative_batches_from`] a chosen count; outside a `sector`), step 3 takes the
 //!    queue's head in speculative batches of events whose particles lie apart, computes
 //!    them on every thread and keeps their results in the queue's order
 //!    (`engine/speculative.rs`): the same bits as one thread.
@@ -67,7 +67,7 @@ use super::regions::{Reach, StepTrace, TracedEvent};
 use crate::Vec3;
 use crate::error::RunError;
 use crate::error::StateError;
-use crate::events::PairEvent;
+use crate::events::{Kick, PairEvent};
 use crate::particles::{BatchMut, ParticleState, Particles, remove_sorted};
 use crate::plugin::{
     Boundary, CollisionDetector, CollisionModel, DetectorNeeds, Impact, Segment, StepCtx,
@@ -82,7 +82,7 @@ use std::collections::HashMap;
 mod bounds;
 mod images;
 mod speculative;
-pub use speculative::set_speculative_batches;
+pub use speculative::{set_speculative_batches, set_speculative_batches_from};
 
 /// Parameters of the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -278,11 +278,25 @@ enum Partners {
 struct PairImpact {
     x: [Vec3; 2],
     v: [Vec3; 2],
+    w: [Vec3; 2],
     temp: [f64; 2],
     n: Vec3,
     im: Impact,
     now: f64,
     dissipated: f64,
+}
+
+/// The kick of particle `i` at an event from velocity and spin `before` to `after` (its
+/// temperature unchanged).
+fn kick(
+    species: &crate::species::SpeciesTable,
+    p: &Particles,
+    i: usize,
+    before: (Vec3, Vec3),
+    after: (Vec3, Vec3),
+) -> Kick {
+    let sp = species.get(p.species[i]);
+    Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0)
 }
 
 /// A particle integrated to the step end: its end state and its path from the restart.
@@ -363,6 +377,14 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     /// them. Recording changes no result.
     pub fn record_events(&mut self) {
         self.trace.get_or_insert_default();
+    }
+
+    /// The last step's speculative batches (docs/theory.md section 13): batches of two
+    /// events or more, the events the batches took, the events kept, and the events done
+    /// again on one thread because a particle left its cell; zeros where the step ran its
+    /// events one by one.
+    pub fn batch_counts(&self) -> [usize; 4] {
+        self.batch_counts
     }
 
     /// The steps recorded since [`Dem::record_events`] or the last call (recording goes on).
@@ -801,7 +823,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     ) -> Result<(usize, u64, usize), RunError> {
         let n = p.len();
         let (cap, per) = self.limits(n);
-        if self.batches_allowed(n, imaged) {
+        if self.batches_allowed(n, imaged) && !ctx.log.keep_kicks {
             return self.events_in_batches(ctx, p, paths, geom, bounded, tests);
         }
         let mut events = 0u64;
@@ -1410,6 +1432,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         PairImpact {
             x: [xi, xj],
             v: [vi, vj],
+            w: [wi, wj],
             temp: [ti, tj],
             n,
             im: im[0],
@@ -1460,6 +1483,10 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             self.last[j] = c.now;
         }
         let im = c.im;
+        ctx.log
+            .kick_with(|| kick(ctx.env.species, p, i, (c.v[0], c.w[0]), (im.v1, im.w1)));
+        ctx.log
+            .kick_with(|| kick(ctx.env.species, p, j, (c.v[1], c.w[1]), (im.v2, im.w2)));
         self.restart(ctx, p, paths, i, t, c.x[0], im.v1, im.w1, c.temp[0]);
         self.restart(ctx, p, paths, j, t, c.x[1], im.v2, im.w2, c.temp[1]);
     }

@@ -17,7 +17,7 @@ pub mod regions;
 
 pub use broad_phase::path_box;
 pub use contact::{contact_time, curved, curved_eps, linear, linear_eps};
-pub use engine::{Dem, DemParams, set_speculative_batches};
+pub use engine::{Dem, DemParams, set_speculative_batches, set_speculative_batches_from};
 pub use plug::{
     CellSizing, Collide, ContactPrediction, EventAction, FastestAsBig, PolynomialContact,
 };

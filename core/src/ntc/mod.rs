@@ -253,6 +253,8 @@ struct Cells<'a> {
     step: u64,
     /// Whether pair events are kept.
     keep: bool,
+    /// Whether the particles' kicks are kept ([`crate::events::EventLog::keep_kicks`]).
+    kicks: bool,
 }
 
 impl Cells<'_> {
@@ -276,10 +278,12 @@ impl Cells<'_> {
             seed,
             step,
             keep,
+            kicks,
         } = *self;
         let vel = col.vel;
         let mut log = EventLog {
             keep_pairs: keep,
+            keep_kicks: kicks,
             ..Default::default()
         };
         let mut scratch = Scratch::default();
@@ -646,6 +650,7 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
             seed,
             step,
             keep,
+            kicks: ctx.log.keep_kicks,
         };
         let (sg_max_all, rem_all) = (&mut self.sg_max, &mut self.rem);
         let mut trials = |p: &mut Particles| -> Vec<Block> {
@@ -690,6 +695,14 @@ impl<S: PairSelection, A: Acceptance> Dsmc<S, A> {
                     e.id_i = p.id.get(e.i);
                     e.id_j = p.id.get(e.j);
                     e.position = pi + 0.5 * min_image(&periods, pj - pi);
+                }
+            });
+        }
+        if beside && ctx.log.keep_kicks {
+            // the kicks' ids, from their places in the reordered store
+            results.par_iter_mut().for_each(|(log, _, _)| {
+                for k in &mut log.kicks {
+                    k.id = p.id.get(k.id as usize);
                 }
             });
         }

@@ -28,7 +28,7 @@
 
 use super::Disjoint;
 use crate::Vec3;
-use crate::events::{EventLog, PairEvent};
+use crate::events::{EventLog, Kick, PairEvent};
 use crate::ids::Ids;
 use crate::plugin::{CollisionModel, CrossSection, Impact, NormalSampler, PairGeometry, PairSpeed};
 use crate::reorder::prefetch;
@@ -331,6 +331,27 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
                 let (a, b, gm) = s.chosen[q];
                 let PairGeometry { dr, g } = s.geometry[q];
                 let (i, j) = (list[a as usize] as usize, list[b as usize] as usize);
+                if log.keep_kicks {
+                    // (before the writes: the states the collision changes)
+                    for (k, (v1, w1)) in [(i, (im.v1, im.w1)), (j, (im.v2, im.w2))] {
+                        let (v0, w0) = unsafe {
+                            let w0 = if self.spin { *col.omega.get(k) } else { w1 };
+                            (*col.vel.get(k), w0)
+                        };
+                        let sp = self.species_of(col, k);
+                        // beside a reordering, the particle's place in the reordered
+                        // store (its id is put in afterwards)
+                        let id = if self.beside {
+                            let ab = if k == i { a } else { b };
+                            (first + ab as usize) as u64
+                        } else {
+                            col.ids.get(k)
+                        };
+                        let inertia = sp.inertia / sp.mass;
+                        log.kicks
+                            .push(Kick::new(id, (v0, w0), (v1, w1), inertia, 0.0));
+                    }
+                }
                 unsafe {
                     *col.vel.get(i) = im.v1;
                     *col.vel.get(j) = im.v2;

@@ -297,6 +297,7 @@ impl EulerHllConfig {
             limiter: Limiter::VanAlbada,
             planar: false,
             levels: self.levels as usize,
+            sources: None,
         };
         // the body enters the key through its distance and normal at every cell centre
         let mut shape = FNV_BASIS;

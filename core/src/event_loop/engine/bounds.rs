@@ -126,6 +126,14 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         upper: bool,
     ) {
         let (x, v, w, temp) = self.face_bounce(ctx, p, paths, i, t, k, upper);
+        if ctx.log.keep_kicks {
+            // the face reverses the normal velocity: v- is v with it turned back
+            let mut before = v;
+            before[k] = -before[k];
+            ctx.log
+                .kicks
+                .push(kick(ctx.env.species, p, i, (before, w), (v, w)));
+        }
         self.restart(ctx, p, paths, i, t, x, v, w, temp);
     }
 
@@ -181,6 +189,12 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     ) {
         let (x, v2, w2, temp, ev) = self.wall_bounce(ctx, p, paths, i, t);
         ctx.log.wall(ev);
+        if ctx.log.keep_kicks {
+            let (_, v, w, _) = self.state_at(ctx, p, paths, i, t);
+            ctx.log
+                .kicks
+                .push(kick(ctx.env.species, p, i, (v, w), (v2, w2)));
+        }
         self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
 

@@ -17,15 +17,25 @@ use super::*;
 use crate::event_loop::regions::{Apart, Span};
 use crate::events::WallEvent;
 
-/// Whether the event phase may run in speculative batches (off unless asked for).
-static BATCHES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// The fewest particles of a step whose events run in speculative batches; `usize::MAX`
+/// (never) unless asked for.
+static BATCHES_FROM: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(usize::MAX);
 
-/// Turns the speculative batches of the event phase on or off, for the whole process. Off
-/// by default: on the 2-core machines measured they are not yet faster than the events on
-/// one thread (docs/performance.md). The results are the same bits either way, on any
-/// thread count.
+/// Turns the speculative batches of the event phase on (from [`PARALLEL_MIN`] particles)
+/// or off, for the whole process. Off by default: on the 2-core machines measured they are
+/// not faster than the events on one thread (docs/performance.md). The results are the
+/// same bits either way, on any thread count.
 pub fn set_speculative_batches(on: bool) {
-    BATCHES.store(on, std::sync::atomic::Ordering::Relaxed);
+    set_speculative_batches_from(if on { PARALLEL_MIN } else { usize::MAX });
+}
+
+/// Turns the speculative batches on for steps of at least `particles` particles (at least
+/// 2; `usize::MAX` turns them off): small systems, such as the brute-force reference
+/// tests', then take the parallel path too. Below [`PARALLEL_MIN`] the batches are not
+/// faster; they are the same bits.
+pub fn set_speculative_batches_from(particles: usize) {
+    BATCHES_FROM.store(particles.max(2), std::sync::atomic::Ordering::Relaxed);
 }
 
 /// The most events of a batch.
@@ -213,13 +223,12 @@ impl Shared {
 
 impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     /// Whether a step of `n` particles processes its events in speculative batches: where
-    /// [`set_speculative_batches`] turned them on, on several threads, from
-    /// [`PARALLEL_MIN`] particles, without rotated images and while events are not
-    /// recorded.
+    /// [`set_speculative_batches`] turned them on, on several threads, from the particle
+    /// count it set, without rotated images and while events are not
+    /// recorded (nor kicks, [`crate::events::EventLog::keep_kicks`], checked by the caller).
     pub(super) fn batches_allowed(&self, n: usize, imaged: bool) -> bool {
-        BATCHES.load(std::sync::atomic::Ordering::Relaxed)
-            && rayon::current_num_threads() > 1
-            && n >= PARALLEL_MIN
+        rayon::current_num_threads() > 1
+            && n >= BATCHES_FROM.load(std::sync::atomic::Ordering::Relaxed)
             && !imaged
             && self.trace.is_none()
     }

@@ -21,7 +21,13 @@
 //!
 //! Convergence is measured on the density residual: the root mean square of d(rho)/dt
 //! over the fluid cells in units of rho_inf u_inf / (x_max - x_min), the free-stream mass
-//! flux over the grid's length (so the figure means the same on every grid).
+//! flux over the grid's length (so the figure means the same on every grid). With
+//! particle sources ([`Sources`], two-way coupling) the momentum and energy rates, over
+//! u_inf and u_inf^2, count as well: a source of momentum alone leaves d(rho)/dt zero at
+//! its first iteration.
+//!
+//! Particle sources S_p = (0, S_x, S_r, S_E) per unit volume add to the update of each
+//! fluid cell: d(U V)/dt = -sum(F.n A) + (S_geom + S_p) V.
 
 use super::flux::{Prim, Scheme, flux};
 use rayon::prelude::*;
@@ -76,6 +82,30 @@ pub struct Setup {
     /// Grid-sequencing levels (1: the grid alone; each level more halves the cells per
     /// direction, down to no fewer than 16).
     pub levels: usize,
+    /// Sources of the dispersed phase per unit volume on this grid ([`Sources`]); `None`
+    /// for none (one-way coupling). Only the finest grid of a sequence carries them: the
+    /// coarser grids give it a start.
+    pub sources: Option<Arc<Sources>>,
+}
+
+/// What the particles give the gas per unit volume in each cell of a grid (x fastest):
+/// axial momentum S_x and radial momentum S_r (N/m^3) and energy S_E (W/m^3). They enter
+/// the conservative update of the cell as d(U V)/dt = -sum(F.n A) + (S_geom + S_p) V with
+/// S_p = (0, S_x, S_r, S_E): the drag the particles feel, reversed, and the work and heat
+/// they take, reversed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sources {
+    /// Per cell: S_x (N/m^3), S_r (N/m^3), S_E (W/m^3).
+    pub rate: Vec<[f64; 3]>,
+}
+
+impl Sources {
+    /// No source on `cells` cells.
+    pub fn zero(cells: usize) -> Self {
+        Self {
+            rate: vec![[0.0; 3]; cells],
+        }
+    }
 }
 
 impl fmt::Debug for Setup {
@@ -92,6 +122,7 @@ impl fmt::Debug for Setup {
             .field("limiter", &self.limiter)
             .field("planar", &self.planar)
             .field("levels", &self.levels)
+            .field("sources", &self.sources.is_some())
             .finish_non_exhaustive()
     }
 }
@@ -381,7 +412,9 @@ impl<'a> LevelGrid<'a> {
     /// One forward-Euler stage from the loaded state of `cur`: candidate = cur + dt R;
     /// `out` = candidate, or (out + candidate) / 2 with `average` (Heun's second stage).
     /// A candidate that is not positive keeps `cur` (visible in the residual). Returns
-    /// the sum over fluid cells of (d rho / dt)^2.
+    /// the sum over fluid cells of (d rho / dt)^2; with particle sources, the sum over rows
+    /// of the largest of that, of (d(rho u)/dt^2 + d(rho v)/dt^2) / u_inf^2 and of
+    /// (dE/dt)^2 / u_inf^4 (each row's).
     fn stage(&mut self, cur: &[[f64; 4]], out: &mut [[f64; 4]], average: bool) -> f64 {
         let (nx, nr) = (self.nx, self.nr);
         let (g, scheme, second, planar) = (
@@ -395,6 +428,10 @@ impl<'a> LevelGrid<'a> {
         let stride = nx + 2 * PAD;
         let w = &self.w;
         let solid = &self.solid;
+        let particles = self.s.sources.as_deref().map(|s| &s.rate[..]);
+        // with particle sources the momentum and energy rates count too, over u_inf and
+        // u_inf^2 (the density residual alone does not see a source of momentum at once)
+        let inv_u2 = 1.0 / (self.s.free.1 * self.s.free.1);
         let rc = |a: &Prim, b: &Prim, c: &Prim, side: f64| {
             if second {
                 recon(a, b, c, side, limiter)
@@ -448,7 +485,7 @@ impl<'a> LevelGrid<'a> {
                 let inv_vol = 1.0 / (rj * hx * hr);
                 let srow = &solid[nx * j..nx * (j + 1)];
                 let mut fw = xf(0);
-                let mut res = 0.0;
+                let (mut res, mut res_m, mut res_e) = (0.0, 0.0, 0.0);
                 for i in 0..nx {
                     let fe = if srow[i] && (i + 1 == nx || srow[i + 1]) {
                         [0.0; 4]
@@ -467,6 +504,7 @@ impl<'a> LevelGrid<'a> {
                     let u = &crow[i];
                     let mut cand = [0.0; 4];
                     let mut drho = 0.0;
+                    let mut rates = [0.0; 4];
                     for k in 0..4 {
                         let div = (fe[k] - fw[k]) * rj * hr + (fn_[k] * rp - fs[k] * rm) * hx;
                         let src = if k == 2 && !planar {
@@ -474,9 +512,15 @@ impl<'a> LevelGrid<'a> {
                         } else {
                             0.0
                         };
-                        let rate = (src - div) * inv_vol;
+                        let mut rate = (src - div) * inv_vol;
+                        if let (Some(sp), true) = (particles, k > 0) {
+                            rate += sp[i + nx * j][k - 1];
+                        }
                         if k == 0 {
                             drho = rate;
+                        }
+                        if particles.is_some() {
+                            rates[k] = rate;
                         }
                         cand[k] = u[k] + dt * rate;
                     }
@@ -490,9 +534,14 @@ impl<'a> LevelGrid<'a> {
                         cand
                     };
                     res += drho * drho;
+                    if particles.is_some() {
+                        let m = (rates[1] * rates[1] + rates[2] * rates[2]) * inv_u2;
+                        res_m += m;
+                        res_e += rates[3] * rates[3] * inv_u2 * inv_u2;
+                    }
                     fw = fe;
                 }
-                res
+                res.max(res_m).max(res_e)
             })
             .sum()
     }
@@ -630,8 +679,16 @@ impl Setup {
             let s = Setup {
                 n,
                 levels: 1,
+                sources: if finest { self.sources.clone() } else { None },
                 ..self.clone()
             };
+            if let Some(src) = &s.sources {
+                assert_eq!(
+                    src.rate.len(),
+                    n[0] * n[1],
+                    "one source per cell of the grid"
+                );
+            }
             let mut grid = LevelGrid::new(&s);
             let free = s.free_prim();
             let start: Vec<[f64; 4]> = (0..n[0] * n[1])
@@ -705,6 +762,7 @@ mod tests {
             limiter: Limiter::VanAlbada,
             planar: false,
             levels: 1,
+            sources: None,
         }
     }
 
@@ -768,6 +826,96 @@ mod tests {
             assert!((q.rho / f.rho - 1.0).abs() < 1e-12 && (q.p / f.p - 1.0).abs() < 1e-12);
             assert!((q.un / f.un - 1.0).abs() < 1e-12 && q.ut.abs() < 1e-9 * f.un);
         }
+    }
+
+    /// The planar first-order duct of length L = 0.1 m at Mach 6 with uniform particle
+    /// sources S_x = -0.2 rho u^2 / L and S_E = S_x u / 2 (the particles take a fifth of
+    /// the stream's momentum flux, at half its speed), uniform across the duct.
+    fn sourced_duct(sources: Option<Sources>) -> (Setup, Solution) {
+        let mut s = setup(6.0, [200, 4]);
+        s.body = no_body();
+        s.planar = true;
+        s.second_order = false;
+        s.scheme = Scheme::Hll;
+        s.x = [0.0, 0.1];
+        s.r_max = 0.002;
+        s.sources = sources.map(Arc::new);
+        let sol = s.solve(20_000, 1e-13, &mut |_| {});
+        (s, sol)
+    }
+
+    #[test]
+    fn particle_sources_in_a_supersonic_duct_give_the_exact_flux_balance_and_jump() {
+        // Steady, supersonic, first order: HLL's face flux is the upwind cell's flux, so
+        // the steady state of cell i is F(w_i) = F(w_inf) + S h (i + 1) exactly: mass
+        // flux m = rho u, momentum flux P = rho u^2 + p and energy flux H = u (E + p)
+        // change by the sources times the length behind the cell's east face. At the
+        // duct's end the state is the root of a u^2 - gamma/(gamma-1) P u + H = 0,
+        // a = m (gamma + 1) / (2 (gamma - 1)), on the supersonic branch.
+        let s0 = setup(6.0, [200, 4]);
+        let f = s0.free_prim();
+        let (g, l, n) = (1.4, 0.1, 200usize);
+        let sx = -0.2 * f.rho * f.un * f.un / l;
+        let se = 0.5 * sx * f.un;
+        let mut src = Sources::zero(n * 4);
+        for c in &mut src.rate {
+            *c = [sx, 0.0, se];
+        }
+        let (_, sol) = sourced_duct(Some(src));
+        assert!(*sol.residuals.last().unwrap() < 1e-13, "not converged");
+        let fluxes = |q: &Prim| {
+            let e = q.p / (g - 1.0) + 0.5 * q.rho * q.un * q.un;
+            [q.rho * q.un, q.rho * q.un * q.un + q.p, q.un * (e + q.p)]
+        };
+        let inflow = fluxes(&f);
+        let h = l / n as f64;
+        for j in 0..4 {
+            for i in 0..n {
+                let got = fluxes(&sol.w[i + n * j]);
+                let along = h * (i + 1) as f64;
+                let want = [inflow[0], inflow[1] + sx * along, inflow[2] + se * along];
+                for k in 0..3 {
+                    assert!(
+                        (got[k] - want[k]).abs() <= 1e-9 * inflow[k].abs(),
+                        "cell ({i}, {j}) flux {k}: {} against {}",
+                        got[k],
+                        want[k]
+                    );
+                }
+            }
+        }
+        let (m, p, hh) = (inflow[0], inflow[1] + sx * l, inflow[2] + se * l);
+        let a = m * (g + 1.0) / (2.0 * (g - 1.0));
+        let b = g / (g - 1.0) * p;
+        let u_end = (b + (b * b - 4.0 * a * hh).sqrt()) / (2.0 * a);
+        let last = sol.w[n - 1];
+        assert!(
+            (last.un / u_end - 1.0).abs() < 1e-9,
+            "{} against {u_end}",
+            last.un
+        );
+        // the particles slowed the stream by a quarter and heated it, still supersonic
+        assert!(last.un < 0.76 * f.un && last.p > 3.0 * f.p);
+        assert!(last.un > last.sound(g));
+    }
+
+    #[test]
+    fn zero_particle_sources_give_the_field_without_sources() {
+        // the Mach 6 sphere on 40 x 40 cells, 300 iterations each (a developing shock
+        // layer: every cell's state changes)
+        let run = |sources: Option<Sources>| {
+            let mut s = setup(6.0, [40, 40]);
+            s.sources = sources.map(Arc::new);
+            s.solve(300, 0.0, &mut |_| {})
+        };
+        let none = run(None);
+        let zero = run(Some(Sources::zero(1600)));
+        assert_eq!(none.iterations, 300);
+        assert_eq!(none.w, zero.w);
+        // and a source in one cell changes the field
+        let mut src = Sources::zero(1600);
+        src.rate[10] = [-1e3, 0.0, 0.0];
+        assert_ne!(none.w, run(Some(src)).w);
     }
 
     /// Figures of the M = 6 sphere on `n` x `n` cells over r < 4.5 cm and x from 0.5 cm
