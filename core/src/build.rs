@@ -117,6 +117,9 @@ pub struct BuildCtx<'a> {
     /// True for `dusty check`: validate everything, build nothing heavy (no mesh loading,
     /// no flow solution).
     pub check_only: bool,
+    /// The particles' sources for the gas, in a two-way coupled run after its first
+    /// particle run (`None` otherwise); only the `[gas]` table sees them.
+    pub particle_sources: Option<&'a crate::exchange::GasSources>,
 }
 
 impl<'a> BuildCtx<'a> {
@@ -127,6 +130,15 @@ impl<'a> BuildCtx<'a> {
             case_dir,
             scene,
             check_only,
+            particle_sources: None,
+        }
+    }
+
+    /// The same context, with the particles' sources for the gas.
+    pub fn with_sources(self, sources: Option<&'a crate::exchange::GasSources>) -> Self {
+        Self {
+            particle_sources: sources,
+            ..self
         }
     }
 

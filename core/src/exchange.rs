@@ -257,3 +257,13 @@ impl Deposit {
             .collect()
     }
 }
+
+/// The particles' sources handed to a gas that is solved here (two-way coupling): per
+/// cell of `grid`, S_x and S_r (N/m^3) and S_E (W/m^3), as [`Deposit::rates`] gives them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GasSources {
+    /// The cells (the gas solver's own, [`crate::plugin::GasField::source_grid`]).
+    pub grid: RingGrid,
+    /// Per cell: S_x, S_r (N/m^3), S_E (W/m^3).
+    pub rate: Vec<[f64; 3]>,
+}

@@ -20,7 +20,8 @@
 //!   the broad phase's cell size, what a pair event does);
 //! - [`walls`]: hits on the obstacle (shared by every collision method);
 //! - [`exchange`]: what the particles exchange with the gas over a step (two-way coupling);
-//! - [`output`], [`runner`]: atomic output files and a whole run;
+//! - [`output`], [`runner`], [`coupling`]: atomic output files, a whole run, and the
+//!   iterations of a two-way coupled run;
 //! - [`ids`]: the particle id column (4 bytes an id while they fit);
 //! - [`parallel`]: keeping the pool's workers awake through a step;
 //! - [`air`]: the standard atmosphere and perfect-gas relations;
@@ -34,6 +35,7 @@
 pub mod air;
 pub mod build;
 pub mod checkpoint;
+pub mod coupling;
 pub mod error;
 pub mod event_loop;
 pub mod events;

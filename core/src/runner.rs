@@ -53,6 +53,8 @@ pub struct Prepared {
     /// The text of the case file as read (for a resumed run: the folder's `case.toml`,
     /// which its checkpoint must match).
     pub source_text: String,
+    /// The case file's folder (relative file names of the case are relative to it).
+    pub case_dir: PathBuf,
 }
 
 /// Resolves a loaded case (every default filled in, `opts` applied) and builds its scene.
@@ -74,11 +76,13 @@ pub fn prepare(
     let scene =
         Scene::build(&loaded.case, loaded.dir(), check_only).map_err(|e| loaded.locate(&e))?;
     let resolved_toml = resolved_text(&loaded.case, &loaded.label());
+    let case_dir = loaded.dir().to_path_buf();
     Ok(Prepared {
         case: loaded.case,
         scene,
         resolved_toml,
         source_text: loaded.text,
+        case_dir,
     })
 }
 
@@ -100,19 +104,55 @@ pub fn run(prepared: Prepared, progress: &mut dyn FnMut(u64, u64)) -> Result<Run
     run_with(prepared, &RunControl::default(), progress)
 }
 
-/// Runs a prepared case under `control` (checkpoints, interruption, restart).
+/// Runs a prepared case under `control` (checkpoints, interruption, restart); a two-way
+/// coupled case runs its iterations ([`crate::coupling`]).
 pub fn run_with(
     prepared: Prepared,
     control: &RunControl<'_>,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunReport, Error> {
-    let started = Instant::now();
+    if crate::coupling::is_two_way(&prepared.case) {
+        return crate::coupling::run_coupled(prepared, control, progress);
+    }
     let Prepared {
         scene,
         resolved_toml,
         case,
         source_text,
+        ..
     } = prepared;
+    run_scene(
+        scene,
+        &case,
+        (source_text, resolved_toml),
+        control,
+        progress,
+        None,
+    )
+}
+
+/// What a run gathers of the particles' exchange with the gas (a two-way coupled run):
+/// the deposit, filled by the steps that start at or after `start` (s).
+#[derive(Debug)]
+pub struct Gather<'a> {
+    /// Where the exchanges go.
+    pub deposit: &'a mut crate::exchange::Deposit,
+    /// The start of the window (s).
+    pub start: f64,
+}
+
+/// Runs a built scene of `case` to its end under `control` and writes every output in
+/// the scene's folder (`texts`: the case file's text as read, and the resolved case);
+/// with `gather`, measures the particles' exchange with the gas and gathers it.
+pub fn run_scene(
+    scene: Scene,
+    case: &Case,
+    (source_text, resolved_toml): (String, String),
+    control: &RunControl<'_>,
+    progress: &mut dyn FnMut(u64, u64),
+    mut gather: Option<Gather<'_>>,
+) -> Result<RunReport, Error> {
+    let started = Instant::now();
     let out_dir = scene.output_dir.clone();
     let io = |e: std::io::Error, path: &PathBuf| Error::Io {
         action: "cannot write",
@@ -131,6 +171,9 @@ pub fn run_with(
     let mut sim = Simulation::new(scene)?;
     if let Some(c) = &control.resume {
         sim.restore(c).map_err(resume_error)?;
+    }
+    if gather.is_some() {
+        sim.measure_exchange()?;
     }
     let resumed_at = control.resume.as_ref().map(|c| c.step);
     let steps = sim.scene.steps;
@@ -153,7 +196,7 @@ pub fn run_with(
         for d in &sim.scene.diagnostics {
             d.write(&out).map_err(|e| io_in(e, &out_dir))?;
         }
-        let mut summary = summary(sim, &case, wall());
+        let mut summary = summary(sim, case, wall());
         if let Some(m) = summary.as_object_mut() {
             mark_end(m, sim, end, resumed_at);
         }
@@ -182,6 +225,13 @@ pub fn run_with(
                 }),
                 ..e
             }));
+        }
+        if let Some(g) = &mut gather {
+            let dt = sim.scene.dt;
+            // the step that just ended started at time - dt
+            if sim.time() - dt >= g.start - 1e-9 * dt {
+                g.deposit.add(sim.exchange().expect("measured"), dt);
+            }
         }
         flush(&mut sim)?;
         progress(sim.step, steps);
@@ -220,7 +270,7 @@ fn resume_error(out_dir: &std::path::Path, e: String) -> Error {
 /// or any with `force`), writing its `case.toml` (the `resolved` text); or, resuming, the
 /// folder whose `case.toml` (`source_text`) the checkpoint was written for and whose run
 /// is not finished. Gives the folder and the text of the run's `case.toml`.
-fn take_folder(
+pub(crate) fn take_folder(
     control: &RunControl<'_>,
     out_dir: &std::path::Path,
     source_text: String,

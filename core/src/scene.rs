@@ -173,6 +173,17 @@ impl Scene {
     /// Builds the scene of a resolved case ([`Case::resolve`] first). `case_dir` is the
     /// case file's folder; `check_only` builds nothing heavy.
     pub fn build(case: &Case, case_dir: &Path, check_only: bool) -> Result<Scene, ParamError> {
+        Self::build_with(case, case_dir, check_only, None)
+    }
+
+    /// [`Scene::build`] with the particles' sources for the gas (a two-way coupled run's
+    /// iterations after the first; `None`: the gas without them).
+    pub fn build_with(
+        case: &Case,
+        case_dir: &Path,
+        check_only: bool,
+        gas_sources: Option<&crate::exchange::GasSources>,
+    ) -> Result<Scene, ParamError> {
         let top = info_before_build(case);
         let ctx0 = BuildCtx::new("", case_dir, &top, check_only);
         let (dt, every) = run_keys(case, &ctx0)?;
@@ -201,12 +212,14 @@ impl Scene {
         let ctx = |path: &str| BuildCtx::new(path, case_dir, &info, check_only);
 
         // a field to be solved is solved last, once every other table is checked
-        let gas_plan = gas_cfg.plan(&ctx("gas"))?;
+        let gas_ctx = || ctx("gas").with_sources(gas_sources);
+        let gas_plan = gas_cfg.plan(&gas_ctx())?;
         let free_stream = gas_plan.free_stream();
         if let Some(g) = &free_stream {
             check_free_stream(&ctx("gas"), g)?;
         }
         let (drag, heat, radiation) = forces(case, &ctx, free_stream.is_some(), &configs)?;
+        coupling_keys(case, &ctx0, dt * case.run.steps as f64, radiation.is_some())?;
         let integrator = case
             .integrator
             .as_ref()
@@ -271,7 +284,7 @@ impl Scene {
             .enumerate()
             .map(|(k, d)| d.build(&ctx(&format!("diagnostics[{k}]"))))
             .collect::<Result<Vec<_>, _>>()?;
-        let gas = gas_plan.field(&ctx("gas"))?;
+        let gas = gas_plan.field(&ctx("gas").with_sources(gas_sources))?;
 
         let mut scene = Scene {
             warnings: Vec::new(),
@@ -471,6 +484,65 @@ fn run_keys(case: &Case, ctx0: &BuildCtx) -> Result<(f64, u64), ParamError> {
             .error("every", "must be at least 1, got 0"));
     }
     Ok((dt, every))
+}
+
+/// The keys of `[coupling]`: two-way needs a gas solved with the particles' sources
+/// ([`crate::plugin::GasFieldConfig::takes_sources`]) and no radiation; the relaxation in
+/// (0, 1], a positive tolerance, 1 to 100 iterations, a window start within the run of
+/// `run_time` (s).
+fn coupling_keys(
+    case: &Case,
+    ctx0: &BuildCtx,
+    run_time: f64,
+    radiation: bool,
+) -> Result<(), ParamError> {
+    let Some(c) = &case.coupling else {
+        return Ok(());
+    };
+    let ctx = ctx0.child("coupling");
+    if c.mode == crate::input::CouplingMode::OneWay {
+        return Ok(());
+    }
+    let gas = case.gas.as_ref().expect("resolved case");
+    if !gas.takes_sources() {
+        return Err(ctx.error(
+            "mode",
+            format!(
+                "\"two_way\" needs a gas that is solved here with the particles' sources \
+                 ([gas] type = \"euler_hll\"); [gas] type = \"{}\" is a given field: take \
+                 \"one_way\"",
+                gas.typetag_name()
+            ),
+        ));
+    }
+    if radiation {
+        return Err(ctx.error(
+            "mode",
+            "\"two_way\" with radiation: its heat goes to the surroundings, not to the gas, \
+             and the exchange with the gas leaves it out; drop [forces] radiation",
+        ));
+    }
+    let w = c.relaxation.si();
+    if !(w > 0.0 && w <= 1.0) {
+        return Err(ctx.error("relaxation", format!("must lie in (0, 1], got {w}")));
+    }
+    ctx.positive("tolerance", c.tolerance.si())?;
+    if !(1..=100).contains(&c.iterations) {
+        return Err(ctx.error(
+            "iterations",
+            format!("must lie in [1, 100], got {}", c.iterations),
+        ));
+    }
+    if let Some(t) = c.start {
+        let t = t.si();
+        if !(t >= 0.0 && t < run_time) {
+            return Err(ctx.error(
+                "start",
+                format!("must lie in [0, {run_time:e}) s (the run's length), got {t:e}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The species of `[particles]` or `[[species]]` (one of them, not both): their tables

@@ -286,19 +286,6 @@ struct PairImpact {
     dissipated: f64,
 }
 
-/// The kick of particle `i` at an event from velocity and spin `before` to `after` (its
-/// temperature unchanged).
-fn kick(
-    species: &crate::species::SpeciesTable,
-    p: &Particles,
-    i: usize,
-    before: (Vec3, Vec3),
-    after: (Vec3, Vec3),
-) -> Kick {
-    let sp = species.get(p.species[i]);
-    Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0)
-}
-
 /// A particle integrated to the step end: its end state and its path from the restart.
 struct Rest {
     x: Vec3,
@@ -370,6 +357,25 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             outcomes: Vec::new(),
             batch_counts: [0; 4],
         }
+    }
+
+    /// The kick of particle `i` at an event from velocity and spin `before` to `after` (its
+    /// temperature unchanged); an image's (in a `sector`) turned back onto its original,
+    /// whose id it has.
+    fn kick(
+        &self,
+        species: &crate::species::SpeciesTable,
+        p: &Particles,
+        i: usize,
+        before: (Vec3, Vec3),
+        after: (Vec3, Vec3),
+    ) -> Kick {
+        let sp = species.get(p.species[i]);
+        let mut k = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0);
+        if !self.link.is_empty() && self.meta[i].ghost {
+            k.dv = images::rotate_x(k.dv, (-self.rot.0, self.rot.1));
+        }
+        k
     }
 
     /// From now on, records each step's processed events with their particles' reaches
@@ -1484,9 +1490,9 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         }
         let im = c.im;
         ctx.log
-            .kick_with(|| kick(ctx.env.species, p, i, (c.v[0], c.w[0]), (im.v1, im.w1)));
+            .kick_with(|| self.kick(ctx.env.species, p, i, (c.v[0], c.w[0]), (im.v1, im.w1)));
         ctx.log
-            .kick_with(|| kick(ctx.env.species, p, j, (c.v[1], c.w[1]), (im.v2, im.w2)));
+            .kick_with(|| self.kick(ctx.env.species, p, j, (c.v[1], c.w[1]), (im.v2, im.w2)));
         self.restart(ctx, p, paths, i, t, c.x[0], im.v1, im.w1, c.temp[0]);
         self.restart(ctx, p, paths, j, t, c.x[1], im.v2, im.w2, c.temp[1]);
     }

@@ -49,6 +49,67 @@ pub struct Case {
     /// obstacle and an inflow.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diagnostics: Option<Vec<Plugin<dyn DiagnosticConfig>>>,
+    /// `[coupling]`: one-way (default: the gas acts on the particles only) or two-way
+    /// (the particles' drag and heat act on a solved gas too).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<CouplingConfig>,
+}
+
+/// How the particles and the gas act on each other.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingMode {
+    /// The gas acts on the particles; the particles leave the gas as it is.
+    #[default]
+    OneWay,
+    /// The particles' momentum and energy exchange with the gas are sources of the gas's
+    /// equations, iterated with the particle run to a fixed point (docs/theory.md
+    /// section 14). Needs a gas that is solved here (`euler_hll`).
+    TwoWay,
+}
+
+/// `[coupling]`.
+///
+/// ```toml
+/// [coupling]
+/// mode = "two_way"
+/// start = "110 us"     # the sources are averaged from here to the run's end
+/// relaxation = 0.5     # S <- S + 0.5 (S_new - S)
+/// tolerance = 0.03     # converged when the sources and the surface rates change less
+/// iterations = 8       # particle runs at most
+/// ```
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingConfig {
+    /// `one_way` or `two_way`.
+    pub mode: CouplingMode,
+    /// Start of the window over which the particles' sources are averaged (s); default half
+    /// the run (with a `surface` diagnostic, its start).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Time>,
+    /// Under-relaxation w of the sources, in (0, 1]: S_(k+1) = S_k + w (S_new - S_k).
+    #[serde(default = "default_relaxation")]
+    pub relaxation: Ratio,
+    /// Converged when the relative change of the sources (their root mean square over the
+    /// cells) and of the surface's real impact rate and energy rate are all below it.
+    #[serde(default = "default_coupling_tolerance")]
+    pub tolerance: Ratio,
+    /// The most particle runs (the first is the one-way run); not converged by then is a
+    /// warning, and the outputs are the last run's.
+    #[serde(default = "default_coupling_iterations")]
+    pub iterations: u32,
+}
+
+fn default_relaxation() -> Ratio {
+    Ratio::new(0.5)
+}
+
+fn default_coupling_tolerance() -> Ratio {
+    Ratio::new(0.03)
+}
+
+fn default_coupling_iterations() -> u32 {
+    8
 }
 
 /// `[run]`.

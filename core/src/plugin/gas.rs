@@ -40,6 +40,13 @@ pub trait GasField: Send + Sync + fmt::Debug {
     /// The undisturbed upstream state (inflow velocity defaults and normalisations).
     fn free_stream(&self) -> GasState;
 
+    /// The cells on which the field takes the particles' sources, for a field solved here
+    /// with them (two-way coupling: [`crate::exchange::GasSources`]); `None` (the default)
+    /// for a field that cannot take them.
+    fn source_grid(&self) -> Option<crate::exchange::RingGrid> {
+        None
+    }
+
     /// Vorticity curl u (1/s) at each point, for particle rotation; zero by default.
     fn vorticity(&self, points: &[Vec3], out: &mut [Vec3]) {
         let _ = points;
@@ -53,6 +60,13 @@ pub trait GasFieldConfig: fmt::Debug + Send + Sync {
     /// Builds the field; `None` means that the scene has no gas (vacuum): the step then
     /// computes no drag and no heat exchange and samples nothing.
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError>;
+
+    /// Whether the field is solved here with the particles' sources of a two-way coupled
+    /// run ([`crate::build::BuildCtx::particle_sources`]); false by default (a given
+    /// field).
+    fn takes_sources(&self) -> bool {
+        false
+    }
 
     /// What the scene builds first: the field, or, where it must be solved (a CFD solve,
     /// minutes), what will solve it. The scene solves it once every other table of the

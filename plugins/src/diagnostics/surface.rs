@@ -603,6 +603,22 @@ impl Diagnostic for Surface {
             "surface_impacts_repeat".into(),
             json!(self.sums.repeat.count.iter().sum::<u64>()),
         );
+        // the rates over the window: real impacts (1/s) and their kinetic energy (W)
+        let per = |x: f64| {
+            if self.sums.sampled > 0.0 {
+                x / self.sums.sampled
+            } else {
+                0.0
+            }
+        };
+        s.insert(
+            "surface_impact_rate_real".into(),
+            json!(per(self.sums.weight.iter().sum::<f64>())),
+        );
+        s.insert(
+            "surface_energy_rate".into(),
+            json!(per(self.sums.energy.iter().sum::<f64>())),
+        );
     }
 }
 

@@ -15,13 +15,14 @@
 //! parameters and stands in the free stream.
 
 use super::euler::flux::Scheme;
-use super::euler::solver::{Body, Limiter, Setup, Solution, sphere};
+use super::euler::solver::{Body, Limiter, Setup, Solution, Sources, sphere};
 use super::grid::GridGas;
 use super::grid_io::{Geometry, read_grid};
 use super::uniform::UniformGas;
 use dusty_core::Vec3;
 use dusty_core::air;
 use dusty_core::build::{BuildCtx, ParamError};
+use dusty_core::exchange::RingGrid;
 use dusty_core::plugin::{GasField, GasFieldConfig, GasPlan, GasSolve, GasState, Obstacle};
 use dusty_core::units::{Length, Ratio};
 use serde::{Deserialize, Serialize};
@@ -182,6 +183,8 @@ fn largest_radius(body: &dyn Obstacle, center: Vec3) -> f64 {
 /// A flow to solve, from the checked parameters: the solver's setup, the free stream,
 /// and the cache file its key names.
 struct Prepared {
+    /// The solver's cells, where the particles' sources are given.
+    grid: RingGrid,
     setup: Setup,
     /// The axis point (m) the field's (x, r) are relative to.
     center: Vec3,
@@ -317,8 +320,46 @@ impl EulerHllConfig {
             .bytes()
             .map(u64::from),
         );
+        let grid = RingGrid {
+            center,
+            x,
+            r_max,
+            n: [nx as usize, nr as usize],
+        };
+        // the particles' sources of a two-way coupled run: on this grid, and in the key
+        // (a one-way field keeps its key)
+        let mut setup = setup;
+        let mut key = key;
+        if let Some(src) = ctx.particle_sources {
+            if src.grid != grid || src.rate.len() != grid.cells() {
+                return Err(ctx.error(
+                    "cells",
+                    format!(
+                        "the particles' sources are on the grid {:?}, not on this field's {grid:?}: \
+                         the gas of a coupled run must keep its grid between iterations",
+                        src.grid
+                    ),
+                ));
+            }
+            if let Some((c, bad)) = src
+                .rate
+                .iter()
+                .enumerate()
+                .find(|(_, r)| r.iter().any(|v| !v.is_finite()))
+            {
+                return Err(ctx.error(
+                    "",
+                    format!("the particles' source in cell {c} is not finite: {bad:?}"),
+                ));
+            }
+            key = fnv(key, src.rate.iter().flatten().map(|v| v.to_bits()));
+            setup.sources = Some(std::sync::Arc::new(Sources {
+                rate: src.rate.clone(),
+            }));
+        }
         let file = (ctx.case_dir.join(".dusty_cache")).join(format!("euler_{key:016x}.csv"));
         Ok(Prepared {
+            grid,
             setup,
             center,
             free: (t, p, rho, u),
@@ -333,14 +374,11 @@ impl Prepared {
     /// The tabulated field of the cached solution.
     fn field(&self, data: super::grid_io::GridData) -> Box<dyn GasField> {
         let gas = super::PerfectGas::AIR;
-        Box::new(GridGas::new(
-            data,
-            Geometry::Axisymmetric,
-            self.center,
-            None,
-            gas,
-            None,
-        ))
+        Box::new(SolvedField {
+            field: GridGas::new(data, Geometry::Axisymmetric, self.center, None, gas, None),
+            grid: self.grid.clone(),
+            free: self.free_state(),
+        })
     }
 
     /// The free stream's state.
@@ -497,6 +535,35 @@ impl SolveFailure {
     }
 }
 
+/// The solved field: the tabulated solution, the solver's cells (on which a coupled run
+/// gives the particles' sources) and the free stream of the parameters, which the plan
+/// of a solve gives too (so a run that solves the field and its repetition from the cache
+/// take the same free stream, bit for bit, not the solution's upstream corner).
+#[derive(Debug)]
+struct SolvedField {
+    field: GridGas,
+    grid: RingGrid,
+    free: GasState,
+}
+
+impl GasField for SolvedField {
+    fn sample(&self, points: &[Vec3], out: &mut [GasState]) {
+        self.field.sample(points, out);
+    }
+
+    fn free_stream(&self) -> GasState {
+        self.free
+    }
+
+    fn vorticity(&self, points: &[Vec3], out: &mut [Vec3]) {
+        self.field.vorticity(points, out);
+    }
+
+    fn source_grid(&self) -> Option<RingGrid> {
+        Some(self.grid.clone())
+    }
+}
+
 /// A flow whose parameters are checked, to be solved once the whole case is.
 struct Pending(Prepared);
 
@@ -533,6 +600,10 @@ impl GasSolve for Pending {
 impl GasFieldConfig for EulerHllConfig {
     fn build(&self, ctx: &BuildCtx) -> Result<Option<Box<dyn GasField>>, ParamError> {
         self.plan(ctx)?.field(ctx)
+    }
+
+    fn takes_sources(&self) -> bool {
+        true
     }
 
     fn plan(&self, ctx: &BuildCtx) -> Result<GasPlan, ParamError> {

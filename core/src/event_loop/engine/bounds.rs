@@ -132,7 +132,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             before[k] = -before[k];
             ctx.log
                 .kicks
-                .push(kick(ctx.env.species, p, i, (before, w), (v, w)));
+                .push(self.kick(ctx.env.species, p, i, (before, w), (v, w)));
         }
         self.restart(ctx, p, paths, i, t, x, v, w, temp);
     }
@@ -193,7 +193,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             let (_, v, w, _) = self.state_at(ctx, p, paths, i, t);
             ctx.log
                 .kicks
-                .push(kick(ctx.env.species, p, i, (v, w), (v2, w2)));
+                .push(self.kick(ctx.env.species, p, i, (v, w), (v2, w2)));
         }
         self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }

@@ -4,7 +4,7 @@ use super::*;
 
 /// `v` rotated about the x axis by the angle whose (sin, cos) is `r`.
 #[inline]
-fn rotate_x(v: Vec3, (s, c): (f64, f64)) -> Vec3 {
+pub(super) fn rotate_x(v: Vec3, (s, c): (f64, f64)) -> Vec3 {
     Vec3::new(v[0], c * v[1] - s * v[2], s * v[1] + c * v[2])
 }
 
