@@ -7,8 +7,8 @@ use std::path::Path;
 
 /// The Mach 6 sphere of R = 3 cm at 10 km in `euler_hll` on 48 x 48 cells, Al2O3 particles
 /// of 10 um entering at volume fraction `phi` through the upstream face, DSMC with a
-/// weight of 2e4 (about 7000 particles at phi = 1e-4), 250 steps of 0.2 us (50 us: the stream crosses the 2.2 cm to the nose
-/// in 12 us), the sources gathered from 20 us on.
+/// weight of 2e4 (about 7000 particles at phi = 1e-4), 250 steps of 0.2 us (50 us: the
+/// stream crosses the 2.2 cm to the nose in 12 us), the sources gathered from 20 us on.
 fn scene(phi: f64, iterations: u32) -> String {
     format!(
         r#"
@@ -115,7 +115,8 @@ fn with_zero_loading_the_coupled_gas_is_the_one_way_field_bit_for_bit() {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["coupling"]["converged"], true);
-    assert_eq!(summary["final"]["particles"], 0);
+    assert_eq!(summary["particles"], 0);
+    assert_eq!(summary["coupling"]["iterations"], 2);
     // both runs stand in the same gas: the same axis figures, bit for bit
     assert_eq!(r[0][3].to_bits(), r[1][3].to_bits());
     assert_eq!(r[0][4].to_bits(), r[1][4].to_bits());
@@ -180,5 +181,31 @@ fn a_loaded_stream_pushes_the_shock_layer_and_a_repeated_run_solves_nothing() {
     assert_eq!(
         std::fs::read(out.join("iteration_2/surface.csv")).unwrap(),
         first
+    );
+}
+
+#[test]
+fn discrete_trajectories_couple_with_their_discharges() {
+    // the steady method: each trajectory carries its stream tube's discharge, every step
+    // of it counts, and the sources are rates without a window
+    let text = scene(1e-4, 2).replace(
+        "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
+        "[collisions]\ntype = \"trajectories\"\ngrid = [40, 40]",
+    );
+    assert!(text.contains("trajectories"));
+    let dir = scratch("coupling_dtm");
+    let path = write_case(&dir, "case.toml", &text);
+    let out = dir.join("out");
+    run_case(&path, &out);
+    let r = rows(&out);
+    assert_eq!(r.len(), 2, "{r:?}");
+    // the same push on the shock layer as the unsteady DSMC run's: positive axial
+    // momentum to the gas, a higher stagnation pressure
+    assert!(r[0][2] > 0.0, "rms of S_x {}", r[0][2]);
+    assert!(
+        r[1][4] > 1.01 * r[0][4],
+        "stagnation pressure {} then {}",
+        r[0][4],
+        r[1][4]
     );
 }

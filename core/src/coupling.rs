@@ -16,7 +16,8 @@
 //! the one-way run), `coupling.csv` (a row per iteration: the changes, the shock
 //! stand-off and stagnation pressure on the axis, the surface rates, the run time),
 //! `sources.csv` (the last sources per cell: x, r relative to the axis point, S_x, S_r,
-//! S_E) and `summary.json` (the coupling's figures, and the last run's summary).
+//! S_E) and `summary.json` (the last run's summary, with the coupling's figures under
+//! `coupling` and the whole wall time).
 
 use crate::error::{Error, RunError};
 use crate::exchange::{Deposit, GasSources, RingGrid};
@@ -325,30 +326,39 @@ pub fn run_coupled(
     let final_dir = report.out_dir.clone();
     if !converged {
         report.warnings.push(format!(
-            "the two-way coupling did not settle in {} iterations (last sources change {:.3e}, \
-             tolerance {tol:e}): the outputs are those of the last iteration, {}; raise \
-             [coupling] iterations or lower the relaxation",
+            "the two-way coupling did not settle in {} iterations (sources change {}, \
+             tolerance {tol:e}): the outputs are those of the last iteration, {}; a change \
+             that stops falling is the particles' statistical noise (raise the tolerance \
+             above it, or lower the weight F), one that still falls needs more [coupling] \
+             iterations",
             rows.len(),
-            rows.last().map_or(f64::NAN, |r| r.source_change),
+            rows.iter()
+                .map(|r| format!("{:.3e}", r.source_change))
+                .collect::<Vec<_>>()
+                .join(", "),
             final_dir.display()
         ));
     }
-    let summary = json!({
-        "coupling": {
-            "mode": "two_way",
-            "iterations": rows.len(),
-            "converged": converged,
-            "relaxation": relax,
-            "tolerance": tol,
-            "window_start_s": start,
-            "final_run": final_dir.display().to_string(),
-            "rows": rows.iter().map(Iteration::row).collect::<Vec<_>>(),
-            "columns": Iteration::HEADER,
-            "wall_time_s": started.elapsed().as_secs_f64(),
-        },
-        "warnings": report.warnings,
-        "final": report.summary,
-    });
+    // the last run's summary, with the coupling's figures and the whole wall time
+    let mut summary = report.summary.clone();
+    if let Some(m) = summary.as_object_mut() {
+        m.insert(
+            "coupling".into(),
+            json!({
+                "mode": "two_way",
+                "iterations": rows.len(),
+                "converged": converged,
+                "relaxation": relax,
+                "tolerance": tol,
+                "window_start_s": start,
+                "final_run": final_dir.display().to_string(),
+                "rows": rows.iter().map(Iteration::row).collect::<Vec<_>>(),
+                "columns": Iteration::HEADER,
+            }),
+        );
+        m.insert("warnings".into(), json!(report.warnings));
+        m.insert("wall_time_s".into(), json!(started.elapsed().as_secs_f64()));
+    }
     let text = serde_json::to_string_pretty(&summary).expect("summary serializes");
     out.write("summary.json", text.as_bytes())
         .map_err(|source| Error::Io {

@@ -132,7 +132,8 @@ pub fn run_with(
 }
 
 /// What a run gathers of the particles' exchange with the gas (a two-way coupled run):
-/// the deposit, filled by the steps that start at or after `start` (s).
+/// the deposit, filled by the steps that start at or after `start` (s); in a steady run
+/// (discrete trajectories, whose weights are discharges) by every step, as rates.
 #[derive(Debug)]
 pub struct Gather<'a> {
     /// Where the exchanges go.
@@ -228,9 +229,15 @@ pub fn run_scene(
         }
         if let Some(g) = &mut gather {
             let dt = sim.scene.dt;
-            // the step that just ended started at time - dt
-            if sim.time() - dt >= g.start - 1e-9 * dt {
-                g.deposit.add(sim.exchange().expect("measured"), dt);
+            let exchanges = sim.exchange().expect("measured");
+            if sim.is_steady() {
+                // a steady method's particles carry discharges (real particles a second):
+                // every step of every trajectory counts, the sums are already rates
+                g.deposit.add(exchanges, 0.0);
+                g.deposit.time = 1.0;
+            } else if sim.time() - dt >= g.start - 1e-9 * dt {
+                // (the step that just ended started at time - dt)
+                g.deposit.add(exchanges, dt);
             }
         }
         flush(&mut sim)?;

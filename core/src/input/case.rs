@@ -75,7 +75,7 @@ pub enum CouplingMode {
 /// mode = "two_way"
 /// start = "110 us"     # the sources are averaged from here to the run's end
 /// relaxation = 0.5     # S <- S + 0.5 (S_new - S)
-/// tolerance = 0.03     # converged when the sources and the surface rates change less
+/// tolerance = 0.05     # converged when the sources and the surface rates change less
 /// iterations = 8       # particle runs at most
 /// ```
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -91,7 +91,9 @@ pub struct CouplingConfig {
     #[serde(default = "default_relaxation")]
     pub relaxation: Ratio,
     /// Converged when the relative change of the sources (their root mean square over the
-    /// cells) and of the surface's real impact rate and energy rate are all below it.
+    /// cells) and of the surface's real impact rate and energy rate are all below it
+    /// (default 0.05). The sources' change has a floor, the particles' statistical noise:
+    /// about 0.048 in the README's main scene (probe DEM, F = 1000, 180 x 180 cells).
     #[serde(default = "default_coupling_tolerance")]
     pub tolerance: Ratio,
     /// The most particle runs (the first is the one-way run); not converged by then is a
@@ -105,7 +107,7 @@ fn default_relaxation() -> Ratio {
 }
 
 fn default_coupling_tolerance() -> Ratio {
-    Ratio::new(0.03)
+    Ratio::new(0.05)
 }
 
 fn default_coupling_iterations() -> u32 {
