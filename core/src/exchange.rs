@@ -104,18 +104,22 @@ impl ExchangeMeter {
         self.kicks.extend_from_slice(kicks);
         self.kicks.sort_by_key(|k| k.id);
         let (starts, sorted) = (&self.starts, &self.kicks);
+        let start_of = |id: u64| starts.binary_search_by_key(&id, |s| s.id).ok();
+        let unknown = (0..p.len())
+            .into_par_iter()
+            .map(|i| p.id.get(i))
+            .find_first(|&id| start_of(id).is_none());
+        if let Some(id) = unknown {
+            return Err(format!(
+                "particle {id} has no state at the step start: its exchange with the gas is \
+                 unknown"
+            ));
+        }
         let weight = p.weight;
         self.last.clear();
         self.last.par_extend((0..p.len()).into_par_iter().map(|i| {
             let id = p.id.get(i);
-            let Ok(at) = starts.binary_search_by_key(&id, |s| s.id) else {
-                return Exchange {
-                    id,
-                    position: Vec3::from_element(f64::NAN),
-                    ..Default::default()
-                };
-            };
-            let s = starts[at];
+            let s = starts[start_of(id).expect("checked above")];
             let lo = sorted.partition_point(|k| k.id < id);
             let (mut dv, mut de) = (Vec3::zeros(), 0.0);
             for k in sorted[lo..].iter().take_while(|k| k.id == id) {
@@ -132,14 +136,7 @@ impl ExchangeMeter {
                 energy: -m * (e1 - s.e - g.dot(&(x1 - s.pos)) - de),
             }
         }));
-        match self.last.iter().find(|x| x.position.x.is_nan()) {
-            Some(x) => Err(format!(
-                "particle {} has no state at the step start: its exchange with the gas is \
-                 unknown",
-                x.id
-            )),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     /// The last step's exchanges, one a particle, in the store's order at the step's end

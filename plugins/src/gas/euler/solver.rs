@@ -412,9 +412,8 @@ impl<'a> LevelGrid<'a> {
     /// One forward-Euler stage from the loaded state of `cur`: candidate = cur + dt R;
     /// `out` = candidate, or (out + candidate) / 2 with `average` (Heun's second stage).
     /// A candidate that is not positive keeps `cur` (visible in the residual). Returns
-    /// the sum over fluid cells of (d rho / dt)^2; with particle sources, the sum over rows
-    /// of the largest of that, of (d(rho u)/dt^2 + d(rho v)/dt^2) / u_inf^2 and of
-    /// (dE/dt)^2 / u_inf^4 (each row's).
+    /// the sum over fluid cells of (d rho / dt)^2; with particle sources, plus those of
+    /// (d(rho u)/dt^2 + d(rho v)/dt^2) / u_inf^2 and of (dE/dt)^2 / u_inf^4.
     fn stage(&mut self, cur: &[[f64; 4]], out: &mut [[f64; 4]], average: bool) -> f64 {
         let (nx, nr) = (self.nx, self.nr);
         let (g, scheme, second, planar) = (
@@ -541,7 +540,9 @@ impl<'a> LevelGrid<'a> {
                     }
                     fw = fe;
                 }
-                res.max(res_m).max(res_e)
+                // (a sum: it keeps a residual that is not finite, and is the density's
+                // alone without particles)
+                res + res_m + res_e
             })
             .sum()
     }
