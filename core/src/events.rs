@@ -73,21 +73,15 @@ pub struct Kick {
 
 impl Kick {
     /// The kick of particle `id` from velocity and spin (`before`) to (`after`), with
-    /// I/m = `inertia` (m^2) and `c_dtemp` = c (T+ - T-) (J/kg) its change of heat.
+    /// I/m = `inertia` (m^2). No event changes a particle's temperature, so de has no
+    /// heat term.
     #[inline]
-    pub fn new(
-        id: u64,
-        before: (Vec3, Vec3),
-        after: (Vec3, Vec3),
-        inertia: f64,
-        c_dtemp: f64,
-    ) -> Self {
+    pub fn new(id: u64, before: (Vec3, Vec3), after: (Vec3, Vec3), inertia: f64) -> Self {
         Kick {
             id,
             dv: after.0 - before.0,
             de: 0.5 * (after.0.norm_squared() - before.0.norm_squared())
-                + 0.5 * inertia * (after.1.norm_squared() - before.1.norm_squared())
-                + c_dtemp,
+                + 0.5 * inertia * (after.1.norm_squared() - before.1.norm_squared()),
         }
     }
 }

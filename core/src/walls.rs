@@ -309,7 +309,7 @@ fn chunk_walls(
                 let i = tracks[k].i;
                 let sp = env.species.get(st.species);
                 let (before, after) = ((st.vel, st.omega), (a.vel, a.omega));
-                let kick = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0);
+                let kick = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass);
                 kicks.push((i, kick));
             }
             after.push(a);

@@ -371,7 +371,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         after: (Vec3, Vec3),
     ) -> Kick {
         let sp = species.get(p.species[i]);
-        let mut k = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass, 0.0);
+        let mut k = Kick::new(p.id.get(i), before, after, sp.inertia / sp.mass);
         if !self.link.is_empty() && self.meta[i].ghost {
             k.dv = images::rotate_x(k.dv, (-self.rot.0, self.rot.1));
         }

@@ -348,8 +348,7 @@ impl<S: PairSelection, A: Acceptance> Trials<'_, S, A> {
                             col.ids.get(k)
                         };
                         let inertia = sp.inertia / sp.mass;
-                        log.kicks
-                            .push(Kick::new(id, (v0, w0), (v1, w1), inertia, 0.0));
+                        log.kicks.push(Kick::new(id, (v0, w0), (v1, w1), inertia));
                     }
                 }
                 unsafe {

@@ -138,7 +138,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
     }
 
     /// The state of particle `i` after its hit on the obstacle at step time `t` (from the
-    /// wall model), with the hit's record.
+    /// wall model), with the hit's record and the velocity and spin it hit with.
     pub(super) fn wall_bounce(
         &self,
         ctx: &StepCtx<'_>,
@@ -146,7 +146,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         paths: &StepPaths,
         i: usize,
         t: f64,
-    ) -> (Vec3, Vec3, Vec3, f64, WallEvent) {
+    ) -> (Vec3, Vec3, Vec3, f64, WallEvent, (Vec3, Vec3)) {
         let (ob, wall) = (
             ctx.obstacle.expect("obstacle"),
             ctx.wall.expect("wall model"),
@@ -174,7 +174,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
             (i, p.id.get(i)),
             p.weight,
         );
-        (x, v2, w2, temp, ev)
+        (x, v2, w2, temp, ev, (v, w))
     }
 
     /// Bounces particle `i` off the obstacle at step time `t`, records the hit and gives
@@ -187,14 +187,10 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         i: usize,
         t: f64,
     ) {
-        let (x, v2, w2, temp, ev) = self.wall_bounce(ctx, p, paths, i, t);
+        let (x, v2, w2, temp, ev, before) = self.wall_bounce(ctx, p, paths, i, t);
         ctx.log.wall(ev);
-        if ctx.log.keep_kicks {
-            let (_, v, w, _) = self.state_at(ctx, p, paths, i, t);
-            ctx.log
-                .kicks
-                .push(self.kick(ctx.env.species, p, i, (v, w), (v2, w2)));
-        }
+        ctx.log
+            .kick_with(|| self.kick(ctx.env.species, p, i, before, (v2, w2)));
         self.restart(ctx, p, paths, i, t, x, v2, w2, temp);
     }
 

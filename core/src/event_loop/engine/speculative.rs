@@ -446,7 +446,7 @@ impl<C: ContactPrediction, B: CellSizing, E: EventAction> Dem<C, B, E> {
         out.saved = [Some(unsafe { sh.save(i) }), None];
         if ev.j >= FACE {
             let (x, v, w, temp) = if ev.j == WALL {
-                let (x, v, w, temp, e) = self.wall_bounce(ctx, p, paths, i, t);
+                let (x, v, w, temp, e, _) = self.wall_bounce(ctx, p, paths, i, t);
                 out.wall = Some(e);
                 (x, v, w, temp)
             } else {
