@@ -68,6 +68,8 @@ fn main() {
             planar: false,
             levels,
             sources: None,
+            duct: false,
+            start: None,
         };
         let clock = Instant::now();
         let sol = s.solve(40_000, 1e-5, &mut |p| {

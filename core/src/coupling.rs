@@ -163,6 +163,7 @@ fn write_tables(
     dir: &Path,
     rows: &[Iteration],
     sources: Option<&GasSources>,
+    gas: Option<(&RingGrid, &[[f64; 4]])>,
 ) -> Result<(), Error> {
     let io = |name: &str| {
         let path = dir.join(name);
@@ -190,6 +191,20 @@ fn write_tables(
             .collect();
         out.write_csv("sources.csv", "x_m,r_m,S_x_N_m3,S_r_N_m3,S_E_W_m3", &cells)
             .map_err(io("sources.csv"))?;
+    }
+    if let Some((g, states)) = gas {
+        let (hx, hr) = ((g.x[1] - g.x[0]) / g.n[0] as f64, g.r_max / g.n[1] as f64);
+        let cells: Vec<Vec<f64>> = states
+            .iter()
+            .enumerate()
+            .map(|(c, q)| {
+                let (i, j) = (c % g.n[0], c / g.n[0]);
+                let x = g.x[0] + (i as f64 + 0.5) * hx;
+                vec![x, (j as f64 + 0.5) * hr, q[1], q[2], q[0], q[3]]
+            })
+            .collect();
+        out.write_csv("gas.csv", "x_m,r_m,u_m_s,v_m_s,rho_kg_m3,p_Pa", &cells)
+            .map_err(io("gas.csv"))?;
     }
     Ok(())
 }
@@ -248,6 +263,10 @@ pub fn run_coupled(
                 .map_err(|e| refuse(format!("[gas] of iteration {k}: {e}")))?,
         };
         let (standoff, stagnation) = axis_figures(&s, &grid);
+        // the next solve starts from this field; a sector's exchanges stand for the
+        // whole turn's over its angular fraction
+        let states = s.gas.as_deref().and_then(|g| g.cell_states());
+        let fraction = s.domain.angular_fraction();
         s.output_dir = top.join(format!("iteration_{k}"));
         let mut deposit = Deposit::new(grid.clone());
         let clock = std::time::Instant::now();
@@ -263,7 +282,11 @@ pub fn run_coupled(
             }),
         )?;
         let wall_s = clock.elapsed().as_secs_f64();
-        let new = deposit.rates();
+        let new: Vec<[f64; 3]> = deposit
+            .rates()
+            .into_iter()
+            .map(|r| r.map(|v| v / fraction))
+            .collect();
         let old = sources
             .as_ref()
             .map_or_else(|| vec![[0.0; 3]; new.len()], |s| s.rate.clone());
@@ -311,16 +334,30 @@ pub fn run_coupled(
         last = Some(report);
         if settled {
             converged = true;
-            write_tables(&out, &top, &rows, sources.as_ref())?;
+            write_tables(
+                &out,
+                &top,
+                &rows,
+                sources.as_ref(),
+                states.as_deref().map(|w| (&grid, w)),
+            )?;
             break;
         }
         // all zero (no particle gave anything): the gas stays the one-way field
         let zero = next.iter().flatten().all(|&v| v == 0.0);
+        write_tables(
+            &out,
+            &top,
+            &rows,
+            None,
+            states.as_deref().map(|w| (&grid, w)),
+        )?;
         sources = (!zero).then(|| GasSources {
             grid: grid.clone(),
             rate: next,
+            start: states,
         });
-        write_tables(&out, &top, &rows, sources.as_ref())?;
+        write_tables(&out, &top, &rows, sources.as_ref(), None)?;
     }
     let mut report = last.expect("at least one iteration");
     let final_dir = report.out_dir.clone();

@@ -263,4 +263,8 @@ pub struct GasSources {
     pub grid: RingGrid,
     /// Per cell: S_x, S_r (N/m^3), S_E (W/m^3).
     pub rate: Vec<[f64; 3]>,
+    /// The gas state per cell the solve starts from, (density (kg/m^3), axial and radial
+    /// velocity (m/s), pressure (Pa)): the field the particles ran in
+    /// ([`crate::plugin::GasField::cell_states`]); `None` for the solver's own start.
+    pub start: Option<Vec<[f64; 4]>>,
 }

@@ -47,6 +47,13 @@ pub trait GasField: Send + Sync + fmt::Debug {
         None
     }
 
+    /// The field's state on each cell of [`GasField::source_grid`] (density (kg/m^3),
+    /// axial and radial velocity (m/s), pressure (Pa)), from which the next solve of a
+    /// coupled run starts; `None` (the default) where there is none.
+    fn cell_states(&self) -> Option<Vec<[f64; 4]>> {
+        None
+    }
+
     /// Vorticity curl u (1/s) at each point, for particle rotation; zero by default.
     fn vorticity(&self, points: &[Vec3], out: &mut [Vec3]) {
         let _ = points;

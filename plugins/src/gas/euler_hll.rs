@@ -14,8 +14,8 @@
 //! instead of solving. `dusty check` never solves: without a cache it checks the
 //! parameters and stands in the free stream.
 
-use super::euler::flux::Scheme;
-use super::euler::solver::{Body, Limiter, Setup, Solution, Sources, sphere};
+use super::euler::flux::{Prim, Scheme};
+use super::euler::solver::{Body, Limiter, Setup, Solution, Sources, no_body, sphere};
 use super::grid::GridGas;
 use super::grid_io::{Geometry, read_grid};
 use super::uniform::UniformGas;
@@ -107,6 +107,16 @@ pub struct EulerHllConfig {
     /// (`levels` grids in all, none under 16 cells a side), each start of the next.
     #[serde(default = "default_levels")]
     pub levels: u32,
+    /// Instead of a body, a plane normal shock at the inlet x = x_min of a straight duct
+    /// of radius `r_max` along `x` (both then required): the 1-D steady flow behind a
+    /// shock in a dusty gas, solved directly (the gas module's doc): the gas behind the
+    /// shock carries the free stream's fluxes, plus the particles' sources along the duct
+    /// in a coupled run, each cell in the subsonic state of its fluxes (without sources
+    /// the Rankine-Hugoniot state). The particles entering at x_min cross the shock there,
+    /// infinitely thin. `flux`, `residual`, `max_iterations` and `levels` do not apply;
+    /// no `[obstacle]` or `radius`.
+    #[serde(default)]
+    pub normal_shock: bool,
 }
 
 /// The body as the solver sees it: the obstacle's signed distance and normal in the
@@ -227,6 +237,9 @@ impl EulerHllConfig {
         let center = Vec3::from_fn(|k, _| self.center[k].si());
         // the body: a sphere of `radius`, or the obstacle; its front and largest radius
         let obstacle = ctx.scene.obstacle.as_ref();
+        if self.normal_shock {
+            return self.duct(ctx, t, p, center);
+        }
         let (front, big) = match (self.radius, obstacle) {
             (Some(r), _) => {
                 let r = ctx.positive("radius", r.si())?;
@@ -301,35 +314,118 @@ impl EulerHllConfig {
             planar: false,
             levels: self.levels as usize,
             sources: None,
+            duct: false,
+            start: None,
         };
+        self.finish(ctx, setup, (t, p, mach), center, drop)
+    }
+
+    /// The flow in a duct with a plane normal shock at its inlet (see
+    /// [`EulerHllConfig::normal_shock`]) at the free stream's temperature `t` (K) and
+    /// pressure `p` (Pa).
+    fn duct(&self, ctx: &BuildCtx, t: f64, p: f64, center: Vec3) -> Result<Prepared, ParamError> {
+        let mach = self.mach.si();
+        if self.radius.is_some() || ctx.scene.obstacle.is_some() {
+            return Err(ctx.error(
+                "normal_shock",
+                "a duct with a plane normal shock has no body: remove `radius` and the [obstacle]",
+            ));
+        }
+        let (Some([a, b]), Some(r_max)) = (self.x, self.r_max) else {
+            return Err(ctx.error(
+                "normal_shock",
+                "the duct needs its length `x = [x_min, x_max]` and its radius `r_max`",
+            ));
+        };
+        let x = [a.si(), b.si()];
+        let [nx, nr] = self.cells;
+        if !(8..=100_000).contains(&nx) || !(2..=4000).contains(&nr) {
+            return Err(ctx.error(
+                "cells",
+                format!(
+                    "a duct takes [8, 100000] cells along x and [2, 4000] along r, got {:?}",
+                    self.cells
+                ),
+            ));
+        }
+        if x[1].partial_cmp(&x[0]) != Some(std::cmp::Ordering::Greater) {
+            return Err(ctx.error("x", format!("must increase, got {x:?}")));
+        }
+        let r_max = ctx.positive("r_max", r_max.si())?;
+        let drop = ctx.positive("residual", self.residual.si())?;
+        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
+        let rho = p / (r_gas * t);
+        let u = mach * (gamma * r_gas * t).sqrt();
+        let setup = Setup {
+            n: [nx as usize, nr as usize],
+            x,
+            r_max,
+            gamma,
+            free: (rho, u, p),
+            body: no_body(),
+            cfl: 0.45,
+            scheme: match self.flux {
+                FluxChoice::Hll => Scheme::Hll,
+                FluxChoice::Hllc => Scheme::Hllc,
+            },
+            second_order: true,
+            limiter: Limiter::VanAlbada,
+            planar: false,
+            levels: 1,
+            sources: None,
+            duct: true,
+            start: None,
+        };
+        self.finish(ctx, setup, (t, p, mach), center, drop)
+    }
+
+    /// The prepared solve of `setup`: its cache key (every input of the solution, the
+    /// particles' sources and the state the solve starts from), and the sources taken
+    /// from the coupled run.
+    fn finish(
+        &self,
+        ctx: &BuildCtx,
+        mut setup: Setup,
+        (t, p, mach): (f64, f64, f64),
+        center: Vec3,
+        drop: f64,
+    ) -> Result<Prepared, ParamError> {
+        let ([nx, nr], x, r_max) = (setup.n, setup.x, setup.r_max);
         // the body enters the key through its distance and normal at every cell centre
         let mut shape = FNV_BASIS;
-        for j in 0..nr as usize {
-            for i in 0..nx as usize {
+        for j in 0..nr {
+            for i in 0..nx {
                 let (cx, cr) = setup.center(i, j);
                 let (d, n) = (setup.body)(cx, cr);
                 shape = fnv(shape, [d, n[0], n[1]].map(f64::to_bits));
             }
         }
-        let key = fnv(
+        let mut key = fnv(
             FNV_BASIS,
             format!(
-            "euler_hll v2 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x}",
-            x[0], x[1], setup.scheme, self.levels, shape
+            "euler_hll v2 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x} {}",
+            x[0], x[1], setup.scheme, setup.levels, shape, setup.duct
             )
             .bytes()
             .map(u64::from),
         );
+        if let Some(w) = &setup.start {
+            key = fnv(
+                key,
+                w.iter()
+                    .flat_map(|q| [q.rho, q.un, q.ut, q.p])
+                    .map(f64::to_bits),
+            );
+        }
         let grid = RingGrid {
             center,
             x,
             r_max,
-            n: [nx as usize, nr as usize],
+            n: [nx, nr],
         };
         // the particles' sources of a two-way coupled run: on this grid, and in the key
-        // (a one-way field keeps its key)
-        let mut setup = setup;
-        let mut key = key;
+        // (a one-way field keeps its key), with the field the particles ran in as the
+        // start of the solve
         if let Some(src) = ctx.particle_sources {
             if src.grid != grid || src.rate.len() != grid.cells() {
                 return Err(ctx.error(
@@ -356,8 +452,32 @@ impl EulerHllConfig {
             setup.sources = Some(std::sync::Arc::new(Sources {
                 rate: src.rate.clone(),
             }));
+            if let (Some(w), false) = (&src.start, setup.duct) {
+                if w.len() != grid.cells() || w.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err(ctx.error(
+                        "",
+                        format!(
+                            "the start of the solve has {} states for {} cells, or one that is                              not finite",
+                            w.len(),
+                            grid.cells()
+                        ),
+                    ));
+                }
+                key = fnv(key, w.iter().flatten().map(|v| v.to_bits()));
+                setup.start = Some(std::sync::Arc::new(
+                    w.iter()
+                        .map(|q| Prim {
+                            rho: q[0],
+                            un: q[1],
+                            ut: q[2],
+                            p: q[3],
+                        })
+                        .collect(),
+                ));
+            }
         }
         let file = (ctx.case_dir.join(".dusty_cache")).join(format!("euler_{key:016x}.csv"));
+        let (rho, u, _) = setup.free;
         Ok(Prepared {
             grid,
             setup,
@@ -374,7 +494,15 @@ impl Prepared {
     /// The tabulated field of the cached solution.
     fn field(&self, data: super::grid_io::GridData) -> Box<dyn GasField> {
         let gas = super::PerfectGas::AIR;
+        // the cells' states, in the solver's order (the grid's nodes are its cell centres)
+        let cells = match (&data.density, &data.pressure) {
+            (Some(rho), Some(p)) => (0..rho.len())
+                .map(|c| [rho[c], data.velocity[0][c], data.velocity[1][c], p[c]])
+                .collect(),
+            _ => Vec::new(),
+        };
         Box::new(SolvedField {
+            cells,
             field: GridGas::new(data, Geometry::Axisymmetric, self.center, None, gas, None),
             grid: self.grid.clone(),
             free: self.free_state(),
@@ -425,7 +553,8 @@ impl Prepared {
         if last > self.drop {
             return Err(SolveFailure::NotConverged(last, sol.iterations));
         }
-        // the grid must hold the bow shock: the upstream column still the free stream
+        // the grid must hold the bow shock: the upstream column still the free stream (a
+        // duct's shock stands at its inlet)
         let [nx, nr] = self.setup.n;
         let rho = self.free.2;
         let upstream = (0..nr)
@@ -433,7 +562,7 @@ impl Prepared {
             .filter(|&c| !sol.solid[c])
             .map(|c| (sol.w[c].rho / rho - 1.0).abs())
             .fold(0.0, f64::max);
-        if upstream > 0.01 {
+        if upstream > 0.01 && !self.setup.duct {
             return Err(SolveFailure::ShockOutside(upstream));
         }
         let grids: Vec<String> = sol
@@ -509,6 +638,12 @@ impl SolveFailure {
     fn error(&self, ctx: &BuildCtx, prep: &Prepared) -> ParamError {
         let (drop, x0) = (prep.drop, prep.setup.x[0]);
         match *self {
+            SolveFailure::Diverged(_) if prep.setup.duct => ctx.error(
+                "normal_shock",
+                "the particles' sources choke the duct: no subsonic state of the gas carries \
+                 the free stream's fluxes with them (their heat or push is too strong for the \
+                 gas); lower the loading, or lower [coupling] relaxation",
+            ),
             SolveFailure::Diverged(iterations) => ctx.error(
                 "cells",
                 format!(
@@ -542,6 +677,8 @@ impl SolveFailure {
 #[derive(Debug)]
 struct SolvedField {
     field: GridGas,
+    /// Per cell of `grid`: density, axial and radial velocity, pressure.
+    cells: Vec<[f64; 4]>,
     grid: RingGrid,
     free: GasState,
 }
@@ -561,6 +698,10 @@ impl GasField for SolvedField {
 
     fn source_grid(&self) -> Option<RingGrid> {
         Some(self.grid.clone())
+    }
+
+    fn cell_states(&self) -> Option<Vec<[f64; 4]>> {
+        (self.cells.len() == self.grid.cells()).then(|| self.cells.clone())
     }
 }
 

@@ -28,6 +28,16 @@
 //!
 //! Particle sources S_p = (0, S_x, S_r, S_E) per unit volume add to the update of each
 //! fluid cell: d(U V)/dt = -sum(F.n A) + (S_geom + S_p) V.
+//!
+//! A duct ([`Setup::duct`]): the 1-D steady flow behind a plane normal shock at the
+//! inlet x_min, solved directly instead of iterated. The shock conserves the fluxes, so the
+//! gas behind it carries the free stream's flux F(U_inf); the particles' sources add to
+//! it along the duct (dF/dx = S_p, the steady 1-D form of the update), and each cell holds
+//! the subsonic state of its fluxes ([`Setup::solve`]). Without sources every cell is the
+//! Rankine-Hugoniot state. (A shock captured inside a straight duct may stand anywhere,
+//! and one moved by the iterations meets the sources placed behind it in supersonic gas;
+//! a shock held at the inlet by the inflow's flux is smeared over the first cells, where
+//! the particles' strongest sources turn the gas supersonic.)
 
 use super::flux::{Prim, Scheme, flux};
 use rayon::prelude::*;
@@ -86,6 +96,14 @@ pub struct Setup {
     /// for none (one-way coupling). Only the finest grid of a sequence carries them: the
     /// coarser grids give it a start.
     pub sources: Option<Arc<Sources>>,
+    /// A straight duct with a plane normal shock at its inlet instead of an open flow: the
+    /// steady 1-D flow behind the shock, solved directly along each row (module doc);
+    /// `body`, `start` and the iteration's settings do not apply.
+    pub duct: bool,
+    /// The primitive state per cell (x fastest) the solve starts from; `None`: the free
+    /// stream (or the coarser grids' solution). With a start the grid sequence is skipped:
+    /// the finest grid alone is iterated.
+    pub start: Option<Arc<Vec<Prim>>>,
 }
 
 /// What the particles give the gas per unit volume in each cell of a grid (x fastest):
@@ -428,6 +446,7 @@ impl<'a> LevelGrid<'a> {
         let w = &self.w;
         let solid = &self.solid;
         let particles = self.s.sources.as_deref().map(|s| &s.rate[..]);
+
         // with particle sources the momentum and energy rates count too, over u_inf and
         // u_inf^2 (the density residual alone does not see a source of momentum at once)
         let inv_u2 = 1.0 / (self.s.free.1 * self.s.free.1);
@@ -633,6 +652,66 @@ impl Setup {
         )
     }
 
+    /// The steady flow of a duct ([`Setup::duct`], module doc), marched along each row:
+    /// the fluxes through the face east of cell i are F_(i+1/2) = F(U_inf) + sum_(k <= i)
+    /// S_k hx (mass m = rho_inf u_inf, axial momentum P, energy H; the radial source is
+    /// left out: the flow is 1-D), and cell i holds the subsonic state whose fluxes are the
+    /// mean of its two faces': u the smaller root of a u^2 - gamma/(gamma-1) P u + H = 0
+    /// with a = m (gamma + 1) / (2 (gamma - 1)), rho = m / u, p = P - m u. Where no real
+    /// root is (the sources choke the duct) the state and the residual are not a number.
+    fn solve_duct(&self) -> Solution {
+        let [nx, nr] = self.n;
+        let (hx, _) = self.h();
+        let g = self.gamma;
+        let f = self.free_prim().flux(g);
+        let m = f[0];
+        let a = m * (g + 1.0) / (2.0 * (g - 1.0));
+        let state = |p: f64, h: f64| {
+            let b = g / (g - 1.0) * p;
+            let d = b * b - 4.0 * a * h;
+            let u = if d >= 0.0 {
+                (b - d.sqrt()) / (2.0 * a)
+            } else {
+                f64::NAN
+            };
+            Prim {
+                rho: m / u,
+                un: u,
+                ut: 0.0,
+                p: p - m * u,
+            }
+        };
+        let mut w = Vec::with_capacity(nx * nr);
+        for j in 0..nr {
+            let (mut p, mut h) = (f[1], f[3]);
+            for i in 0..nx {
+                let [sx, _, se] = self
+                    .sources
+                    .as_ref()
+                    .map_or([0.0; 3], |s| s.rate[i + nx * j]);
+                w.push(state(p + 0.5 * sx * hx, h + 0.5 * se * hx));
+                p += sx * hx;
+                h += se * hx;
+            }
+        }
+        let residual = if w.iter().all(|q| q.un.is_finite()) {
+            0.0
+        } else {
+            f64::NAN
+        };
+        Solution {
+            w,
+            solid: vec![false; nx * nr],
+            iterations: 1,
+            residuals: vec![residual],
+            levels: vec![Level {
+                n: self.n,
+                iterations: 1,
+                residual,
+            }],
+        }
+    }
+
     /// The centre of cell (i, j).
     pub fn center(&self, i: usize, j: usize) -> (f64, f64) {
         let (hx, hr) = self.h();
@@ -664,13 +743,23 @@ impl Setup {
         v
     }
 
-    /// Iterates to a steady state: until the density residual (module doc) is below
-    /// `tol` or `max_iter` iterations on the finest grid; coarser grids of the sequence are
+    /// Iterates to a steady state (a duct: solves it directly, [`Setup::duct`]): until the
+    /// density residual (module doc) is below `tol` or `max_iter` iterations on the finest
+    /// grid; coarser grids of the sequence are
     /// converged to 30 tol (at most `max_iter` iterations each). `report` gets the
     /// progress every 100 iterations. A residual that is not finite ends the solve at once
     /// (the caller sees it as the last residual).
     pub fn solve(&self, max_iter: usize, tol: f64, report: &mut dyn FnMut(&Progress)) -> Solution {
-        let seq = self.sequence();
+        if self.duct {
+            return self.solve_duct();
+        }
+        let seq = match &self.start {
+            Some(w) => {
+                assert_eq!(w.len(), self.n[0] * self.n[1], "one start state per cell");
+                vec![self.n]
+            }
+            None => self.sequence(),
+        };
         let mut levels = Vec::new();
         let mut prev: Option<(Setup, Vec<Prim>, Vec<bool>)> = None;
         let mut residuals = Vec::new();
@@ -694,12 +783,13 @@ impl Setup {
             let free = s.free_prim();
             let start: Vec<[f64; 4]> = (0..n[0] * n[1])
                 .map(|c| {
-                    let q = match &prev {
-                        Some((cs, w, solid)) => {
+                    let q = match (&prev, &self.start) {
+                        (_, Some(w)) => w[c],
+                        (Some((cs, w, solid)), None) => {
                             let (x, r) = s.center(c % n[0], c / n[0]);
                             sample(cs, solid, x, r, |k| w[k]).unwrap_or(free)
                         }
-                        None => free,
+                        (None, None) => free,
                     };
                     q.conserved(s.gamma)
                 })
@@ -764,6 +854,8 @@ mod tests {
             planar: false,
             levels: 1,
             sources: None,
+            duct: false,
+            start: None,
         }
     }
 
@@ -898,6 +990,102 @@ mod tests {
         // the particles slowed the stream by a quarter and heated it, still supersonic
         assert!(last.un < 0.76 * f.un && last.p > 3.0 * f.p);
         assert!(last.un > last.sound(g));
+    }
+
+    /// Rankine-Hugoniot behind a normal shock at Mach `m` ahead of `f` (gamma 1.4).
+    fn jump(f: &Prim, m: f64) -> Prim {
+        let g = 1.4;
+        let ratio = (g + 1.0) * m * m / ((g - 1.0) * m * m + 2.0);
+        Prim {
+            rho: f.rho * ratio,
+            un: f.un / ratio,
+            ut: 0.0,
+            p: f.p * (2.0 * g * m * m - (g - 1.0)) / (g + 1.0),
+        }
+    }
+
+    /// The duct of radius 2 mm and length 4 cm on 160 x 4 cells with a Mach 6 normal shock
+    /// at its inlet.
+    fn shock_duct(sources: Option<Sources>) -> (Setup, Solution, Prim) {
+        let mut s = setup(6.0, [160, 4]);
+        s.x = [0.0, 0.04];
+        s.r_max = 0.002;
+        s.duct = true;
+        s.sources = sources.map(Arc::new);
+        let sol = s.solve(1, 0.0, &mut |_| {});
+        let f = s.free_prim();
+        // (the Mach number of the state itself: the setup's is 6 to 2.5e-6)
+        (s, sol, jump(&f, f.un / f.sound(1.4)))
+    }
+
+    #[test]
+    fn a_duct_without_sources_holds_the_rankine_hugoniot_state() {
+        let (_, sol, behind) = shock_duct(None);
+        assert_eq!(sol.residuals, vec![0.0]);
+        for q in &sol.w {
+            for (a, b) in [(q.rho, behind.rho), (q.un, behind.un), (q.p, behind.p)] {
+                assert!((a / b - 1.0).abs() < 1e-12, "{q:?} against {behind:?}");
+            }
+            assert_eq!(q.ut, 0.0);
+        }
+    }
+
+    #[test]
+    fn particle_sources_in_a_shocked_duct_give_the_subsonic_state_of_the_fluxes_behind_them() {
+        // sources behind the shock, S_x = 0.05 rho u^2 / L over 1.5 to 3 cm (the particles,
+        // faster than the gas, push it) and S_E = S_x u_inf / 2: past them each cell's
+        // fluxes are the inflow's plus all the sources, ahead of them the inflow's alone
+        // (the jump's state), in every row; the state is subsonic, and a source strong
+        // enough chokes the duct (no state carries the fluxes: not a number)
+        let f = setup(6.0, [160, 4]).free_prim();
+        let (g, l) = (1.4, 0.04);
+        let sx = 0.05 * f.rho * f.un * f.un / l;
+        let se = 0.5 * sx * f.un;
+        let mut src = Sources::zero(160 * 4);
+        for (c, r) in src.rate.iter_mut().enumerate() {
+            if (60..120).contains(&(c % 160)) {
+                *r = [sx, 0.0, se];
+            }
+        }
+        let fluxes = |q: &Prim| {
+            let e = q.p / (g - 1.0) + 0.5 * q.rho * q.un * q.un;
+            [q.rho * q.un, q.rho * q.un * q.un + q.p, q.un * (e + q.p)]
+        };
+        let inflow = fluxes(&f);
+        let (_, sol, behind) = shock_duct(Some(src.clone()));
+        assert_eq!(sol.residuals, vec![0.0]);
+        for j in 0..4 {
+            for i in 0..160 {
+                let q = sol.w[i + 160 * j];
+                // the length of sources behind the cell's centre
+                let along = match i {
+                    0..60 => 0.0,
+                    60..120 => (i as f64 - 59.5) * 0.04 / 160.0,
+                    _ => 0.015,
+                };
+                let want = [inflow[0], inflow[1] + sx * along, inflow[2] + se * along];
+                let got = fluxes(&q);
+                for k in 0..3 {
+                    assert!(
+                        (got[k] / want[k] - 1.0).abs() < 1e-12,
+                        "cell ({i}, {j}), flux {k}: {} against {}",
+                        got[k],
+                        want[k]
+                    );
+                }
+                assert!(q.un < q.sound(g));
+                if i < 60 {
+                    assert!((q.un / behind.un - 1.0).abs() < 1e-12);
+                }
+            }
+        }
+        // the particles' push: a higher pressure than the gas's jump alone
+        assert!(sol.w[159].p > 1.01 * behind.p);
+        for c in &mut src.rate {
+            c[2] *= 400.0;
+        }
+        let (_, choked, _) = shock_duct(Some(src));
+        assert!(choked.residuals[0].is_nan());
     }
 
     #[test]
