@@ -209,3 +209,36 @@ fn discrete_trajectories_couple_with_their_discharges() {
         r[1][4]
     );
 }
+
+#[test]
+fn every_collision_method_runs_inside_the_coupled_iteration() {
+    // the unsteady methods besides DSMC (the tests above): none and the probe DEM; each
+    // gives the gas sources that raise the stagnation pressure (the exact DEM is full
+    // scale, 9e7 particles in this box: its kicks are those of the probe's event loop, and
+    // tests/exchange.rs checks its exchange particle by particle)
+    let dsmc = "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }";
+    for (name, table) in [
+        ("none", "[collisions]\ntype = \"none\"\nfactor = 2e4"),
+        (
+            "dem_probe",
+            "[collisions]\ntype = \"dem_probe\"\nfactor = 2e4\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
+        ),
+    ] {
+        let text = scene(1e-4, 2).replace(dsmc, table);
+        assert!(text.contains(&format!("type = \"{name}\"")));
+        let dir = scratch(&format!("coupling_{name}"));
+        let path = write_case(&dir, "case.toml", &text);
+        let out = dir.join("out");
+        run_case(&path, &out);
+        let r = rows(&out);
+        assert_eq!(r.len(), 2, "{name}: {r:?}");
+        assert!(r[0][2] > 0.0, "{name}: rms of S_x {}", r[0][2]);
+        assert!(
+            r[1][4] > 1.005 * r[0][4],
+            "{name}: stagnation pressure {} then {}",
+            r[0][4],
+            r[1][4]
+        );
+        assert!(out.join("gas.csv").is_file() && out.join("sources.csv").is_file());
+    }
+}
