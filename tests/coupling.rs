@@ -151,6 +151,11 @@ fn a_loaded_stream_pushes_the_shock_layer_and_a_repeated_run_solves_nothing() {
         total > 0.0,
         "the particles' axial momentum to the gas: {total:e}"
     );
+    // the window's halves differ by the particles' noise (cell by cell: 7000 particles on
+    // 48 x 48 cells, about half the rms of the sources)
+    for row in &r {
+        assert!(row[9] > 0.01 && row[9] < 1.0, "noise {}", row[9]);
+    }
     let (p0, p1) = (r[0][4], r[2][4]);
     assert!(
         p1 > 1.01 * p0,
@@ -199,6 +204,8 @@ fn discrete_trajectories_couple_with_their_discharges() {
     run_case(&path, &out);
     let r = rows(&out);
     assert_eq!(r.len(), 2, "{r:?}");
+    // trajectories have no noise
+    assert_eq!(r[0][9], 0.0);
     // the same push on the shock layer as the unsteady DSMC run's: positive axial
     // momentum to the gas, a higher stagnation pressure
     assert!(r[0][2] > 0.0, "rms of S_x {}", r[0][2]);

@@ -5,19 +5,27 @@
 //! the first run is the one-way run), measures every particle's exchange with the gas
 //! ([`crate::exchange`]) and gathers it over the sampling window `[coupling] start` to the
 //! run's end on the gas solver's cells ([`crate::plugin::GasField::source_grid`]), as
-//! rates S_new per unit volume. The next sources are under-relaxed,
-//! S_(k+1) = S_k + w (S_new - S_k), and the gas is solved again with them (cached by a key
-//! that includes them, so a repeated run solves nothing). The iteration stops when the
+//! rates S_new per unit volume (in a `sector`, over its angular fraction: the whole
+//! turn's). The next sources are under-relaxed, S_(k+1) = S_k + w (S_new - S_k), and the
+//! gas is solved again with them, from the field the particles ran in
+//! ([`crate::plugin::GasField::cell_states`]; cached by a key that includes the sources
+//! and that start, so a repeated run solves nothing). The iteration stops when the
 //! relative change of the sources, rms(S_(k+1) - S_k) / rms(S_(k+1)), and the relative
 //! changes of the surface's real impact rate and impact energy rate from the run before
 //! are all below `tolerance`, or after `iterations` runs.
 //!
+//! The window is gathered in two halves; their difference gives each run's sources a
+//! relative noise nu = rms(S_a - S_b) / (2 rms(S)), and the change of the relaxed sources
+//! a floor of w sqrt(2 / (2 - w)) nu at the fixed point, which a run that does not settle
+//! names in its warning (a change at the floor is converged as far as the noise lets it).
+//!
 //! Outputs: each run in `iteration_K/` of the output folder (all its usual files; K = 0 is
 //! the one-way run), `coupling.csv` (a row per iteration: the changes, the shock
-//! stand-off and stagnation pressure on the axis, the surface rates, the run time),
-//! `sources.csv` (the last sources per cell: x, r relative to the axis point, S_x, S_r,
-//! S_E) and `summary.json` (the last run's summary, with the coupling's figures under
-//! `coupling` and the whole wall time).
+//! stand-off and stagnation pressure on the axis, the surface rates, the noise, the run
+//! time), `sources.csv` (the last sources per cell: x, r relative to the axis point, S_x,
+//! S_r, S_E), `gas.csv` (the gas the last run ran in, per cell: x, r, u, v, rho, p) and
+//! `summary.json` (the last run's summary, with the coupling's figures under `coupling`
+//! and the whole wall time).
 
 use crate::error::{Error, RunError};
 use crate::exchange::{Deposit, GasSources, RingGrid};
@@ -53,13 +61,18 @@ pub struct Iteration {
     /// The relative changes of the two surface rates from the run before (0 for the
     /// first).
     pub surface_change: [f64; 2],
+    /// The relative statistical error of the run's new sources, from the window's two
+    /// halves a and b: rms(S_a - S_b) / (2 rms(S)) (each component, the largest; 0 for a
+    /// steady run, whose trajectories have no noise). At the fixed point the sources'
+    /// change keeps a floor of about w sqrt(2 / (2 - w)) times it (module doc).
+    pub source_noise: f64,
     /// The particle run's wall time (s).
     pub wall_s: f64,
 }
 
 impl Iteration {
     /// The CSV header of [`Iteration::row`].
-    pub const HEADER: &'static str = "iteration,source_change,rms_source_x_N_m3,standoff_m,stagnation_pressure_Pa,impact_rate_real_1_s,impact_energy_rate_W,impact_rate_change,impact_energy_rate_change,wall_s";
+    pub const HEADER: &'static str = "iteration,source_change,rms_source_x_N_m3,standoff_m,stagnation_pressure_Pa,impact_rate_real_1_s,impact_energy_rate_W,impact_rate_change,impact_energy_rate_change,source_noise,wall_s";
 
     /// The row of `coupling.csv`.
     pub fn row(&self) -> Vec<f64> {
@@ -73,6 +86,7 @@ impl Iteration {
             self.surface[1],
             self.surface_change[0],
             self.surface_change[1],
+            self.source_noise,
             self.wall_s,
         ]
     }
@@ -89,6 +103,30 @@ fn relative_change(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
                 s += x[k] * x[k];
             }
             if s > 0.0 { (d / s).sqrt() } else { 0.0 }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The floor of the sources' change at the fixed point, from the relative noise `noise`
+/// of each run's new sources and the under-relaxation `w`: S_k, an exponential average of
+/// the runs' sources, has the variance w / (2 - w) of one run's, so S_new - S_k has
+/// 2 / (2 - w) of it, and the change w (S_new - S_k) an rms of w sqrt(2 / (2 - w)) noise.
+fn noise_floor(w: f64, noise: f64) -> f64 {
+    w * (2.0 / (2.0 - w)).sqrt() * noise
+}
+
+/// The relative statistical error of the sources `total` from those of the window's two
+/// halves `a` and `b`: rms(a - b) / (2 rms(total)) per component, the largest (0 where
+/// `total` is zero).
+fn noise(a: &[[f64; 3]], b: &[[f64; 3]], total: &[[f64; 3]]) -> f64 {
+    (0..3)
+        .map(|k| {
+            let (mut d, mut s) = (0.0, 0.0);
+            for ((x, y), t) in a.iter().zip(b).zip(total) {
+                d += (x[k] - y[k]) * (x[k] - y[k]);
+                s += t[k] * t[k];
+            }
+            if s > 0.0 { 0.5 * (d / s).sqrt() } else { 0.0 }
         })
         .fold(0.0, f64::max)
 }
@@ -268,7 +306,7 @@ pub fn run_coupled(
         let states = s.gas.as_deref().and_then(|g| g.cell_states());
         let fraction = s.domain.angular_fraction();
         s.output_dir = top.join(format!("iteration_{k}"));
-        let mut deposit = Deposit::new(grid.clone());
+        let (mut first, mut second) = (Deposit::new(grid.clone()), Deposit::new(grid.clone()));
         let clock = std::time::Instant::now();
         let report = run_scene(
             s,
@@ -277,11 +315,19 @@ pub fn run_coupled(
             control,
             progress,
             Some(Gather {
-                deposit: &mut deposit,
+                first: &mut first,
+                second: &mut second,
                 start,
+                split: 0.5 * (start + run_time),
             }),
         )?;
         let wall_s = clock.elapsed().as_secs_f64();
+        let deposit = first.merged(&second);
+        let source_noise = if first.time > 0.0 && second.time > 0.0 {
+            noise(&first.rates(), &second.rates(), &deposit.rates())
+        } else {
+            0.0
+        };
         let new: Vec<[f64; 3]> = deposit
             .rates()
             .into_iter()
@@ -316,6 +362,7 @@ pub fn run_coupled(
             stagnation_pressure: stagnation,
             surface,
             surface_change,
+            source_noise,
             wall_s,
         };
         eprintln!(
@@ -362,12 +409,23 @@ pub fn run_coupled(
     let mut report = last.expect("at least one iteration");
     let final_dir = report.out_dir.clone();
     if !converged {
+        let last_row = rows.last().expect("at least one iteration");
+        let floor = noise_floor(relax, last_row.source_noise);
+        let verdict = if last_row.source_change < 2.0 * floor {
+            format!(
+                "the last change is within twice its noise floor {floor:.3e} (the window's two \
+                 halves' difference): the sources are converged to their noise, so raise the \
+                 tolerance above it, or lower the weight F for less noise"
+            )
+        } else {
+            format!(
+                "the last change is above twice its noise floor {floor:.3e} (the window's two \
+                 halves' difference): it needs more [coupling] iterations"
+            )
+        };
         report.warnings.push(format!(
             "the two-way coupling did not settle in {} iterations (sources change {}, \
-             tolerance {tol:e}): the outputs are those of the last iteration, {}; a change \
-             that stops falling is the particles' statistical noise (raise the tolerance \
-             above it, or lower the weight F), one that still falls needs more [coupling] \
-             iterations",
+             tolerance {tol:e}): the outputs are those of the last iteration, {}; {verdict}",
             rows.len(),
             rows.iter()
                 .map(|r| format!("{:.3e}", r.source_change))
@@ -406,4 +464,24 @@ pub fn run_coupled(
     report.out_dir = top;
     report.summary = summary;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_noise_of_two_halves_is_half_their_relative_difference() {
+        // halves t (1 + e) and t (1 - e) about the total t: the noise is e; the floor of the
+        // change is w sqrt(2 / (2 - w)) e
+        let t: Vec<[f64; 3]> = (0..50).map(|c| [c as f64, -2.0 * c as f64, 1.0]).collect();
+        let e = 0.03;
+        let a: Vec<[f64; 3]> = t.iter().map(|v| v.map(|x| x * (1.0 + e))).collect();
+        let b: Vec<[f64; 3]> = t.iter().map(|v| v.map(|x| x * (1.0 - e))).collect();
+        assert!((noise(&a, &b, &t) - e).abs() < 1e-15);
+        assert_eq!(noise(&t, &t, &t), 0.0);
+        assert_eq!(noise(&a, &b, &vec![[0.0; 3]; 50]), 0.0);
+        assert!((noise_floor(0.5, e) - 0.5 * (2.0f64 / 1.5).sqrt() * e).abs() < 1e-15);
+        assert!((noise_floor(1.0, e) - 2.0f64.sqrt() * e).abs() < 1e-15);
+    }
 }

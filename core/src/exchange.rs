@@ -236,6 +236,22 @@ impl Deposit {
         self.time += dt;
     }
 
+    /// The deposit of both `self`'s and `other`'s steps (on the same grid).
+    pub fn merged(&self, other: &Deposit) -> Deposit {
+        assert_eq!(self.grid, other.grid, "deposits on one grid");
+        Deposit {
+            grid: self.grid.clone(),
+            sums: self
+                .sums
+                .iter()
+                .zip(&other.sums)
+                .map(|(a, b)| std::array::from_fn(|k| a[k] + b[k]))
+                .collect(),
+            outside: std::array::from_fn(|k| self.outside[k] + other.outside[k]),
+            time: self.time + other.time,
+        }
+    }
+
     /// The sources per unit volume and time: per cell S_x, S_r (N/m^3) and S_E (W/m^3),
     /// each sum over the time sampled and the cell's volume (zeros before any step).
     pub fn rates(&self) -> Vec<[f64; 3]> {

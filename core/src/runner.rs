@@ -132,14 +132,20 @@ pub fn run_with(
 }
 
 /// What a run gathers of the particles' exchange with the gas (a two-way coupled run):
-/// the deposit, filled by the steps that start at or after `start` (s); in a steady run
-/// (discrete trajectories, whose weights are discharges) by every step, as rates.
+/// two deposits, the first filled by the steps that start at or after `start` (s) and
+/// before `split` (s), the second by those from `split` on (the window's two halves,
+/// whose difference is the sources' noise); in a steady run (discrete trajectories, whose
+/// weights are discharges) the first by every step, as rates.
 #[derive(Debug)]
 pub struct Gather<'a> {
-    /// Where the exchanges go.
-    pub deposit: &'a mut crate::exchange::Deposit,
+    /// Where the exchanges of the window's first part go.
+    pub first: &'a mut crate::exchange::Deposit,
+    /// Where those of its second part go.
+    pub second: &'a mut crate::exchange::Deposit,
     /// The start of the window (s).
     pub start: f64,
+    /// The start of its second part (s).
+    pub split: f64,
 }
 
 /// Runs a built scene of `case` to its end under `control` and writes every output in
@@ -233,11 +239,13 @@ pub fn run_scene(
             if sim.is_steady() {
                 // a steady method's particles carry discharges (real particles a second):
                 // every step of every trajectory counts, the sums are already rates
-                g.deposit.add(exchanges, 0.0);
-                g.deposit.time = 1.0;
-            } else if sim.time() - dt >= g.start - 1e-9 * dt {
+                g.first.add(exchanges, 0.0);
+                g.first.time = 1.0;
+            } else if sim.time() - dt >= g.split - 1e-9 * dt {
                 // (the step that just ended started at time - dt)
-                g.deposit.add(exchanges, dt);
+                g.second.add(exchanges, dt);
+            } else if sim.time() - dt >= g.start - 1e-9 * dt {
+                g.first.add(exchanges, dt);
             }
         }
         flush(&mut sim)?;
