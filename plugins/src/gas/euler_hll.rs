@@ -8,6 +8,11 @@
 //! along x, a mesh of revolution, a compound of them), or, with `radius`, a sphere of its
 //! own at `center`.
 //!
+//! With `normal_shock = true` there is no body: the flow is the 1-D steady flow behind a
+//! plane normal shock at the inlet of a straight duct (the solver's `duct`), the check of
+//! two-way coupling against the equilibrium jump of a dusty gas (docs/theory.md section
+//! 14).
+//!
 //! The converged field is cached in `.dusty_cache/euler_<key>.csv` beside the case file
 //! (the `grid` CSV format, x,r,u,v,rho,p,T relative to `center`, with a `.vtk` twin for
 //! ParaView), keyed by a hash of every input of the solution: a second run loads it
@@ -379,9 +384,8 @@ impl EulerHllConfig {
         self.finish(ctx, setup, (t, p, mach), center, drop)
     }
 
-    /// The prepared solve of `setup`: its cache key (every input of the solution, the
-    /// particles' sources and the state the solve starts from), and the sources taken
-    /// from the coupled run.
+    /// The prepared solve of `setup`: the sources and the start taken from the coupled
+    /// run, and the cache key (every input of the solution, those sources and that start).
     fn finish(
         &self,
         ctx: &BuildCtx,
@@ -403,20 +407,12 @@ impl EulerHllConfig {
         let mut key = fnv(
             FNV_BASIS,
             format!(
-            "euler_hll v2 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x} {}",
+            "euler_hll v3 {t:e} {p:e} {mach:e} {nx} {nr} {:e} {:e} {r_max:e} {:?} {drop:e} {} {:x} {}",
             x[0], x[1], setup.scheme, setup.levels, shape, setup.duct
             )
             .bytes()
             .map(u64::from),
         );
-        if let Some(w) = &setup.start {
-            key = fnv(
-                key,
-                w.iter()
-                    .flat_map(|q| [q.rho, q.un, q.ut, q.p])
-                    .map(f64::to_bits),
-            );
-        }
         let grid = RingGrid {
             center,
             x,
@@ -457,7 +453,8 @@ impl EulerHllConfig {
                     return Err(ctx.error(
                         "",
                         format!(
-                            "the start of the solve has {} states for {} cells, or one that is                              not finite",
+                            "the start of the solve has {} states for {} cells, or one that is \
+                             not finite",
                             w.len(),
                             grid.cells()
                         ),
