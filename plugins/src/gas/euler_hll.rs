@@ -634,6 +634,28 @@ impl SolveFailure {
     /// The error, at the key to change.
     fn error(&self, ctx: &BuildCtx, prep: &Prepared) -> ParamError {
         let (drop, x0) = (prep.drop, prep.setup.x[0]);
+        let e = self.bare_error(ctx, prep, drop, x0);
+        match (self, &prep.setup.sources) {
+            (SolveFailure::Diverged(_) | SolveFailure::NotConverged(..), Some(_))
+                if !prep.setup.duct =>
+            {
+                ParamError {
+                    message: format!(
+                        "{} (this solve carries the particles' sources of a coupled iteration: \
+                         sources too noisy or too strong can keep the steady solver from \
+                         settling; lower [coupling] relaxation, or lower the weight F for less \
+                         noise)",
+                        e.message
+                    ),
+                    ..e
+                }
+            }
+            _ => e,
+        }
+    }
+
+    /// The error without the coupled iteration's part.
+    fn bare_error(&self, ctx: &BuildCtx, prep: &Prepared, drop: f64, x0: f64) -> ParamError {
         match *self {
             SolveFailure::Diverged(_) if prep.setup.duct => ctx.error(
                 "normal_shock",
