@@ -244,6 +244,7 @@ impl Scene {
             free_stream,
             dt,
             max_particles: case.run.max_particles,
+            steady: steady.is_some(),
             case_dir,
             total: 0.0,
             injectors: Vec::new(),
@@ -263,7 +264,12 @@ impl Scene {
 
         // The particles placed at the start must fit in memory, estimated before any is
         // allocated, and the fills below random close packing
-        let first_step: f64 = injectors.iter().map(|i| i.rate * dt).sum();
+        // (a steady method injects nothing: its inflow gives its trajectories' discharges)
+        let first_step: f64 = if steady.is_some() {
+            0.0
+        } else {
+            injectors.iter().map(|i| i.rate * dt).sum()
+        };
         let fills = Fills {
             configs: &configs,
             sources: &sources,
@@ -387,8 +393,14 @@ impl Scene {
     }
 
     /// The computational particles the run holds after its first step's inflow: the
-    /// fills, the particle files and one step of every injector.
+    /// fills, the particle files and one step of every injector (none for a steady
+    /// method, whose inflow injects nothing; its trajectories are not counted).
     pub fn start_particles(&self) -> f64 {
+        let injected = if self.steady.is_some() {
+            0.0
+        } else {
+            self.injectors.iter().map(|i| i.rate * self.dt).sum::<f64>()
+        };
         self.sources
             .iter()
             .map(|s| {
@@ -396,7 +408,7 @@ impl Scene {
                     + s.file.as_ref().map_or(0.0, |f| f.pos.len() as f64)
             })
             .sum::<f64>()
-            + self.injectors.iter().map(|i| i.rate * self.dt).sum::<f64>()
+            + injected
     }
 
     /// The forces of the scene, for integrators.
@@ -689,6 +701,9 @@ struct SourcesBuilder<'a> {
     free_stream: Option<crate::plugin::GasState>,
     dt: f64,
     max_particles: u64,
+    /// A steady method: its inflow gives the stream tubes' discharges and injects nothing
+    /// (the method checks its own trajectories against `max_particles`).
+    steady: bool,
     case_dir: &'a Path,
     /// Computational particles placed so far (fills and files).
     total: f64,
@@ -891,9 +906,10 @@ impl SourcesBuilder<'_> {
                 rate: number * un * area,
             });
         }
-        // one step's injection must fit, with what is already placed
+        // one step's injection must fit, with what is already placed (a steady method
+        // injects nothing)
         let per_step: f64 = self.injectors.iter().map(|i| i.rate * dt).sum();
-        if total + per_step > self.max_particles as f64 {
+        if !self.steady && total + per_step > self.max_particles as f64 {
             return Err(fc.error(
                 "volume_fraction",
                 format!(
