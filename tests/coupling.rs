@@ -220,9 +220,8 @@ fn discrete_trajectories_couple_with_their_discharges() {
 #[test]
 fn every_collision_method_runs_inside_the_coupled_iteration() {
     // the unsteady methods besides DSMC (the tests above): none and the probe DEM; each
-    // gives the gas sources that raise the stagnation pressure (the exact DEM is full
-    // scale, 9e7 particles in this box: its kicks are those of the probe's event loop, and
-    // tests/exchange.rs checks its exchange particle by particle)
+    // gives the gas sources that raise the stagnation pressure (the exact DEM, full scale,
+    // below)
     let dsmc = "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }";
     for (name, table) in [
         ("none", "[collisions]\ntype = \"none\"\nfactor = 2e4"),
@@ -248,4 +247,31 @@ fn every_collision_method_runs_inside_the_coupled_iteration() {
         );
         assert!(out.join("gas.csv").is_file() && out.join("sources.csv").is_file());
     }
+}
+
+#[test]
+fn the_exact_dem_runs_inside_the_coupled_iteration() {
+    // full scale (F = 1) at a volume fraction of 2e-8, about 1.8e4 particles: the loading
+    // (2e-4) is too small to move the gas measurably, but the exchange is gathered and
+    // solved with: sources that are not zero, a second field, the same outputs
+    let dsmc = "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }";
+    let text = scene(2e-8, 2).replace(
+        dsmc,
+        "[collisions]\ntype = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
+    );
+    assert!(text.contains("dem_exact"));
+    let dir = scratch("coupling_dem_exact");
+    let path = write_case(&dir, "case.toml", &text);
+    let out = dir.join("out");
+    run_case(&path, &out);
+    let r = rows(&out);
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert!(
+        r[0][2] > 0.0 && r[1][2] > 0.0,
+        "rms of S_x {} {}",
+        r[0][2],
+        r[1][2]
+    );
+    assert_eq!(cached(&dir).len(), 2, "{:?}", cached(&dir));
+    assert!(out.join("iteration_1/surface.csv").is_file() && out.join("gas.csv").is_file());
 }
