@@ -446,7 +446,6 @@ impl<'a> LevelGrid<'a> {
         let w = &self.w;
         let solid = &self.solid;
         let particles = self.s.sources.as_deref().map(|s| &s.rate[..]);
-
         // with particle sources the momentum and energy rates count too, over u_inf and
         // u_inf^2 (the density residual alone does not see a source of momentum at once)
         let inv_u2 = 1.0 / (self.s.free.1 * self.s.free.1);
@@ -745,9 +744,8 @@ impl Setup {
 
     /// Iterates to a steady state (a duct: solves it directly, [`Setup::duct`]): until the
     /// density residual (module doc) is below `tol` or `max_iter` iterations on the finest
-    /// grid; coarser grids of the sequence are
-    /// converged to 30 tol (at most `max_iter` iterations each). `report` gets the
-    /// progress every 100 iterations. A residual that is not finite ends the solve at once
+    /// grid; coarser grids of the sequence are converged to 30 tol (at most `max_iter`
+    /// iterations each). `report` gets the progress every 100 iterations. A residual that is not finite ends the solve at once
     /// (the caller sees it as the last residual).
     pub fn solve(&self, max_iter: usize, tol: f64, report: &mut dyn FnMut(&Progress)) -> Solution {
         if self.duct {
@@ -1086,6 +1084,27 @@ mod tests {
         }
         let (_, choked, _) = shock_duct(Some(src));
         assert!(choked.residuals[0].is_nan());
+    }
+
+    #[test]
+    fn a_solve_started_from_its_solution_stays_there() {
+        // the warm start of a coupled iteration: from the converged Mach 6 field on
+        // 40 x 40 cells (grid sequencing skipped) the residual is below the tolerance at
+        // once, and the field is the same to it (one iteration moves it by 2e-6)
+        let mut s = setup(6.0, [40, 40]);
+        s.scheme = Scheme::Hll;
+        let cold = s.solve(20_000, 1e-4, &mut |_| {});
+        assert!(*cold.residuals.last().unwrap() < 1e-4);
+        s.start = Some(Arc::new(cold.w.clone()));
+        let warm = s.solve(20_000, 1e-4, &mut |_| {});
+        assert_eq!(warm.levels.len(), 1);
+        assert!(warm.iterations <= 2, "{} iterations", warm.iterations);
+        for ((a, b), solid) in cold.w.iter().zip(&warm.w).zip(&cold.solid) {
+            if !solid {
+                let d = (a.rho / b.rho - 1.0).abs().max((a.p / b.p - 1.0).abs());
+                assert!(d < 1e-4, "{a:?} {b:?}");
+            }
+        }
     }
 
     #[test]
