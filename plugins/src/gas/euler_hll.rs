@@ -120,7 +120,7 @@ pub struct EulerHllConfig {
     /// the Rankine-Hugoniot state). The particles entering at x_min cross the shock there,
     /// infinitely thin. `flux`, `residual`, `max_iterations` and `levels` do not apply;
     /// no `[obstacle]` or `radius`.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub normal_shock: bool,
 }
 
