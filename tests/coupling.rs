@@ -219,18 +219,20 @@ fn discrete_trajectories_couple_with_their_discharges() {
 
 #[test]
 fn every_collision_method_runs_inside_the_coupled_iteration() {
-    // the unsteady methods besides DSMC (the tests above): none and the probe DEM; each
-    // gives the gas sources that raise the stagnation pressure (the exact DEM, full scale,
-    // below)
+    // the unsteady methods besides DSMC (the tests above): none and the probe DEM, whose
+    // sources raise the stagnation pressure; and the exact DEM, full scale (F = 1) at a
+    // volume fraction of 2e-8, about 1.8e4 particles, whose loading (2e-4) is too small to
+    // move the gas measurably but whose exchange is gathered and solved with. Each gives
+    // sources that are not zero, a second field and the coupled outputs
     let dsmc = "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }";
-    for (name, table) in [
-        ("none", "[collisions]\ntype = \"none\"\nfactor = 2e4"),
-        (
-            "dem_probe",
-            "[collisions]\ntype = \"dem_probe\"\nfactor = 2e4\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
-        ),
+    let model = "model = { type = \"hard_sphere\", restitution = 0.5 }";
+    for (name, table, phi, pushes) in [
+        ("none", "factor = 2e4".to_string(), 1e-4, true),
+        ("dem_probe", format!("factor = 2e4\n{model}"), 1e-4, true),
+        ("dem_exact", model.to_string(), 2e-8, false),
     ] {
-        let text = scene(1e-4, 2).replace(dsmc, table);
+        let collisions = format!("[collisions]\ntype = \"{name}\"\n{table}");
+        let text = scene(phi, 2).replace(dsmc, &collisions);
         assert!(text.contains(&format!("type = \"{name}\"")));
         let dir = scratch(&format!("coupling_{name}"));
         let path = write_case(&dir, "case.toml", &text);
@@ -238,40 +240,23 @@ fn every_collision_method_runs_inside_the_coupled_iteration() {
         run_case(&path, &out);
         let r = rows(&out);
         assert_eq!(r.len(), 2, "{name}: {r:?}");
-        assert!(r[0][2] > 0.0, "{name}: rms of S_x {}", r[0][2]);
         assert!(
-            r[1][4] > 1.005 * r[0][4],
-            "{name}: stagnation pressure {} then {}",
-            r[0][4],
-            r[1][4]
+            r[0][2] > 0.0 && r[1][2] > 0.0,
+            "{name}: rms of S_x {} {}",
+            r[0][2],
+            r[1][2]
         );
-        assert!(out.join("gas.csv").is_file() && out.join("sources.csv").is_file());
+        if pushes {
+            assert!(
+                r[1][4] > 1.005 * r[0][4],
+                "{name}: stagnation pressure {} then {}",
+                r[0][4],
+                r[1][4]
+            );
+        }
+        assert_eq!(cached(&dir).len(), 2, "{name}: {:?}", cached(&dir));
+        for file in ["gas.csv", "sources.csv", "iteration_1/surface.csv"] {
+            assert!(out.join(file).is_file(), "{name}: {file}");
+        }
     }
-}
-
-#[test]
-fn the_exact_dem_runs_inside_the_coupled_iteration() {
-    // full scale (F = 1) at a volume fraction of 2e-8, about 1.8e4 particles: the loading
-    // (2e-4) is too small to move the gas measurably, but the exchange is gathered and
-    // solved with: sources that are not zero, a second field, the same outputs
-    let dsmc = "[collisions]\ntype = \"dsmc_ntc\"\nfactor = 2e4\ncell_size = \"2 mm\"\nsampler = { type = \"bird\" }\nmodel = { type = \"hard_sphere\", restitution = 0.5 }";
-    let text = scene(2e-8, 2).replace(
-        dsmc,
-        "[collisions]\ntype = \"dem_exact\"\nmodel = { type = \"hard_sphere\", restitution = 0.5 }",
-    );
-    assert!(text.contains("dem_exact"));
-    let dir = scratch("coupling_dem_exact");
-    let path = write_case(&dir, "case.toml", &text);
-    let out = dir.join("out");
-    run_case(&path, &out);
-    let r = rows(&out);
-    assert_eq!(r.len(), 2, "{r:?}");
-    assert!(
-        r[0][2] > 0.0 && r[1][2] > 0.0,
-        "rms of S_x {} {}",
-        r[0][2],
-        r[1][2]
-    );
-    assert_eq!(cached(&dir).len(), 2, "{:?}", cached(&dir));
-    assert!(out.join("iteration_1/surface.csv").is_file() && out.join("gas.csv").is_file());
 }

@@ -392,19 +392,14 @@ pub fn run_coupled(
         }
         // all zero (no particle gave anything): the gas stays the one-way field
         let zero = next.iter().flatten().all(|&v| v == 0.0);
-        write_tables(
-            &out,
-            &top,
-            &rows,
-            None,
-            states.as_deref().map(|w| (&grid, w)),
-        )?;
-        sources = (!zero).then(|| GasSources {
+        let gas = states.as_deref().map(|w| (&grid, w));
+        let new_sources = (!zero).then(|| GasSources {
             grid: grid.clone(),
             rate: next,
-            start: states,
+            start: states.clone(),
         });
-        write_tables(&out, &top, &rows, sources.as_ref(), None)?;
+        write_tables(&out, &top, &rows, new_sources.as_ref(), gas)?;
+        sources = new_sources;
     }
     let mut report = last.expect("at least one iteration");
     let final_dir = report.out_dir.clone();

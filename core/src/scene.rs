@@ -264,12 +264,7 @@ impl Scene {
 
         // The particles placed at the start must fit in memory, estimated before any is
         // allocated, and the fills below random close packing
-        // (a steady method injects nothing: its inflow gives its trajectories' discharges)
-        let first_step: f64 = if steady.is_some() {
-            0.0
-        } else {
-            injectors.iter().map(|i| i.rate * dt).sum()
-        };
+        let first_step = injected_per_step(&injectors, dt, steady.is_some());
         let fills = Fills {
             configs: &configs,
             sources: &sources,
@@ -396,11 +391,7 @@ impl Scene {
     /// fills, the particle files and one step of every injector (none for a steady
     /// method, whose inflow injects nothing; its trajectories are not counted).
     pub fn start_particles(&self) -> f64 {
-        let injected = if self.steady.is_some() {
-            0.0
-        } else {
-            self.injectors.iter().map(|i| i.rate * self.dt).sum::<f64>()
-        };
+        let injected = injected_per_step(&self.injectors, self.dt, self.steady.is_some());
         self.sources
             .iter()
             .map(|s| {
@@ -689,6 +680,16 @@ fn info_before_build(case: &Case) -> SceneInfo {
 
 /// The particle sources of a case as they are built, species by species: what every
 /// source needs to know, and the running totals of the checks against `max_particles`.
+/// The computational particles `injectors` bring in a step of `dt` (s): none for a
+/// `steady` method, whose inflow gives its trajectories' discharges and injects nothing.
+fn injected_per_step(injectors: &[Injector], dt: f64, steady: bool) -> f64 {
+    if steady {
+        0.0
+    } else {
+        injectors.iter().map(|i| i.rate * dt).sum()
+    }
+}
+
 struct SourcesBuilder<'a> {
     species: &'a SpeciesTable,
     domain: &'a dyn Domain,
@@ -906,10 +907,9 @@ impl SourcesBuilder<'_> {
                 rate: number * un * area,
             });
         }
-        // one step's injection must fit, with what is already placed (a steady method
-        // injects nothing)
-        let per_step: f64 = self.injectors.iter().map(|i| i.rate * dt).sum();
-        if !self.steady && total + per_step > self.max_particles as f64 {
+        // one step's injection must fit, with what is already placed
+        let per_step = injected_per_step(&self.injectors, dt, self.steady);
+        if total + per_step > self.max_particles as f64 {
             return Err(fc.error(
                 "volume_fraction",
                 format!(

@@ -299,11 +299,28 @@ impl EulerHllConfig {
             }
             (None, None) => unreachable!("checked above"),
         };
+        let setup = self.setup([nx, nr], x, r_max, body, (t, p), false);
+        self.finish(ctx, setup, (t, p, mach), center, drop)
+    }
+
+    /// The solver's setup of this config on `n` cells over `x` (m) and r < `r_max` (m)
+    /// around `body`, in the free stream of temperature and pressure `tp` (K, Pa): air,
+    /// the Mach number asked, second-order MUSCL with van Albada's limiter, CFL 0.45; a
+    /// `duct` (see [`EulerHllConfig::normal_shock`]) without grid sequencing.
+    fn setup(
+        &self,
+        n: [u32; 2],
+        x: [f64; 2],
+        r_max: f64,
+        body: Body,
+        (t, p): (f64, f64),
+        duct: bool,
+    ) -> Setup {
         let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
         let rho = p / (r_gas * t);
-        let u = mach * (gamma * r_gas * t).sqrt();
-        let setup = Setup {
-            n: [nx as usize, nr as usize],
+        let u = self.mach.si() * (gamma * r_gas * t).sqrt();
+        Setup {
+            n: [n[0] as usize, n[1] as usize],
             x,
             r_max,
             gamma,
@@ -317,12 +334,11 @@ impl EulerHllConfig {
             second_order: true,
             limiter: Limiter::VanAlbada,
             planar: false,
-            levels: self.levels as usize,
+            levels: if duct { 1 } else { self.levels as usize },
             sources: None,
-            duct: false,
+            duct,
             start: None,
-        };
-        self.finish(ctx, setup, (t, p, mach), center, drop)
+        }
     }
 
     /// The flow in a duct with a plane normal shock at its inlet (see
@@ -358,29 +374,7 @@ impl EulerHllConfig {
         }
         let r_max = ctx.positive("r_max", r_max.si())?;
         let drop = ctx.positive("residual", self.residual.si())?;
-        let (gamma, r_gas) = (air::GAMMA, air::R_AIR);
-        let rho = p / (r_gas * t);
-        let u = mach * (gamma * r_gas * t).sqrt();
-        let setup = Setup {
-            n: [nx as usize, nr as usize],
-            x,
-            r_max,
-            gamma,
-            free: (rho, u, p),
-            body: no_body(),
-            cfl: 0.45,
-            scheme: match self.flux {
-                FluxChoice::Hll => Scheme::Hll,
-                FluxChoice::Hllc => Scheme::Hllc,
-            },
-            second_order: true,
-            limiter: Limiter::VanAlbada,
-            planar: false,
-            levels: 1,
-            sources: None,
-            duct: true,
-            start: None,
-        };
+        let setup = self.setup([nx, nr], x, r_max, no_body(), (t, p), true);
         self.finish(ctx, setup, (t, p, mach), center, drop)
     }
 
